@@ -3,4 +3,4 @@
 cairn_add_library(cairn_replay FSW
   SOURCES src/line_reader.cpp src/candump_reader.cpp src/replay_can_bus.cpp src/pgm.cpp src/replay_camera.cpp
           src/replay_clock.cpp src/recording.cpp
-  DEPS cairn_hal cairn_candump cairn_socketcan cairn_clock)
+  DEPS cairn_hal cairn_candump cairn_socketcan cairn_clock cairn_camera_pool)

@@ -11,3 +11,8 @@ target_link_libraries(cairn_alloc_guard PUBLIC cairn_flags GTest::gtest)
 if(CAIRN_SANITIZE)
   target_compile_definitions(cairn_alloc_guard PUBLIC CAIRN_ALLOC_GUARD_SANITIZER_HOOKS=1)
 endif()
+
+# Test doubles of hal devices: a hand-moved Clock (fake_clock.hpp), a scripted CAN bus and camera (fake_devices.hpp).
+add_library(cairn_test_fakes INTERFACE)
+target_include_directories(cairn_test_fakes INTERFACE include)
+target_link_libraries(cairn_test_fakes INTERFACE cairn_hal)

@@ -66,13 +66,11 @@ Status ReplayCamera::open(const ReplayCameraConfig& config) {
   std::memcpy(path_.data(), directory_.data(), directory_.size());
   path_[directory_.size()] = '/';
 
-  pool_size_ = config.pool_size;
   max_width_ = config.max_width;
   max_height_ = config.max_height;
   slot_bytes_ = static_cast<std::size_t>(max_width_) * static_cast<std::size_t>(max_height_);
-  pool_ = std::make_unique<std::uint8_t[]>(slot_bytes_ * pool_size_);
+  if (const Status s = pool_.init(config.pool_size, max_width_, max_height_); !ok(s)) return s;
   scratch_ = std::make_unique<std::uint8_t[]>(2 * slot_bytes_);
-  held_ = 0;
   next_ = 0;
   started_ = false;
   counters_ = hal::CameraCounters{};
@@ -80,7 +78,7 @@ Status ReplayCamera::open(const ReplayCameraConfig& config) {
 }
 
 Status ReplayCamera::start() noexcept {
-  if (!pool_) return Status::kConfig;
+  if (!pool_.initialised()) return Status::kConfig;
   started_ = true;
   return Status::kOk;
 }
@@ -98,8 +96,7 @@ Status ReplayCamera::acquire_latest(hal::CameraFrame& out) noexcept {
   while (newest + 1 < index_.size() && frame_time(newest + 1) <= now) ++newest;
 
   std::uint32_t slot = 0;
-  while (slot < pool_size_ && (held_ & (1U << slot)) != 0) ++slot;
-  if (slot == pool_size_) {
+  if (!ok(pool_.claim(slot))) {
     ++counters_.pool_exhausted;
     return Status::kFull;
   }
@@ -109,15 +106,15 @@ Status ReplayCamera::acquire_latest(hal::CameraFrame& out) noexcept {
   const Entry& e = index_[newest];
   std::memcpy(path_.data() + directory_.size() + 1, names_.data() + e.name_offset, e.name_length);
   path_[directory_.size() + 1 + e.name_length] = '\0';
-  std::uint8_t* const pixels = pool_.get() + slot * slot_bytes_;
+  std::uint8_t* const pixels = pool_.data(slot);
   PgmInfo info;
   const Status read = read_pgm(path_.data(), max_width_, max_height_, std::span<std::uint8_t>(pixels, slot_bytes_),
                                std::span<std::uint8_t>(scratch_.get(), 2 * slot_bytes_), info);
   if (!ok(read)) {
+    pool_.abandon(slot);
     ++counters_.incomplete;
     return Status::kInvalidInput;
   }
-  held_ |= 1U << slot;
   ++counters_.frames;
   out.handle = slot;
   out.time = frame_time(newest);
@@ -127,10 +124,6 @@ Status ReplayCamera::acquire_latest(hal::CameraFrame& out) noexcept {
   return Status::kOk;
 }
 
-Status ReplayCamera::release(std::uint32_t handle) noexcept {
-  if (handle >= pool_size_ || (held_ & (1U << handle)) == 0) return Status::kInvalidInput;
-  held_ &= ~(1U << handle);
-  return Status::kOk;
-}
+Status ReplayCamera::release(std::uint32_t handle) noexcept { return pool_.release(handle); }
 
 }  // namespace cairn::replay

@@ -40,73 +40,57 @@ int DbcTables::find_signal(const MessageDef& m, std::string_view name) const noe
   return -1;
 }
 
-std::uint64_t extract_raw(const SignalDef& sig, std::span<const std::uint8_t> data) noexcept {
-  std::uint64_t raw = 0;
+namespace {
+
+// Visits the payload pieces a signal occupies, one per byte: visit(byte, shift, count, raw_bit) says that `count`
+// bits of the signal sit at bit `shift` of payload byte `byte` and at bit `raw_bit` of the raw value. Decoding and
+// encoding walk the same pieces, so the two byte orders are defined once.
+template <typename Visit>
+void for_each_piece(const SignalDef& sig, std::size_t size, Visit&& visit) noexcept {
   const unsigned length = sig.length;
   if (sig.order == ByteOrder::kIntel) {
     // Intel: bit k of the signal is bit (start + k) of the little-endian payload.
-    unsigned got = 0;
+    unsigned done = 0;
     unsigned bit = sig.start_bit;
-    while (got < length) {
-      const std::size_t byte = bit / 8U;
-      if (byte >= data.size()) break;
-      const unsigned off = bit % 8U;
-      const unsigned take = std::min(8U - off, length - got);
-      const std::uint64_t chunk = (static_cast<unsigned>(data[byte]) >> off) & low_mask(take);
-      raw |= chunk << got;
-      got += take;
-      bit += take;
+    while (done < length && bit / 8U < size) {
+      const unsigned shift = bit % 8U;
+      const unsigned count = std::min(8U - shift, length - done);
+      visit(bit / 8U, shift, count, done);
+      done += count;
+      bit += count;
     }
   } else {
     // Motorola: start is the MSB; the signal runs down its byte, then on from bit 7 of the next byte.
     unsigned remaining = length;
     std::size_t byte = sig.start_bit / 8U;
     unsigned top = sig.start_bit % 8U;
-    while (remaining > 0 && byte < data.size()) {
-      const unsigned take = std::min(top + 1U, remaining);
-      const unsigned shift = top + 1U - take;
-      const std::uint64_t chunk = (static_cast<unsigned>(data[byte]) >> shift) & low_mask(take);
-      raw = (raw << take) | chunk;
-      remaining -= take;
+    while (remaining > 0 && byte < size) {
+      const unsigned count = std::min(top + 1U, remaining);
+      visit(byte, top + 1U - count, count, remaining - count);
+      remaining -= count;
       ++byte;
       top = 7;
     }
   }
+}
+
+}  // namespace
+
+std::uint64_t extract_raw(const SignalDef& sig, std::span<const std::uint8_t> data) noexcept {
+  std::uint64_t raw = 0;
+  for_each_piece(sig, data.size(), [&](std::size_t byte, unsigned shift, unsigned count, unsigned raw_bit) {
+    raw |= ((static_cast<std::uint64_t>(data[byte]) >> shift) & low_mask(count)) << raw_bit;
+  });
   return raw;
 }
 
 void insert_raw(const SignalDef& sig, std::uint64_t raw, std::span<std::uint8_t> data) noexcept {
-  const unsigned length = sig.length;
-  raw &= low_mask(length);
-  if (sig.order == ByteOrder::kIntel) {
-    unsigned put = 0;
-    unsigned bit = sig.start_bit;
-    while (put < length) {
-      const std::size_t byte = bit / 8U;
-      if (byte >= data.size()) break;
-      const unsigned off = bit % 8U;
-      const unsigned take = std::min(8U - off, length - put);
-      const auto mask = static_cast<unsigned>(low_mask(take) << off);
-      const auto chunk = static_cast<unsigned>(((raw >> put) & low_mask(take)) << off);
-      data[byte] = static_cast<std::uint8_t>((data[byte] & ~mask) | chunk);
-      put += take;
-      bit += take;
-    }
-  } else {
-    unsigned remaining = length;
-    std::size_t byte = sig.start_bit / 8U;
-    unsigned top = sig.start_bit % 8U;
-    while (remaining > 0 && byte < data.size()) {
-      const unsigned take = std::min(top + 1U, remaining);
-      const unsigned shift = top + 1U - take;
-      const auto mask = static_cast<unsigned>(low_mask(take) << shift);
-      const auto chunk = static_cast<unsigned>(((raw >> (remaining - take)) & low_mask(take)) << shift);
-      data[byte] = static_cast<std::uint8_t>((data[byte] & ~mask) | chunk);
-      remaining -= take;
-      ++byte;
-      top = 7;
-    }
-  }
+  raw &= low_mask(sig.length);
+  for_each_piece(sig, data.size(), [&](std::size_t byte, unsigned shift, unsigned count, unsigned raw_bit) {
+    const auto mask = static_cast<unsigned>(low_mask(count) << shift);
+    const auto piece = static_cast<unsigned>(((raw >> raw_bit) & low_mask(count)) << shift);
+    data[byte] = static_cast<std::uint8_t>((data[byte] & ~mask) | piece);
+  });
 }
 
 double raw_to_physical(const SignalDef& sig, std::uint64_t raw) noexcept {

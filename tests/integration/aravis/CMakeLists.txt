@@ -5,6 +5,6 @@ cairn_add_test(cairn_test_device_clock_mapper
 if(CAIRN_HAVE_ARAVIS)
   cairn_add_test(cairn_test_aravis_fake_gv
     SOURCES aravis_fake_gv_test.cpp
-    DEPS cairn_aravis cairn_test_fake_clock ALLOC_GUARD
+    DEPS cairn_aravis cairn_clock ALLOC_GUARD
     LABELS integration heavy)
 endif()

@@ -10,14 +10,14 @@
 
 #include "cairn/aravis/aravis_camera.hpp"
 #include "cairn/test/alloc_guard.hpp"
-#include "cairn/test/monotonic_clock.hpp"
+#include "cairn/clock/monotonic_clock.hpp"
 #include "fake_gv_camera.hpp"
 
 namespace cairn::aravis {
 namespace {
 
 using test::FakeGvCamera;
-using test::MonotonicClock;
+using cairn::clock::MonotonicClock;
 
 #define REQUIRE_FAKE_GV()                                                                                  \
   do {                                                                                                     \

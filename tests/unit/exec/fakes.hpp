@@ -6,28 +6,12 @@
 
 #include "cairn/exec/task.hpp"
 #include "cairn/hal/clock.hpp"
+#include "cairn/test/fake_clock.hpp"
 #include "cairn/hal/gpio.hpp"
 
 namespace cairn::exec::test {
 
-class FakeClock final : public hal::Clock {
- public:
-  explicit FakeClock(Timestamp start = Timestamp::from_ns(1'000'000'000)) : now_(start) {}
-  Timestamp now() noexcept override { return now_; }
-  Status sleep_until(Timestamp deadline) noexcept override {
-    ++sleeps;
-    if (!ok(sleep_status)) return sleep_status;
-    if (deadline > now_) now_ = deadline;  // a logical clock jumps; it never waits
-    return Status::kOk;
-  }
-  void advance(Duration d) noexcept { now_ += d; }
-
-  Status sleep_status = Status::kOk;
-  std::uint64_t sleeps = 0;
-
- private:
-  Timestamp now_;
-};
+using FakeClock = cairn::test::FakeClock;
 
 class FakeGpio final : public hal::Gpio {
  public:

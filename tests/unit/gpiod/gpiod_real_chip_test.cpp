@@ -11,7 +11,7 @@
 #include "cairn/gpiod/gpio_outputs.hpp"
 #include "cairn/gpiod/gpiod_gpio.hpp"
 #include "cairn/gpiod/libgpiod_chip.hpp"
-#include "cairn/test/monotonic_clock.hpp"
+#include "cairn/clock/monotonic_clock.hpp"
 
 namespace cairn::gpiod {
 namespace {
@@ -35,7 +35,7 @@ TEST(GpiodRealChip, RequestsLinesTogglesAnOutputAndReadsEdgesWithoutBlocking) {
   cfg.inputs = {static_cast<std::uint32_t>(std::stoul(env_or("CAIRN_GPIO_IN", "1")))};
   GpiodGpio gpio(cfg, chip);
   ASSERT_EQ(gpio.init(), Status::kOk) << "could not request the lines on " << chip_path;
-  test::MonotonicClock clock;
+  cairn::clock::MonotonicClock clock;
   TriggerPulse pulse(gpio, 0, Duration::microseconds(100), clock);
   ASSERT_EQ(pulse.fire(), Status::kOk);
   (void)clock.sleep_until(clock.now() + Duration::microseconds(200));

@@ -7,13 +7,13 @@
 #include <memory>
 #include <string>
 
-#include "cairn/test/monotonic_clock.hpp"
+#include "cairn/clock/monotonic_clock.hpp"
 #include "cairn/v4l2/v4l2_camera.hpp"
 
 namespace cairn::v4l2 {
 namespace {
 
-using test::MonotonicClock;
+using cairn::clock::MonotonicClock;
 
 std::string device_path() {
   const char* env = std::getenv("CAIRN_V4L2_DEVICE");

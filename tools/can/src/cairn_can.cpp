@@ -123,6 +123,19 @@ struct LogReader {
   }
 };
 
+// The DBC as decode tables, or null after saying why (with the line number when the parser has one).
+std::unique_ptr<odo::DbcTables> load_tables(const char* dbc) {
+  auto tables = std::make_unique<odo::DbcTables>();
+  odo::DbcParseError err;
+  if (odo::load_dbc(dbc, *tables, err) == Status::kOk) return tables;
+  if (err.line > 0) {
+    std::fprintf(stderr, "%s:%d: %s\n", dbc, err.line, err.message.data());
+  } else {
+    std::fprintf(stderr, "cairn-can: %s: %s\n", dbc, err.message.data());
+  }
+  return nullptr;
+}
+
 int run_dump(int argc, char** argv) {
   const char* log = nullptr;
   for (int i = 2; i < argc; ++i) {
@@ -163,16 +176,8 @@ int run_decode(int argc, char** argv) {
     }
   }
   if (dbc == nullptr) return usage();
-  auto tables = std::make_unique<odo::DbcTables>();
-  odo::DbcParseError err;
-  if (odo::load_dbc(dbc, *tables, err) != Status::kOk) {
-    if (err.line > 0) {
-      std::fprintf(stderr, "%s:%d: %s\n", dbc, err.line, err.message.data());
-    } else {
-      std::fprintf(stderr, "cairn-can: %s\n", err.message.data());
-    }
-    return kExitUsage;
-  }
+  auto tables = load_tables(dbc);
+  if (!tables) return kExitUsage;
   auto validator = std::make_unique<odo::FrameValidator>();
   if (validate) {
     odo::FrameValidatorConfig cfg;
@@ -309,12 +314,8 @@ int run_encode(int argc, char** argv) {
     }
   }
   if (dbc == nullptr) return usage();
-  auto tables = std::make_unique<odo::DbcTables>();
-  odo::DbcParseError err;
-  if (odo::load_dbc(dbc, *tables, err) != Status::kOk) {
-    std::fprintf(stderr, "%s:%d: %s\n", dbc, err.line, err.message.data());
-    return kExitUsage;
-  }
+  auto tables = load_tables(dbc);
+  if (!tables) return kExitUsage;
   auto sealer = std::make_unique<odo::FrameValidator>();
   odo::FrameValidatorConfig cfg;
   cfg.require_protection = false;

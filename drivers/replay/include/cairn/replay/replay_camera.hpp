@@ -10,6 +10,7 @@
 
 #include "cairn/core/status.hpp"
 #include "cairn/core/time.hpp"
+#include "cairn/drivers/frame_pool.hpp"
 #include "cairn/hal/camera.hpp"
 #include "cairn/hal/clock.hpp"
 
@@ -25,7 +26,7 @@ struct ReplayCameraConfig {
 
 class ReplayCamera final : public hal::Camera {
  public:
-  static constexpr std::uint32_t kMaxPool = 32;
+  static constexpr std::uint32_t kMaxPool = drivers::FramePool::kMaxSlots;
 
   explicit ReplayCamera(hal::Clock& clock) noexcept : clock_(clock) {}
 
@@ -60,11 +61,9 @@ class ReplayCamera final : public hal::Camera {
   std::vector<Entry> index_;
   std::vector<char> names_;
   std::vector<char> path_;               // directory + '/' + the longest name + NUL, sized at open
-  std::unique_ptr<std::uint8_t[]> pool_;  // pool_size slots of max_width * max_height
+  drivers::FramePool pool_;                  // pool_size slots of max_width x max_height (the camera drivers' pool)
   std::unique_ptr<std::uint8_t[]> scratch_;  // one 16-bit frame
   std::size_t slot_bytes_ = 0;
-  std::uint32_t pool_size_ = 0;
-  std::uint32_t held_ = 0;  // bit i: slot i is held by the application
   std::int32_t max_width_ = 0;
   std::int32_t max_height_ = 0;
   Duration offset_{};

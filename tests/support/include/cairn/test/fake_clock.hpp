@@ -1,5 +1,8 @@
 #pragma once
-// A hal::Clock the test moves by hand: drivers' backoffs and pulse widths are then exact and instant.
+// A hal::Clock the test moves by hand: drivers' backoffs, pulse widths and executive frames are then exact and
+// instant. sleep_until() jumps to the deadline (a logical clock never waits); a test can make it fail.
+#include <cstdint>
+
 #include "cairn/hal/clock.hpp"
 
 namespace cairn::test {
@@ -9,11 +12,16 @@ class FakeClock final : public hal::Clock {
   explicit FakeClock(Timestamp start = Timestamp::from_ns(1'000'000'000)) noexcept : now_(start) {}
   [[nodiscard]] Timestamp now() noexcept override { return now_; }
   [[nodiscard]] Status sleep_until(Timestamp deadline) noexcept override {
+    ++sleeps;
+    if (!ok(sleep_status)) return sleep_status;
     if (deadline > now_) now_ = deadline;
     return Status::kOk;
   }
   void advance(Duration d) noexcept { now_ += d; }
   void set(Timestamp t) noexcept { now_ = t; }
+
+  Status sleep_status = Status::kOk;  // what sleep_until() returns (a failing clock when not kOk)
+  std::uint64_t sleeps = 0;
 
  private:
   Timestamp now_;

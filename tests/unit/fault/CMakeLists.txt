@@ -1,0 +1,1 @@
+cairn_add_test(cairn_fault_injection_test SOURCES fault_injection_test.cpp DEPS cairn_fault cairn_test_fakes ALLOC_GUARD)
