@@ -5,3 +5,35 @@ if(NOT CAIRN_HAVE_YAML)
   return()
 endif()
 cairn_add_library(cairn_app_config SOURCES src/config_reader.cpp DEPS yaml-cpp)
+# The typed configuration of cairn-fsw (init only: allocates, uses yaml-cpp through cairn_app_config).
+cairn_add_library(cairn_fsw_config SOURCES src/fsw_config.cpp
+  DEPS cairn_app_config cairn_estimation cairn_odometry_tracker cairn_vision cairn_exec cairn_hal)
+# The fault-injection plan of cairn-fsw --faults (init only).
+cairn_add_library(cairn_fault_config SOURCES src/fault_config.cpp DEPS cairn_app_config cairn_fault)
+# The flight software without drivers: tasks, executive wiring, telemetry and health (runtime: no heap).
+cairn_add_library(cairn_flight FSW SOURCES src/flight_software.cpp
+  DEPS cairn_fsw_config cairn_estimation cairn_odometry_tracker cairn_odometry cairn_vision cairn_exec
+       cairn_telemetry cairn_hal cairn_core)
+# The in-process heap counter: an OBJECT library, because its malloc/new definitions must be part of the
+# executable itself (heap_counter.hpp).
+add_library(cairn_heap_counter OBJECT src/heap_counter.cpp)
+target_include_directories(cairn_heap_counter PUBLIC include)
+target_link_libraries(cairn_heap_counter PUBLIC cairn_flags)
+if(CAIRN_SANITIZE)
+  target_compile_definitions(cairn_heap_counter PUBLIC CAIRN_HEAP_COUNTER_SANITIZER_HOOKS=1)
+endif()
+
+set(_cairn_fsw_drivers cairn_replay cairn_socketcan cairn_v4l2 cairn_udp cairn_clock cairn_gpiod_core cairn_fault
+    cairn_fault_config)
+set(_cairn_fsw_defs "")
+if(CAIRN_HAVE_ARAVIS)
+  list(APPEND _cairn_fsw_drivers cairn_aravis)
+  list(APPEND _cairn_fsw_defs CAIRN_HAVE_ARAVIS=1)
+endif()
+if(CAIRN_HAVE_GPIOD)
+  list(APPEND _cairn_fsw_drivers cairn_gpiod)
+  list(APPEND _cairn_fsw_defs CAIRN_HAVE_GPIOD=1)
+endif()
+add_executable(cairn-fsw src/main.cpp)
+target_link_libraries(cairn-fsw PRIVATE cairn_fsw_flags cairn_flight cairn_heap_counter ${_cairn_fsw_drivers})
+target_compile_definitions(cairn-fsw PRIVATE ${_cairn_fsw_defs})

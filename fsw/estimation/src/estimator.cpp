@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 namespace cairn::estimation {
 
 Status Estimator::init(const EstimatorConfig& config, const CameraRig& rig) {
@@ -181,7 +183,9 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
     if (!o.accepted) continue;
     const MeasurementBlock& b = blocks_[static_cast<std::size_t>(i)];
     ++health_.nis_count;
-    health_.nis_mean += (o.nis / b.chi2_dof - health_.nis_mean) / static_cast<double>(health_.nis_count);
+    const double nis_per_dof = o.nis / b.chi2_dof;
+    health_.nis_mean += (nis_per_dof - health_.nis_mean) / static_cast<double>(health_.nis_count);
+    health_.nis_period_max = std::max(health_.nis_period_max, nis_per_dof);
     const int li = landmarks_.find(b.landmark);
     if (li >= 0) {
       LandmarkEntry& e = landmarks_.at(li);
@@ -318,12 +322,24 @@ Status Estimator::convert_to_xyz(LandmarkId id) noexcept {
 
 Status Estimator::end_frame() noexcept {
   // Step 5: ID → XYZ once the depth is well constrained (linearity index, spec §6.3).
+  // σ_ρ is taken conditional on the robot pose: the marginal σ_ρ also holds the map's common scale (and gauge)
+  // uncertainty, which a monocular map never loses, and along which the projection is exactly invariant, so it
+  // is no measure of the measurement's non-linearity. With the marginal, L_d can stay above the threshold for
+  // a whole run (observed in the paper's simulation: no conversion at all in 2,800 frames).
   const Eigen::Vector3d centre = robot_pose().transop(rig_.eta_robot_cam.t);
+  Eigen::Matrix<double, robot::kPoseDim, robot::kPoseDim> p_pose =
+      state_.cov_block<robot::kPoseDim, robot::kPoseDim>(robot::kPosition, robot::kPosition);
+  // The quaternion block is singular along q after normalisation: a relative jitter keeps the solve defined.
+  p_pose.diagonal().array() += 1e-9 * std::max(p_pose.diagonal().maxCoeff(), config_.min_variance);
+  const Eigen::LDLT<Eigen::Matrix<double, robot::kPoseDim, robot::kPoseDim>> pose_ldlt(p_pose);
   for (int i = 0; i < landmarks_.size(); ++i) {
     const LandmarkEntry& e = landmarks_.at(i);
     if (e.type != LandmarkType::kInverseDepth) continue;
     const int rho = e.offset + inverse_depth::kInverseDistance;
-    const double sigma_rho = std::sqrt(std::max(0.0, state_.cov(rho, rho)));
+    const Eigen::Matrix<double, robot::kPoseDim, 1> p_pose_rho =
+        state_.cov_block<robot::kPoseDim, 1>(robot::kPosition, rho);
+    const double conditional = state_.cov(rho, rho) - p_pose_rho.dot(pose_ldlt.solve(p_pose_rho));
+    const double sigma_rho = std::sqrt(std::max(0.0, conditional));
     const double ld = inverse_depth_linearity_index(state_.segment<6>(e.offset), sigma_rho, centre);
     if (ld < config_.linearity_threshold) (void)convert_to_xyz(e.id);
   }

@@ -1,3 +1,6 @@
 if(TARGET cairn_app_config)
   cairn_add_test(cairn_app_config_tests SOURCES test_config_reader.cpp DEPS cairn_app_config)
 endif()
+if(TARGET cairn_fsw_config)
+  cairn_add_test(cairn_fsw_config_tests SOURCES test_fsw_config.cpp DEPS cairn_fsw_config)
+endif()

@@ -33,6 +33,33 @@ class EstimatorLifecycle : public ::testing::Test {
   std::unique_ptr<Estimator> est;
 };
 
+// The linearity index takes σ_ρ conditional on the robot pose: uncertainty that ρ shares with the camera position
+// (a monocular map's common scale) does not make the projection non-linear. The marginal σ_ρ below gives
+// L_d = 40 σ_ρ = 0.4 (camera at the anchor, ρ = 0.1, so L_d = 4 σ_ρ / ρ), the conditional one 0.006.
+TEST_F(EstimatorLifecycle, InverseDepthLinearityIgnoresUncertaintySharedWithTheCameraPosition) {
+  for (const bool shared : {false, true}) {
+    ASSERT_EQ(est->init(cfg, CameraRig{&scene.projection, {}}), Status::kOk);
+    const auto id = est->add_inverse_depth_landmark(Eigen::Vector2d(160, 100), scene.pixel_r(), {});
+    ASSERT_TRUE(id.ok());
+    const LandmarkEntry* e = est->landmark(id.value());
+    ASSERT_NE(e, nullptr);
+    EkfState& st = est->mutable_state();
+    const int ax = e->offset + inverse_depth::kAnchor, rho = e->offset + inverse_depth::kInverseDistance;
+    // Camera x and the anchor x (the camera centre at creation) share a variance of 1; ρ has σ = 0.01.
+    st.set_cov(robot::kPosition, robot::kPosition, 1.0);
+    st.set_cov(ax, ax, 1.0);
+    st.set_cov(ax, robot::kPosition, 1.0);
+    st.set_cov(rho, rho, 1e-4);
+    const double c = shared ? 0.9999e-2 : 0.0;  // correlation 0.9999 or none
+    st.set_cov(rho, robot::kPosition, c);
+    st.set_cov(rho, ax, c);
+    ASSERT_EQ(est->end_frame(), Status::kOk);
+    const LandmarkEntry* after = est->landmark(id.value());
+    ASSERT_NE(after, nullptr);
+    EXPECT_EQ(after->type, shared ? LandmarkType::kXyz : LandmarkType::kInverseDepth) << "shared " << shared;
+  }
+}
+
 TEST_F(EstimatorLifecycle, InverseDepthLandmarkBecomesXyzOnceItsDepthIsConstrained) {
   // The point seen closest to the image centre stays in view while the camera moves.
   int pick = -1;
@@ -86,6 +113,43 @@ TEST_F(EstimatorLifecycle, InverseDepthLandmarkBecomesXyzOnceItsDepthIsConstrain
   ASSERT_TRUE(converted);
   EXPECT_EQ(est->health().id_to_xyz, 1u);
   EXPECT_LT((est->state().segment<3>(est->landmark(id.value())->offset) - scene.points[static_cast<std::size_t>(pick)]).norm(), 1.0);
+}
+
+// Health: the largest NIS/dof of the period is at least the mean, is the largest of the accepted blocks, and a new
+// period starts it again (the health task reports it once a second).
+TEST_F(EstimatorLifecycle, NisPeriodMaximumFollowsTheUpdatesAndRestartsWithTheHealthPeriod) {
+  std::array<LandmarkId, 6> ids{};
+  std::array<int, 6> points{};
+  int n = 0;
+  for (int i = 0; i < scene.count && n < 6; ++i) {
+    Eigen::Vector2d z;
+    if (!scene.project(i, z)) continue;
+    points[static_cast<std::size_t>(n)] = i;
+    ids[static_cast<std::size_t>(n)] =
+        est->add_xyz_landmark(scene.points[static_cast<std::size_t>(i)], Eigen::Matrix3d::Identity() * 1e-4, {}).value();
+    ++n;
+  }
+  ASSERT_GE(n, 4);
+  EXPECT_EQ(est->health().nis_period_max, 0.0);
+  double largest = 0.0;
+  for (int frame = 0; frame < 10; ++frame) {
+    std::array<PointObservation, 6> obs{};
+    for (int k = 0; k < n; ++k) {
+      ASSERT_TRUE(scene.observe(points[static_cast<std::size_t>(k)], obs[static_cast<std::size_t>(k)].z));
+      obs[static_cast<std::size_t>(k)].id = ids[static_cast<std::size_t>(k)];
+      obs[static_cast<std::size_t>(k)].r = scene.pixel_r();
+    }
+    UpdateResult result;
+    ASSERT_EQ(est->update(std::span<const PointObservation>(obs.data(), static_cast<std::size_t>(n)), {}, &result),
+              Status::kOk);
+    largest = std::max(largest, est->health().nis_period_max);
+  }
+  EXPECT_GT(est->health().nis_period_max, 0.0);
+  EXPECT_GE(est->health().nis_period_max, est->health().nis_mean);
+  EXPECT_EQ(est->health().nis_period_max, largest) << "a maximum never goes down within a period";
+  est->restart_nis_period();
+  EXPECT_EQ(est->health().nis_period_max, 0.0);
+  EXPECT_GT(est->health().nis_count, 0u) << "the running mean and count are not reset";
 }
 
 TEST_F(EstimatorLifecycle, LandmarkIsDeletedAfterTheConfiguredConsecutiveMisses) {

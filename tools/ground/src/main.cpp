@@ -1,5 +1,5 @@
-// cairn-ground --listen ADDR:PORT [--tum FILE] [--csv FILE] [--summary FILE.json] [--duration S] [--packets N]
-//              [--progress]
+// cairn-ground --listen ADDR:PORT [--tum FILE] [--csv FILE] [--summary FILE.json] [--raw FILE] [--duration S]
+//              [--packets N] [--progress]
 // Receives cairn telemetry (CCSDS space packets over UDP), checks CRCs and sequence gaps, records poses (TUM) and
 // health (CSV), shows a live status line, and prints a summary at exit (SIGINT/SIGTERM, --duration, --packets).
 #include <arpa/inet.h>
@@ -28,12 +28,13 @@ volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 constexpr const char* kUsage =
-    "usage: cairn-ground --listen ADDR:PORT [--tum FILE] [--csv FILE] [--summary FILE.json]\n"
+    "usage: cairn-ground --listen ADDR:PORT [--tum FILE] [--csv FILE] [--summary FILE.json] [--raw FILE]\n"
     "                    [--duration SECONDS] [--packets N] [--progress]\n"
     "  --listen    IPv4 address and UDP port to receive on (port 0: any free port, printed at start)\n"
     "  --tum       write poses as 't x y z qx qy qz qw' lines\n"
     "  --csv       write health packets as CSV\n"
     "  --summary   write the exit summary as JSON\n"
+    "  --raw       append every received datagram, byte for byte, to FILE (determinism checks)\n"
     "  --duration  stop after this many seconds\n"
     "  --packets   stop after this many datagrams\n"
     "  --progress  show the live status line even when stdout is not a terminal\n";
@@ -43,6 +44,7 @@ struct Options {
   std::string tum;
   std::string csv;
   std::string summary;
+  std::string raw;
   double duration_s = 0;
   std::uint64_t packets = 0;
   bool progress = false;
@@ -71,14 +73,15 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       return std::nullopt;
     } else if (arg == "--progress") {
       o.progress = true;
-    } else if (arg == "--listen" || arg == "--tum" || arg == "--csv" || arg == "--summary" || arg == "--duration" ||
-               arg == "--packets") {
+    } else if (arg == "--listen" || arg == "--tum" || arg == "--csv" || arg == "--summary" || arg == "--raw" ||
+               arg == "--duration" || arg == "--packets") {
       const auto v = value(arg.c_str());
       if (!v) return std::nullopt;
       if (arg == "--listen") o.listen = *v;
       if (arg == "--tum") o.tum = *v;
       if (arg == "--csv") o.csv = *v;
       if (arg == "--summary") o.summary = *v;
+      if (arg == "--raw") o.raw = *v;
       if (arg == "--duration" || arg == "--packets") {
         char* end = nullptr;
         errno = 0;
@@ -153,10 +156,16 @@ int main(int argc, char** argv) {
 
   std::FILE* tum = open_output(options->tum, "TUM");
   std::FILE* csv = open_output(options->csv, "CSV");
-  if ((!options->tum.empty() && tum == nullptr) || (!options->csv.empty() && csv == nullptr)) {
+  std::FILE* raw = open_output(options->raw, "raw");
+  if ((!options->tum.empty() && tum == nullptr) || (!options->csv.empty() && csv == nullptr) ||
+      (!options->raw.empty() && raw == nullptr)) {
     close(fd);
     return 1;
   }
+  // Datagrams are appended as received; CCSDS packets carry their own length, so the file splits again.
+  const auto record = [raw](const std::uint8_t* data, ssize_t n) {
+    if (raw != nullptr && n > 0) std::fwrite(data, 1, static_cast<std::size_t>(n), raw);
+  };
 
   cairn::ground::GroundStation station(tum, csv);
   const bool live = options->progress || isatty(STDOUT_FILENO) == 1;
@@ -181,6 +190,7 @@ int main(int argc, char** argv) {
         }
         break;
       }
+      record(buffer.data(), n);
       station.on_datagram(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)));
       if (options->packets > 0 && station.summary().datagrams >= options->packets) done = true;
     }
@@ -198,12 +208,14 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 100000 && (options->packets == 0 || station.summary().datagrams < options->packets); ++i) {
     const ssize_t n = recv(fd, buffer.data(), buffer.size(), 0);
     if (n < 0) break;
+    record(buffer.data(), n);
     station.on_datagram(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)));
   }
   if (live) std::printf("\r%-100s\n", station.status_line().c_str());
   close(fd);
   if (tum != nullptr) std::fclose(tum);
   if (csv != nullptr) std::fclose(csv);
+  if (raw != nullptr) std::fclose(raw);
 
   std::fputs(station.summary_text().c_str(), stdout);
   std::fflush(stdout);

@@ -74,6 +74,7 @@ struct EstimatorHealth {
   std::uint64_t deleted = 0;
   std::uint64_t rigid_bodies_created = 0;
   double nis_mean = 0.0;               // running mean of NIS/dof over accepted blocks
+  double nis_period_max = 0.0;         // largest NIS/dof of an accepted block since restart_nis_period()
   std::uint64_t nis_count = 0;
   std::array<int, kLandmarkTypeCount> landmarks_by_type{};
   bool fault_latched = false;          // set by a fault; cleared by clear_fault()
@@ -141,6 +142,8 @@ class Estimator {
   [[nodiscard]] const EstimatorHealth& health() const noexcept { return health_; }
   [[nodiscard]] std::uint32_t frame() const noexcept { return frame_; }
   void clear_fault() noexcept { health_.fault_latched = false; }
+  // Starts a new health period for nis_period_max (the health task calls it after each report).
+  void restart_nis_period() noexcept { health_.nis_period_max = 0.0; }
 
   // Covariance sanity check (symmetric by construction; diagonal positive; everything finite). O(n²).
   [[nodiscard]] bool covariance_sane() const noexcept { return state_.sane(); }

@@ -1,0 +1,125 @@
+# cairn default rover: the configuration cairn-fsw flies with, and the one the rover simulator (cairn-sim rover)
+# uses for its geometry and sensors. Every key is documented in docs/configuration.md; unknown keys are errors.
+# Paths are relative to this file.
+format: cairn-fsw-config
+version: 1
+
+rover:
+  wheel_radius_m: 0.15          # the simulator uses exactly these three
+  track_width_m: 0.60
+  ticks_per_revolution: 4096
+  wheel_timeout_ms: 50          # 5 missed WHEEL_ENCODERS frames (100 Hz): fall back to gyro-only propagation
+  speed_sigma_mps: 0.02         # encoder forward-speed noise
+  lateral_sigma_mps: 0.02       # non-holonomic slack: lateral and vertical speed noise
+  wheel_yaw_rate_sigma_radps: 0.05
+  fallback_speed_sigma: 0.3     # m/s per sqrt(s): velocity random walk while the wheels are silent
+  slip_threshold_radps: 0.15    # |wheel yaw rate - gyro yaw rate| above which the wheels slip
+  slip_inflation: 5.0
+
+gyro:
+  enabled: true
+  scale: 1.0                    # multiplies the decoded rate
+  # R_body_sensor, row-major: body rate = scale * R * sensor rate. The rover's IMU is mounted axis-aligned.
+  body_from_sensor: [1, 0, 0,
+                     0, 1, 0,
+                     0, 0, 1]
+  noise_density: 1.7e-4         # rad/s/sqrt(Hz)
+  bias_random_walk: 2.0e-5      # rad/s^2/sqrt(Hz)
+  timeout_ms: 25                # 5 missed GYRO_RATES frames (200 Hz)
+
+accelerometer:
+  enabled: false                # the estimator runs without it; frames are decoded and counted only
+
+can:
+  interface: can0               # SocketCAN interface (a replay reads every interface of its can.log)
+  dbc: rover.dbc
+  bitrate_note: "500 kbit/s classic CAN, set on the interface (ip link set can0 type can bitrate 500000)"
+  max_frames_per_cycle: 32      # frames read per CAN task run (bounded work); 300 frames/s arrive at 3 per 10 ms
+  fusion_horizon_ms: 60         # the estimator runs this far behind the clock so late samples still land in order
+
+camera:
+  driver: v4l2                  # v4l2 | aravis | replay (--replay forces replay)
+  device: /dev/video0           # v4l2: the device node; aravis: the camera id ("" = first found)
+  width: 640
+  height: 480
+  rate_hz: 15
+  pixel_format: mono8           # mono8 | mono16 | yuyv (v4l2); mono8 | mono16 (aravis)
+  pool_slots: 4
+  lens:
+    model: pinhole              # pinhole | equidistant | omni
+    intrinsics: [400, 400, 319.5, 239.5]   # fx, fy, cx, cy [px]
+    distortion_model: none      # none | radtan (k1, k2, p1, p2[, k3]) | equidistant (k1..k4) (omni: radtan + xi)
+    distortion: []
+  # Maps camera coordinates (z forward, x right, y down) into the body frame: 0.30 m ahead, 0.85 m up, pitched
+  # 20 degrees down. Row-major 4x4.
+  T_body_camera: [ 0.0, -0.3420201,  0.9396926, 0.30,
+                  -1.0,  0.0,        0.0,       0.00,
+                   0.0, -0.9396926, -0.3420201, 0.85,
+                   0.0,  0.0,        0.0,       1.00]
+
+features:
+  levels: 4
+  fast_threshold: 20
+  fast_threshold_low: 12
+  grid_cols: 16
+  grid_rows: 12
+  cell_cap: 8
+  max_features: 400
+  subpixel: true
+
+estimator:
+  vision_enabled: true          # false (or --dead-reckoning): odometry only, frames counted and dropped
+  state_capacity: 1200          # states the covariance is sized for (16 robot + landmarks)
+  max_state_dim: 500            # map budget: the least recently seen landmarks are evicted above it (cost ~ n^2)
+  max_landmarks: 200
+  rigid_bodies: true            # fuse clusters of confirmed points into rigid-body landmarks
+  ransac: true                  # 1-point RANSAC over the associations
+  pixel_sigma: 1.0              # px, feature measurement noise
+  association:
+    chi2_gate: 9.21             # 99% of chi2(2)
+    max_hamming: 50
+    ratio: 0.8
+  inverse_depth:
+    rho0: 0.1                   # 1/m: initial inverse distance (10 m)
+    sigma_rho: 0.5
+    linearity_threshold: 0.1
+  confirm_hits: 3
+  delete_after_misses: 10
+  initial_pose:                 # the start pose of the body in the map: the map origin is on the ground below
+    position: [0, 0, 0.15]      # the start (as the simulator's world); the body origin is 0.15 m above it
+    quaternion: [1, 0, 0, 0]    # w, x, y, z
+  initial_sigma:
+    position_m: 0.001
+    attitude_rad: 0.001
+    velocity_mps: 0.1
+    angular_rate_radps: 0.01
+    gyro_bias_radps: 0.005
+
+executive:
+  minor_frame_ms: 10
+  minor_frames_per_major: 100   # 1 s major frame: the heartbeat and health rate
+  # A task runs in minor frame m when m % divisor == offset; within a frame in ascending order. Budgets of the
+  # tasks of one frame must fit the minor frame. Measured on the development host (wall-speed replay of the
+  # simulator's default recording, 640x480, 400 features): camera_rx up to 8.3 ms, estimate up to 8.6 ms. The
+  # estimate task has the odd frames to itself (with can_rx); the others share the even ones.
+  tasks:
+    can_rx:    {divisor: 1,   offset: 0, budget_us: 500,  order: 0}
+    camera_rx: {divisor: 2,   offset: 0, budget_us: 8500, order: 1}
+    estimate:  {divisor: 2,   offset: 1, budget_us: 9500, order: 2}
+    telemetry: {divisor: 2,   offset: 0, budget_us: 500,  order: 3}
+    health:    {divisor: 100, offset: 2, budget_us: 500,  order: 4}
+
+telemetry:
+  destination: "127.0.0.1:5600" # cairn-ground --listen; --telemetry overrides it
+  pose_rate_hz: 10              # divides the telemetry task's rate (50 Hz with the schedule above)
+
+heartbeat:
+  enabled: false                # true on the rover: toggles a watchdog GPIO once per healthy major frame
+  chip: gpiochip0
+  line: 17
+
+realtime:                       # used with --realtime only
+  lock_memory: true
+  prefault_stack_kib: 256
+  fifo_priority: 80
+  cpu: 1                        # -1: no pinning

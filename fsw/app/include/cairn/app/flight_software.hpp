@@ -1,0 +1,224 @@
+#pragma once
+// The flight software of cairn-fsw without its drivers: the five tasks of the schedule wired to the HAL, the
+// executive that runs them, and the end-of-recording drain. main.cpp chooses the drivers (real or replay) and
+// hands them over as hal interfaces, so tests can run the same object on fakes.
+//
+//   can_rx    : CanBus.receive (bounded batch) -> RoverFrameDecoder -> OdometryTracker.push
+//   camera_rx : Camera.acquire_latest -> FeatureExtractor.extract -> a fixed queue of timestamped FeatureFrames
+//   estimate  : the fusion time t_f = now − horizon (the end of the data while draining); for each queued frame
+//               with time ≤ t_f in time order: RoverSlam.predict_to over the tracker's inputs up to the frame,
+//               process_frame; then predict_to over the inputs up to t_f
+//   telemetry : executive events -> event packets; every k-th run a pose packet (configured rate)
+//   health    : the health packet (executive timing, drivers, landmarks by type, NIS, heap, faults)
+// The heartbeat GPIO is the executive's: it toggles once per major frame in which every task met its budget.
+//
+// init() allocates (the RoverSlam map, the extractor's buffers, the queue); step() and everything it calls do
+// not touch the heap.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "cairn/app/fsw_config.hpp"
+#include "cairn/core/status.hpp"
+#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/exec/executive.hpp"
+#include "cairn/exec/realtime.hpp"
+#include "cairn/hal/camera.hpp"
+#include "cairn/hal/can_bus.hpp"
+#include "cairn/hal/clock.hpp"
+#include "cairn/hal/datagram_link.hpp"
+#include "cairn/hal/gpio.hpp"
+#include "cairn/odometry/dbc.hpp"
+#include "cairn/odometry/odometry_tracker.hpp"
+#include "cairn/odometry/rover_samples.hpp"
+#include "cairn/telemetry/encoder.hpp"
+#include "cairn/telemetry/packets.hpp"
+#include "cairn/vision/feature_extractor.hpp"
+#include "cairn/vision/lens_models.hpp"
+
+namespace cairn::app {
+
+struct FlightHal {
+  hal::Clock* clock = nullptr;
+  hal::CanBus* can = nullptr;
+  hal::Camera* camera = nullptr;        // may be null: no camera (odometry only)
+  hal::DatagramLink* link = nullptr;
+  hal::Gpio* heartbeat = nullptr;       // may be null unless the configuration enables the heartbeat
+};
+
+struct FlightOptions {
+  bool dead_reckoning = false;          // vision updates off (frames are counted, not extracted)
+  bool realtime_degraded = false;       // a configured real-time step failed (reported in health)
+  exec::RealtimeReport realtime{};      // each failed step is sent once as a "real-time setup degraded" event
+  // The process's heap allocations since it armed its counter (cairn-fsw: heap_counter.hpp); null: report 0.
+  std::uint64_t (*heap_allocations)() noexcept = nullptr;
+};
+
+// Figures for the one-line summary at exit.
+struct FlightSummary {
+  std::uint64_t camera_frames = 0;      // frames acquired from the camera
+  std::uint64_t frames_processed = 0;   // frames given to the estimator
+  std::uint64_t frames_dropped = 0;     // feature queue full
+  std::uint64_t can_frames = 0;         // frames received from the bus
+  std::uint64_t poses_sent = 0;        // delivered to the link (send succeeded)
+  std::uint64_t packets_sent = 0;       // every APID
+  std::uint64_t send_failures = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t slips = 0;
+  std::uint64_t heap_allocations = 0;
+};
+
+inline constexpr std::size_t kFeatureQueueDepth = 4;   // frames awaiting the fusion time (~0.27 s at 15 Hz)
+inline constexpr std::size_t kMaxCanBatch = 1024;
+
+class FlightSoftware {
+ public:
+  FlightSoftware() noexcept;
+  ~FlightSoftware();
+  FlightSoftware(const FlightSoftware&) = delete;
+  FlightSoftware& operator=(const FlightSoftware&) = delete;
+
+  // Init: loads the DBC, builds the lens, the extractor, the estimator and the schedule. On failure returns
+  // kConfig (or the failing status) with a one-line reason in `error`.
+  [[nodiscard]] Status init(const FswConfig& config, const FlightHal& hal, const FlightOptions& options,
+                            std::string& error);
+
+  // Starts the executive and the estimator's timeline at the clock's now (call right before the first step:
+  // with a wall clock, time spent between init() and start() would otherwise be lost to the first frames).
+  [[nodiscard]] Status start(std::string& error);
+  // One minor frame of the executive (waits for its deadline on the clock).
+  [[nodiscard]] Status step() noexcept;
+  // Async-signal-safe once init() succeeded.
+  void request_stop() noexcept {
+    if (executive_) executive_->request_stop();
+  }
+  [[nodiscard]] bool stop_requested() const noexcept { return executive_ && executive_->stop_requested(); }
+
+  // End of input (a replay is exhausted): from now on the estimate task runs to the end of the data instead of
+  // a horizon behind the clock. drained() is true once every queued frame and sample has been used.
+  void end_of_input() noexcept { draining_ = true; }
+  [[nodiscard]] bool drained() const noexcept;
+  // Sends a last pose and health packet now (at exit), outside the schedule.
+  void send_final_telemetry() noexcept;
+
+  [[nodiscard]] FlightSummary summary() const noexcept;
+  [[nodiscard]] const exec::Executive& executive() const noexcept { return *executive_; }
+  [[nodiscard]] const estimation::RoverSlam& slam() const noexcept { return *slam_; }
+  [[nodiscard]] const odometry::OdometryTracker& tracker() const noexcept { return tracker_; }
+  [[nodiscard]] const odometry::RoverFrameDecoder& decoder() const noexcept { return decoder_; }
+  [[nodiscard]] const telemetry::HealthTelemetry& last_health() const noexcept { return health_packet_; }
+  [[nodiscard]] Timestamp start_time() const noexcept { return start_; }
+
+ private:
+  class CanRxTask final : public exec::Task {
+   public:
+    explicit CanRxTask(FlightSoftware& f) noexcept : f_(f) {}
+    void run(const exec::TickContext& context) noexcept override;
+   private:
+    FlightSoftware& f_;
+  };
+  class CameraRxTask final : public exec::Task {
+   public:
+    explicit CameraRxTask(FlightSoftware& f) noexcept : f_(f) {}
+    void run(const exec::TickContext& context) noexcept override;
+   private:
+    FlightSoftware& f_;
+  };
+  class EstimateTask final : public exec::Task {
+   public:
+    explicit EstimateTask(FlightSoftware& f) noexcept : f_(f) {}
+    void run(const exec::TickContext& context) noexcept override;
+   private:
+    FlightSoftware& f_;
+  };
+  class TelemetryTask final : public exec::Task {
+   public:
+    explicit TelemetryTask(FlightSoftware& f) noexcept : f_(f) {}
+    void run(const exec::TickContext& context) noexcept override;
+   private:
+    FlightSoftware& f_;
+  };
+  class HealthTask final : public exec::Task {
+   public:
+    explicit HealthTask(FlightSoftware& f) noexcept : f_(f) {}
+    void run(const exec::TickContext& context) noexcept override;
+   private:
+    FlightSoftware& f_;
+  };
+
+  struct QueuedFrame {
+    Timestamp time{};
+    vision::FeatureFrame features{};
+  };
+
+  // Predicts through the tracker's inputs up to t (bounded number of pieces).
+  void advance_to(Timestamp t) noexcept;
+  [[nodiscard]] Timestamp data_end() const noexcept;
+  bool send(std::span<const std::uint8_t> packet) noexcept;
+  void send_pose() noexcept;
+  void send_health() noexcept;
+  void send_event(const telemetry::Event& event) noexcept;
+  void fill_pose(telemetry::PoseTelemetry& out) noexcept;
+
+  FswConfig config_{};
+  FlightHal hal_{};
+  FlightOptions options_{};
+
+  std::unique_ptr<odometry::DbcTables> dbc_;
+  odometry::RoverFrameDecoder decoder_;
+  odometry::OdometryTracker tracker_;
+  vision::LensStorage lens_;
+  vision::FeatureExtractor extractor_;
+  std::unique_ptr<estimation::RoverSlam> slam_;
+  std::unique_ptr<std::array<QueuedFrame, kFeatureQueueDepth>> queue_;
+  std::size_t queue_head_ = 0;
+  std::size_t queue_count_ = 0;
+  std::unique_ptr<std::array<hal::CanFrame, kMaxCanBatch>> can_batch_;
+
+  std::unique_ptr<exec::Executive> executive_;  // holds the clock by reference: built in init()
+  CanRxTask can_task_{*this};
+  CameraRxTask camera_task_{*this};
+  EstimateTask estimate_task_{*this};
+  TelemetryTask telemetry_task_{*this};
+  HealthTask health_task_{*this};
+
+  telemetry::PacketEncoder encoder_;
+  std::array<std::uint8_t, telemetry::kMaxPacketSize> packet_{};
+  telemetry::HealthTelemetry health_packet_{};
+
+  Timestamp start_{};
+  Timestamp last_frame_time_ = Timestamp::invalid();
+  bool draining_ = false;
+  bool started_event_sent_ = false;
+  bool input_valid_ = false;            // the last input had wheels or gyro
+  std::uint32_t pose_divisor_ = 1;
+  std::uint32_t telemetry_runs_ = 0;
+  std::uint32_t estimate_runs_ = 0;
+  std::uint64_t updates_at_last_pose_ = 0;
+  std::uint64_t nis_count_at_last_health_ = 0;
+  double nis_sum_at_last_health_ = 0.0;
+  std::uint64_t gated_at_last_health_ = 0;
+  std::uint64_t frames_at_last_health_ = 0;
+  std::uint64_t send_failures_at_last_health_ = 0;
+  hal::CanBusState last_bus_state_ = hal::CanBusState::kErrorActive;
+
+  std::uint64_t can_frames_ = 0;
+  std::uint64_t camera_frames_ = 0;
+  std::uint64_t frames_processed_ = 0;
+  std::uint64_t frames_dropped_ = 0;
+  std::uint64_t poses_sent_ = 0;
+  std::uint64_t packets_sent_ = 0;
+  std::uint64_t send_failures_ = 0;
+  std::uint64_t extract_failures_ = 0;
+  std::uint64_t decode_rejects_ = 0;
+};
+
+// The map at the end of a run, as CSV for plotting: one line per landmark
+//   id,type,x,y,z                                   (inverse_depth: its current point estimate; xyz)
+//   id,rigid_body,x,y,z,qw,qx,qy,qz,n,bx1,by1,bz1,...  (the body's pose, then its n body points in the map frame)
+// Init/exit-time only (allocates). False when the file cannot be written.
+[[nodiscard]] bool write_map_csv(const estimation::RoverSlam& slam, const std::string& path);
+
+}  // namespace cairn::app

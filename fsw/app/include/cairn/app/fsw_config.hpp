@@ -1,0 +1,83 @@
+#pragma once
+// The typed configuration of cairn-fsw (config/rover.yaml, every key in docs/configuration.md), read once at
+// start through ConfigFile/ConfigNode: each value is range-checked, unknown keys are errors, and the first
+// problem is reported as "file:line: key: what is wrong (expected ...)". Init-time only (allocates).
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "cairn/core/point_quaternion.hpp"
+#include "cairn/core/time.hpp"
+#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/exec/realtime.hpp"
+#include "cairn/exec/schedule.hpp"
+#include "cairn/hal/camera.hpp"
+#include "cairn/odometry/odometry_tracker.hpp"
+#include "cairn/vision/feature_extractor.hpp"
+#include "cairn/vision/lens_model.hpp"
+
+namespace cairn::app {
+
+enum class CameraDriver : std::uint8_t { kV4l2, kAravis, kReplay };
+
+// The executive's tasks, in the order of the schedule table in the configuration.
+enum class TaskId : std::uint8_t { kCanRx, kCameraRx, kEstimate, kTelemetry, kHealth };
+inline constexpr std::size_t kTaskCount = 5;
+inline constexpr std::array<const char*, kTaskCount> kTaskNames{"can_rx", "camera_rx", "estimate", "telemetry",
+                                                                 "health"};
+
+struct CanSettings {
+  std::string interface = "can0";
+  std::string dbc_path;                 // absolute, or relative to the working directory after loading
+  std::uint32_t max_frames_per_cycle = 32;
+  bool accelerometer = false;
+};
+
+struct CameraSettings {
+  CameraDriver driver = CameraDriver::kV4l2;
+  std::string device = "/dev/video0";
+  std::int32_t width = 640;
+  std::int32_t height = 480;
+  double rate_hz = 15.0;
+  hal::PixelFormat pixel_format = hal::PixelFormat::kMono8;
+  std::uint32_t pool_slots = 4;
+  vision::LensParams lens{};
+  PointQuaternion eta_body_camera{};
+};
+
+struct TelemetrySettings {
+  std::string destination = "127.0.0.1:5600";
+  double pose_rate_hz = 10.0;
+};
+
+struct HeartbeatSettings {
+  bool enabled = false;
+  std::string chip = "gpiochip0";
+  std::uint32_t line = 0;
+};
+
+struct FswConfig {
+  std::string file;  // where it was read from
+  odometry::OdometryTrackerConfig odometry{};
+  CanSettings can{};
+  CameraSettings camera{};
+  vision::ExtractorConfig features{};
+  estimation::RoverSlamConfig estimator{};
+  exec::ExecutiveConfig executive{};
+  std::array<exec::TaskSpec, kTaskCount> tasks{};  // indexed by TaskId; names point at kTaskNames
+  TelemetrySettings telemetry{};
+  HeartbeatSettings heartbeat{};
+  exec::RealtimeConfig realtime{};
+};
+
+// Reads and checks `filename`. On failure returns false with `error` = "file:line: key: what (expected ...)".
+[[nodiscard]] bool load_fsw_config(const std::string& filename, FswConfig& out, std::string& error);
+// The same from text (tests); paths are relative to the folder of `filename`.
+[[nodiscard]] bool parse_fsw_config(std::string_view text, const std::string& filename, FswConfig& out,
+                                    std::string& error);
+
+// The 4x4 row-major homogeneous transform as a point-quaternion; false when the rotation block is not a proper
+// rotation (orthonormal within 1e-6, determinant +1) or the last row is not (0, 0, 0, 1).
+[[nodiscard]] bool pose_from_matrix(const std::array<double, 16>& t_row_major, PointQuaternion& out) noexcept;
+
+}  // namespace cairn::app

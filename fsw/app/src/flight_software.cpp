@@ -1,0 +1,396 @@
+#include "cairn/app/flight_software.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "cairn/estimation/point_measurement.hpp"
+#include "cairn/telemetry/health_fill.hpp"
+
+namespace cairn::app {
+namespace {
+
+// Pieces of the odometry timeline per estimate run: the tracker's two buffers cut it at most this often.
+constexpr int kMaxPiecesPerRun = 2 * static_cast<int>(odometry::kTrackerCapacity) + 8;
+
+std::uint32_t clamp16(int v) { return static_cast<std::uint32_t>(std::clamp(v, 0, 65535)); }
+
+}  // namespace
+
+FlightSoftware::FlightSoftware() noexcept = default;
+
+FlightSoftware::~FlightSoftware() = default;
+
+Status FlightSoftware::init(const FswConfig& config, const FlightHal& hal, const FlightOptions& options,
+                            std::string& error) {
+  if (hal.clock == nullptr || hal.can == nullptr || hal.link == nullptr) {
+    error = "internal: clock, CAN bus and datagram link are required";
+    return Status::kConfig;
+  }
+  config_ = config;
+  hal_ = hal;
+  options_ = options;
+  if (options.dead_reckoning) config_.estimator.vision_enabled = false;
+
+  dbc_ = std::make_unique<odometry::DbcTables>();
+  odometry::DbcParseError dbc_error;
+  if (!ok(odometry::load_dbc(config_.can.dbc_path.c_str(), *dbc_, dbc_error))) {
+    error = config_.can.dbc_path + ":" + std::to_string(dbc_error.line) + ": " + dbc_error.message.data();
+    return Status::kConfig;
+  }
+  if (!ok(decoder_.init(*dbc_))) {
+    error = config_.can.dbc_path + ": not a rover DBC (docs/can-icd.md): a rover message misses a signal or its size";
+    return Status::kConfig;
+  }
+  if (!ok(tracker_.init(config_.odometry))) {
+    error = config_.file + ": rover geometry, gyro mounting or timeouts are not usable";
+    return Status::kConfig;
+  }
+  if (!ok(vision::make_lens(config_.camera.lens, lens_))) {
+    error = config_.file + ": camera.lens: the lens parameters are not valid for its model";
+    return Status::kConfig;
+  }
+  if (!ok(extractor_.init(config_.features))) {
+    error = config_.file + ": features: the feature extractor rejects its configuration";
+    return Status::kConfig;
+  }
+  slam_ = std::make_unique<estimation::RoverSlam>();
+  if (!ok(slam_->init(config_.estimator, *lens_.get(), config_.camera.eta_body_camera))) {
+    error = config_.file + ": estimator: the estimator rejects its configuration (capacity, landmarks, noise)";
+    return Status::kConfig;
+  }
+  queue_ = std::make_unique<std::array<QueuedFrame, kFeatureQueueDepth>>();
+  can_batch_ = std::make_unique<std::array<hal::CanFrame, kMaxCanBatch>>();
+  if (config_.can.max_frames_per_cycle > kMaxCanBatch) {
+    error = config_.file + ": can.max_frames_per_cycle above " + std::to_string(kMaxCanBatch);
+    return Status::kConfig;
+  }
+
+  executive_ = std::make_unique<exec::Executive>(*hal.clock, hal.heartbeat);
+  if (!ok(executive_->configure(config_.executive))) {
+    error = config_.file + ": executive: " + executive_->last_error();
+    return Status::kConfig;
+  }
+  exec::Task* const tasks[kTaskCount] = {&can_task_, &camera_task_, &estimate_task_, &telemetry_task_, &health_task_};
+  for (std::size_t i = 0; i < kTaskCount; ++i) {
+    if (!ok(executive_->add_task(config_.tasks[i], *tasks[i]))) {
+      error = config_.file + ": executive.tasks." + kTaskNames[i] + ": " + executive_->last_error();
+      return Status::kConfig;
+    }
+  }
+  const exec::TaskSpec& t = config_.tasks[static_cast<std::size_t>(TaskId::kTelemetry)];
+  const double telemetry_hz = 1.0 / (config_.executive.minor_frame.seconds_f() * t.divisor);
+  pose_divisor_ = static_cast<std::uint32_t>(std::max(1.0, std::round(telemetry_hz / config_.telemetry.pose_rate_hz)));
+  if (hal.camera != nullptr && !ok(hal.camera->start())) {
+    // Real cameras that are absent keep retrying from acquire_latest (drivers' reopen); not fatal.
+    std::fprintf(stderr, "cairn-fsw: warning: the camera did not start; retrying while running\n");
+  }
+  return Status::kOk;
+}
+
+Status FlightSoftware::start(std::string& error) {
+  if (!ok(executive_->start())) {
+    error = config_.file + ": executive: " + executive_->last_error();
+    return Status::kConfig;
+  }
+  // One timeline for the executive, the tracker and the estimator: it starts now.
+  start_ = hal_.clock->now();
+  tracker_.reset(start_);
+  (void)slam_->predict_to(start_, estimation::RoverInput{});
+  return Status::kOk;
+}
+
+Status FlightSoftware::step() noexcept { return executive_->step(); }
+
+// ---- can_rx ------------------------------------------------------------------------------------------------
+
+void FlightSoftware::CanRxTask::run(const exec::TickContext&) noexcept {
+  std::size_t count = 0;
+  const std::span<hal::CanFrame> batch(f_.can_batch_->data(), f_.config_.can.max_frames_per_cycle);
+  if (!ok(f_.hal_.can->receive(batch, count))) return;  // bus errors are in its counters and state
+  for (std::size_t i = 0; i < count; ++i) {
+    ++f_.can_frames_;
+    odometry::RoverSample sample;
+    const Status s = f_.decoder_.decode(batch[i], sample);
+    if (s == Status::kInvalidInput) ++f_.decode_rejects_;
+    if (!ok(s)) continue;
+    if (sample.kind == odometry::SampleKind::kWheel) {
+      (void)f_.tracker_.push(sample.wheel);  // late, duplicate and overflow are counted by the tracker
+    } else if (sample.kind == odometry::SampleKind::kGyro) {
+      (void)f_.tracker_.push(sample.gyro);
+    }
+  }
+}
+
+// ---- camera_rx ---------------------------------------------------------------------------------------------
+
+void FlightSoftware::CameraRxTask::run(const exec::TickContext&) noexcept {
+  if (f_.hal_.camera == nullptr) return;
+  hal::CameraFrame frame;
+  if (!ok(f_.hal_.camera->acquire_latest(frame))) return;  // empty, or counted by the driver
+  ++f_.camera_frames_;
+  const bool usable = f_.config_.estimator.vision_enabled && frame.time.valid() &&
+                      (!f_.last_frame_time_.valid() || frame.time > f_.last_frame_time_);
+  if (usable && f_.queue_count_ == kFeatureQueueDepth) {
+    ++f_.frames_dropped_;  // the estimator is behind: keep the frames it already has, in order
+  } else if (usable) {
+    QueuedFrame& slot = (*f_.queue_)[(f_.queue_head_ + f_.queue_count_) % kFeatureQueueDepth];
+    if (ok(f_.extractor_.extract(frame.image, slot.features))) {
+      slot.time = frame.time;
+      f_.last_frame_time_ = frame.time;
+      ++f_.queue_count_;
+    } else {
+      ++f_.extract_failures_;
+    }
+  }
+  (void)f_.hal_.camera->release(frame.handle);
+}
+
+// ---- estimate ----------------------------------------------------------------------------------------------
+
+void FlightSoftware::advance_to(Timestamp t) noexcept {
+  estimation::RoverInput u;
+  Timestamp end;
+  for (int i = 0; i < kMaxPiecesPerRun && ok(tracker_.next_input(t, u, end)); ++i) {
+    (void)slam_->predict_to(end, u);  // a rejected input is counted by the estimator
+    input_valid_ = u.wheels_valid || u.gyro_valid;
+  }
+}
+
+Timestamp FlightSoftware::data_end() const noexcept {
+  Timestamp end = tracker_.newest_time();
+  if (last_frame_time_.valid() && (!end.valid() || last_frame_time_ > end)) end = last_frame_time_;
+  return end;
+}
+
+void FlightSoftware::EstimateTask::run(const exec::TickContext&) noexcept {
+  ++f_.estimate_runs_;
+  const Timestamp fusion = f_.draining_ ? f_.data_end() : f_.hal_.clock->now() - f_.config_.odometry.fusion_horizon;
+  if (!fusion.valid()) return;
+  while (f_.queue_count_ > 0) {
+    QueuedFrame& q = (*f_.queue_)[f_.queue_head_];
+    if (q.time > fusion) break;
+    f_.advance_to(q.time);
+    (void)f_.slam_->process_frame(q.time, q.features);
+    ++f_.frames_processed_;
+    f_.queue_head_ = (f_.queue_head_ + 1) % kFeatureQueueDepth;
+    --f_.queue_count_;
+  }
+  f_.advance_to(fusion);
+}
+
+bool FlightSoftware::drained() const noexcept {
+  const Timestamp end = data_end();
+  return queue_count_ == 0 && (!end.valid() || (tracker_.cursor().valid() && tracker_.cursor() >= end));
+}
+
+// ---- telemetry ---------------------------------------------------------------------------------------------
+
+bool FlightSoftware::send(std::span<const std::uint8_t> packet) noexcept {
+  if (ok(hal_.link->send(packet))) {
+    ++packets_sent_;
+    return true;
+  }
+  ++send_failures_;  // degraded mode: keep flying, count (docs/configuration.md, "Telemetry")
+  return false;
+}
+
+void FlightSoftware::send_event(const telemetry::Event& event) noexcept {
+  const Result<std::size_t> n = encoder_.encode(event, packet_);
+  if (n.ok()) send(std::span<const std::uint8_t>(packet_.data(), n.value()));
+}
+
+void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
+  const estimation::RoverPoseEstimate e = slam_->estimate();
+  const estimation::EstimatorHealth& h = slam_->estimator().health();
+  out.time = e.time.valid() ? e.time : start_;
+  for (int i = 0; i < 3; ++i) {
+    out.position[static_cast<std::size_t>(i)] = e.eta_map_body.t[i];
+    out.velocity[static_cast<std::size_t>(i)] = e.velocity_map[i];
+  }
+  for (int i = 0; i < 4; ++i) out.quaternion[static_cast<std::size_t>(i)] = e.eta_map_body.q[i];
+  for (std::size_t r = 0; r < 6; ++r) {
+    for (std::size_t c = r; c < 6; ++c) {
+      out.covariance[telemetry::upper_triangle_index(r, c)] =
+          static_cast<float>(e.covariance(static_cast<int>(r), static_cast<int>(c)));
+    }
+  }
+  if (h.fault_latched) {
+    out.mode = telemetry::EstimatorMode::kFault;
+  } else if (h.predictions == 0) {
+    out.mode = telemetry::EstimatorMode::kInitialising;
+  } else {
+    out.mode = e.tracking ? telemetry::EstimatorMode::kTracking : telemetry::EstimatorMode::kDeadReckoning;
+  }
+  out.flags = 0;
+  if (input_valid_) out.flags |= telemetry::pose_flags::kOdometryUsed;
+  if (h.updates > updates_at_last_pose_) out.flags |= telemetry::pose_flags::kVisionUpdated;
+  if (!e.tracking) out.flags |= telemetry::pose_flags::kStale;
+  updates_at_last_pose_ = h.updates;
+  out.estimate_sequence = estimate_runs_;
+}
+
+void FlightSoftware::send_pose() noexcept {
+  telemetry::PoseTelemetry pose;
+  fill_pose(pose);
+  const Result<std::size_t> n = encoder_.encode(pose, packet_);
+  if (!n.ok()) return;
+  if (send(std::span<const std::uint8_t>(packet_.data(), n.value()))) ++poses_sent_;
+}
+
+void FlightSoftware::TelemetryTask::run(const exec::TickContext& context) noexcept {
+  if (!f_.started_event_sent_) {
+    telemetry::Event e;
+    e.time = context.frame_start;
+    e.id = telemetry::EventId::kExecutiveStarted;
+    e.arg_count = 3;
+    e.args = {f_.config_.executive.minor_frame.ns, f_.config_.executive.minor_frames_per_major,
+              static_cast<std::int64_t>(kTaskCount), 0};
+    f_.send_event(e);
+    for (std::size_t i = 0; i < exec::kRealtimeSteps; ++i) {
+      const exec::RealtimeStepResult& step = f_.options_.realtime.steps[i];
+      if (!step.attempted || ok(step.status)) continue;
+      telemetry::Event r;
+      r.time = context.frame_start;
+      r.id = telemetry::EventId::kRealtimeDegraded;
+      r.severity = telemetry::EventSeverity::kWarningHigh;
+      r.arg_count = 2;
+      r.args = {static_cast<std::int64_t>(i), step.os_error, 0, 0};
+      f_.send_event(r);
+    }
+    f_.started_event_sent_ = true;
+  }
+  exec::ExecutiveEvent ee;
+  while (f_.executive_->pop_event(ee)) f_.send_event(telemetry::to_event(ee));  // bounded by the ring (32)
+  const hal::CanBusState state = f_.hal_.can->state();
+  if (state != f_.last_bus_state_) {
+    telemetry::Event e;
+    e.time = context.frame_start;
+    e.id = telemetry::EventId::kCanBusStateChanged;
+    e.severity = state == hal::CanBusState::kErrorActive ? telemetry::EventSeverity::kActivity
+                                                         : telemetry::EventSeverity::kWarningHigh;
+    e.arg_count = 2;
+    e.args = {static_cast<std::int64_t>(f_.last_bus_state_), static_cast<std::int64_t>(state), 0, 0};
+    f_.send_event(e);
+    f_.last_bus_state_ = state;
+  }
+  if (f_.telemetry_runs_++ % f_.pose_divisor_ == 0) f_.send_pose();
+}
+
+// ---- health ------------------------------------------------------------------------------------------------
+
+void FlightSoftware::send_health() noexcept {
+  telemetry::HealthTelemetry& h = health_packet_;
+  h.time = hal_.clock->now();
+  telemetry::fill_executive(executive_->health(), h);
+  telemetry::fill_can(hal_.can->counters(), hal_.can->state(), h);
+  if (hal_.camera != nullptr) telemetry::fill_camera(hal_.camera->counters(), h);
+  // Frames the feature queue could not take are drops too, as much as the driver's.
+  h.camera_drops += telemetry::wrap32(frames_dropped_);
+  telemetry::fill_udp(hal_.link->counters(), h);
+
+  const estimation::EstimatorHealth& e = slam_->estimator().health();
+  using estimation::LandmarkType;
+  h.landmarks_inverse_depth = static_cast<std::uint16_t>(clamp16(e.landmarks_by_type[static_cast<std::size_t>(LandmarkType::kInverseDepth)]));
+  h.landmarks_xyz = static_cast<std::uint16_t>(clamp16(e.landmarks_by_type[static_cast<std::size_t>(LandmarkType::kXyz)]));
+  h.landmarks_rigid_body = static_cast<std::uint16_t>(clamp16(e.landmarks_by_type[static_cast<std::size_t>(LandmarkType::kRigidBody)]));
+  // The estimator keeps a running mean of NIS/dof; the period's mean follows from two running sums.
+  const double nis_sum = e.nis_mean * static_cast<double>(e.nis_count);
+  const std::uint64_t period_count = e.nis_count - nis_count_at_last_health_;
+  h.nis_count = telemetry::wrap32(period_count);
+  h.nis_mean = period_count > 0 ? static_cast<float>((nis_sum - nis_sum_at_last_health_) / static_cast<double>(period_count))
+                                : 0.0F;
+  h.nis_max = static_cast<float>(e.nis_period_max);
+  slam_->restart_health_period();
+  h.nis_above_gate = telemetry::wrap32(e.gated - gated_at_last_health_);
+  nis_count_at_last_health_ = e.nis_count;
+  nis_sum_at_last_health_ = nis_sum;
+  gated_at_last_health_ = e.gated;
+
+  const odometry::OdometryTrackerCounters& t = tracker_.counters();
+  const estimation::RoverSlamHealth& s = slam_->health();
+  h.rejected_inputs = telemetry::wrap32(decode_rejects_ + hal_.can->counters().malformed + t.late_dropped +
+                                        t.duplicates + t.invalid + t.overflow + s.rejected_inputs +
+                                        e.rejected_inputs + extract_failures_);
+
+  const std::uint64_t heap = options_.heap_allocations != nullptr ? options_.heap_allocations() : 0;
+  h.heap_allocs_after_init = telemetry::wrap32(heap);
+  auto flag = [&h](std::uint32_t bit, bool on) { h.fault_flags = on ? (h.fault_flags | bit) : (h.fault_flags & ~bit); };
+  flag(telemetry::fault_flags::kHeapAfterInit, heap > 0);
+  flag(telemetry::fault_flags::kEstimatorFault, e.fault_latched);
+  flag(telemetry::fault_flags::kRealtimeDegraded, options_.realtime_degraded);
+  const std::uint64_t failures = hal_.link->counters().send_failures;
+  flag(telemetry::fault_flags::kUdpFailing, failures > send_failures_at_last_health_);
+  send_failures_at_last_health_ = failures;
+  const std::uint64_t frames = camera_frames_;
+  flag(telemetry::fault_flags::kCameraLost, hal_.camera != nullptr && frames == frames_at_last_health_);
+  frames_at_last_health_ = frames;
+
+  const Result<std::size_t> n = encoder_.encode(h, packet_);
+  if (n.ok()) send(std::span<const std::uint8_t>(packet_.data(), n.value()));
+}
+
+void FlightSoftware::HealthTask::run(const exec::TickContext&) noexcept { f_.send_health(); }
+
+void FlightSoftware::send_final_telemetry() noexcept {
+  exec::ExecutiveEvent ee;
+  while (executive_->pop_event(ee)) send_event(telemetry::to_event(ee));
+  send_pose();
+  send_health();
+}
+
+FlightSummary FlightSoftware::summary() const noexcept {
+  FlightSummary s;
+  s.camera_frames = camera_frames_;
+  s.frames_processed = frames_processed_;
+  s.frames_dropped = frames_dropped_;
+  s.can_frames = can_frames_;
+  s.poses_sent = poses_sent_;
+  s.packets_sent = packets_sent_;
+  s.send_failures = send_failures_;
+  s.overruns = executive_->health().total_overruns;
+  s.slips = executive_->health().cycle_slips;
+  s.heap_allocations = options_.heap_allocations != nullptr ? options_.heap_allocations() : 0;
+  return s;
+}
+
+// ---- map output --------------------------------------------------------------------------------------------
+
+bool write_map_csv(const estimation::RoverSlam& slam, const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  const estimation::Estimator& est = slam.estimator();
+  const estimation::EkfState& x = est.state();
+  std::fprintf(f, "# id,type,x,y,z  |  id,rigid_body,x,y,z,qw,qx,qy,qz,n,bx1,by1,bz1,... (map frame, m)\n");
+  for (const estimation::LandmarkEntry& l : est.landmarks().entries()) {
+    switch (l.type) {
+      case estimation::LandmarkType::kXyz: {
+        const Eigen::Vector3d p = x.segment<3>(l.offset);
+        std::fprintf(f, "%u,xyz,%.6f,%.6f,%.6f\n", static_cast<unsigned>(l.id), p.x(), p.y(), p.z());
+        break;
+      }
+      case estimation::LandmarkType::kInverseDepth: {
+        const Eigen::Vector3d p = estimation::inverse_depth_point(x.segment<6>(l.offset));
+        std::fprintf(f, "%u,inverse_depth,%.6f,%.6f,%.6f\n", static_cast<unsigned>(l.id), p.x(), p.y(), p.z());
+        break;
+      }
+      case estimation::LandmarkType::kRigidBody: {
+        PointQuaternion pose = PointQuaternion::from_vector(x.segment<7>(l.offset));
+        pose.q.normalize();
+        const estimation::RigidBodyShape* shape = est.rigid_body_shape(l.id);
+        const int n = shape != nullptr ? shape->point_count : 0;
+        std::fprintf(f, "%u,rigid_body,%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f,%d", static_cast<unsigned>(l.id), pose.t.x(),
+                     pose.t.y(), pose.t.z(), pose.q[0], pose.q[1], pose.q[2], pose.q[3], n);
+        for (int i = 0; i < n; ++i) {
+          const Eigen::Vector3d b = pose.transop(shape->body_points[static_cast<std::size_t>(i)]);
+          std::fprintf(f, ",%.6f,%.6f,%.6f", b.x(), b.y(), b.z());
+        }
+        std::fprintf(f, "\n");
+        break;
+      }
+    }
+  }
+  return std::fclose(f) == 0;
+}
+
+}  // namespace cairn::app

@@ -1,0 +1,240 @@
+#pragma once
+// The rover's visual EKF-SLAM, frame by frame (spec §6.5 with the rover's odometry prediction): the estimate
+// task of cairn-fsw drives it. The robot block is the rover body (RoverMotionModel, 16 states); the camera sees
+// through a vision::LensModel mounted at eta_body_camera (from config). Feature extraction is the camera task's
+// job; this class takes the extracted FeatureFrame, associates it with the map, updates, and runs the landmark
+// lifecycle (inverse depth → XYZ → rigid body).
+//
+// Contract with fsw/app (keep these signatures; add to them freely):
+//   init() allocates; everything else is noexcept, allocation-free and bounded.
+//   predict_to(t, u) propagates the state to time t with the odometry input u held over (last time, t].
+//     Times must not go backwards (kInvalidInput, counted); t == last time is a no-op.
+//   process_frame(t, features) predicts to t with the last input if needed, then does one vision update.
+//   estimate() is the pose the telemetry task sends.
+//
+// One frame (rover_slam.cpp; spec §6.5 with §9.9's order, prediction first):
+//   1. predict to t (sub-steps of at most max_step_s);
+//   2. predict every landmark in view: points (XYZ, ID) and every body point of every rigid body, pixel and S;
+//   3. gated descriptor association (vision::associate, binary descriptors kept here per landmark id);
+//   4. 1-point RANSAC (Civera et al. 2010) over the matches, hypotheses from a seeded PRNG (repeatable);
+//   5. batched update with the low-innovation inliers (points + rigid-body virtual observations / body points),
+//      then the rescue of the remaining matches re-predicted and χ²-gated after it;
+//   6. mark missed, make room in the map (least recently seen, out of view), create inverse-depth landmarks from
+//      unmatched features on a grid, end_frame (ID → XYZ, deletion);
+//   7. rigid-body creation: spatial clusters of confirmed XYZ points (one object), varIndex inside the cluster,
+//      fusion (at most one body per frame, §9.6).
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include <Eigen/Core>
+
+#include "cairn/core/point_quaternion.hpp"
+#include "cairn/core/status.hpp"
+#include "cairn/core/time.hpp"
+#include "cairn/estimation/estimator.hpp"
+#include "cairn/estimation/lens_projection.hpp"
+#include "cairn/estimation/rigid_body_lifecycle.hpp"
+#include "cairn/estimation/rover_motion_model.hpp"
+#include "cairn/vision/association.hpp"
+#include "cairn/vision/feature_extractor.hpp"
+#include "cairn/vision/lens_model.hpp"
+
+namespace cairn::estimation {
+
+// The rover's default rigid-body generation (§3, §9.5): windows of 6 confirmed points (at the rover's landmark
+// density a cluster around a rock seldom holds the paper's 10), scale-normalised varIndex under 0.1 (clusters of
+// the Mars-yard sim score 0.01–0.07), criterion 2 (§9.4). A body needs ≥ 6 matched points for a virtual
+// observation (§9.7); with fewer it is updated point by point.
+[[nodiscard]] inline RigidBodyLifecycleConfig default_rover_rigid_body_config() noexcept {
+  RigidBodyLifecycleConfig c;
+  c.generation.window = 6;
+  c.generation.normalised = true;
+  c.generation.threshold = 0.1;
+  c.fusion.split = CovarianceSplit::kMaxBodyPointCovariance;
+  return c;
+}
+
+struct RoverSlamConfig {
+  EstimatorConfig estimator{};        // robot_dim is forced to kRoverDim; x0/p0_diag give the start pose
+  RoverNoise noise{};
+  vision::AssociationConfig association{};
+  double pixel_sigma = 1.0;           // px, measurement noise of a feature
+  bool vision_enabled = true;         // false: odometry only (dead reckoning), frames are counted and dropped
+
+  // Prediction.
+  double max_step_s = 0.02;           // longest single prediction step
+  int max_substeps = 500;             // per predict_to call; longer gaps use longer steps (bounded work)
+
+  // Map in view and landmark creation (spec §6.5 step 7).
+  int image_margin_px = 16;           // landmarks predicted closer to the border than this are "not in view"
+  int grid_cols = 8;                  // creation grid over the image
+  int grid_rows = 6;
+  int target_in_view = 60;            // stop creating when this many landmarks are predicted in view
+  int max_new_per_frame = 12;
+  int new_per_cell = 3;               // a cell without any landmark in view gets up to this many new ones
+  double min_new_distance_px = 12.0;  // a new landmark keeps this far from every predicted and every new landmark
+  int max_state_dim = 500;            // map budget (time per update ∝ n²): evict least recently seen landmarks
+  int max_point_updates = 50;         // point measurements per frame (2 rows each): caps m, the update cost n²·m
+
+  // Outlier rejection: Civera's 1-point RANSAC over the associations (pose-only hypotheses).
+  bool ransac = true;
+  int ransac_min_matches = 6;         // below this, only the χ² gates protect the update
+  int ransac_max_hypotheses = 40;
+  double ransac_threshold_px = 3.0;   // inlier if the hypothesis predicts the feature within this
+  double ransac_confidence = 0.99;    // adaptive number of hypotheses
+  double rescue_chi2 = 9.21;          // χ²(2) gate of the second (rescue) update
+
+  // Rigid bodies (spec §2–§4, §6.5 steps 4 and 6).
+  bool rigid_bodies = true;
+  RigidBodyLifecycleConfig rigid_body = default_rover_rigid_body_config();
+  VirtualObservationConfig virtual_observation{};
+  VirtualObservationForm form = VirtualObservationForm::kLocal6;
+  double cluster_radius_m = 0.6;      // confirmed XYZ points within this of a seed point form one object candidate
+  int cluster_seeds_per_frame = 8;    // seeds tried per frame (rotating), bounds the creation cost
+  double max_point_sigma_m = 0.5;     // only points this well known (sqrt of the largest variance) are fused
+  int max_rigid_bodies = kMaxRigidBodies;
+
+  double tracking_timeout_s = 1.0;    // `tracking` drops when no vision update was accepted for this long
+};
+
+// What the telemetry task sends (PoseTelemetry is filled from it).
+struct RoverPoseEstimate {
+  Timestamp time{};
+  PointQuaternion eta_map_body{};
+  Eigen::Vector3d velocity_map = Eigen::Vector3d::Zero();
+  // [position; attitude error], attitude error δθ in the map frame: q_true = quat_exp(δθ) · q_estimate.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  bool tracking = false;              // a vision update was accepted within the staleness limit
+};
+
+struct RoverSlamHealth {
+  std::uint64_t frames = 0;
+  std::uint64_t frames_dropped = 0;   // vision disabled, out-of-order or invalid frames
+  std::uint64_t rejected_inputs = 0;  // out-of-order times, non-finite inputs
+  std::uint64_t associations = 0;     // matched features, all frames
+  std::uint64_t landmarks_created = 0;
+  // More detail for telemetry and tuning.
+  std::uint64_t predicted_in_view = 0;    // landmark and body-point predictions inside the image, all frames
+  std::uint64_t ransac_rejected = 0;      // associations outside the best 1-point hypothesis and not rescued
+  std::uint64_t rescued = 0;              // high-innovation matches accepted by the second update
+  std::uint64_t gated = 0;                // blocks rejected by the estimator's χ² gates
+  std::uint64_t rejected_features = 0;    // non-finite feature positions
+  std::uint64_t prediction_overflow = 0;  // predictions beyond the fixed table
+  std::uint64_t evicted = 0;              // landmarks removed for the map budget
+  std::uint64_t rigid_bodies_created = 0;
+  std::uint64_t virtual_observations = 0; // virtual-observation blocks built
+  std::uint64_t body_point_blocks = 0;    // body-point fallback blocks built
+  std::uint64_t rigid_body_updates_accepted = 0;  // rigid-body blocks (either kind) accepted by the update
+  std::uint64_t update_failures = 0;      // numerical failures of the batched update
+  vision::AssociationCounters association{};  // empty gates, ambiguous gates, conflicts, invalid predictions
+  std::uint64_t rigid_body_clusters = 0;  // spatial clusters with enough points tested by varIndex
+  std::uint64_t rigid_body_rejected = 0;  // clusters whose varIndex or fusion failed
+  double last_rigid_body_var_index = 0.0;  // best varIndex of the last cluster tested (against the threshold)
+  std::uint32_t last_rigid_body_candidates = 0;  // confirmed, well-known XYZ points at the last creation attempt
+  std::uint32_t last_associations = 0;    // this frame
+  std::uint32_t last_inliers = 0;
+  std::uint32_t last_in_view = 0;
+};
+
+class RoverSlam {
+ public:
+  static constexpr int kMaxPredictions = 1024;
+
+  [[nodiscard]] Status init(const RoverSlamConfig& config, const vision::LensModel& lens,
+                            const PointQuaternion& eta_body_camera);
+  [[nodiscard]] Status predict_to(Timestamp t, const RoverInput& u) noexcept;
+  [[nodiscard]] Status process_frame(Timestamp t, const vision::FeatureFrame& features) noexcept;
+
+  [[nodiscard]] RoverPoseEstimate estimate() const noexcept;
+  [[nodiscard]] const Estimator& estimator() const noexcept;
+  // A new health period: the estimator's largest NIS starts again (the health task calls it after each report).
+  void restart_health_period() noexcept { estimator_.restart_nis_period(); }
+  [[nodiscard]] const RoverMotionModel& motion_model() const noexcept;
+  [[nodiscard]] const RoverSlamHealth& health() const noexcept;
+  [[nodiscard]] const RoverSlamConfig& config() const noexcept { return config_; }
+  [[nodiscard]] Timestamp time() const noexcept { return last_time_; }
+
+ private:
+  struct PointDescriptor {
+    LandmarkId id = kInvalidLandmarkId;
+    vision::Descriptor256 descriptor{};
+  };
+  struct BodyDescriptors {
+    LandmarkId id = kInvalidLandmarkId;
+    int count = 0;
+    std::array<vision::Descriptor256, kMaxBodyPoints> descriptors{};
+  };
+  // One predicted measurement (a point landmark, or one body point of a rigid body).
+  struct Prediction {
+    LandmarkId id = kInvalidLandmarkId;
+    int table_index = -1;    // in the estimator's landmark table at prediction time
+    int body_index = -1;     // ≥ 0 for a body point
+    Eigen::Vector2d z = Eigen::Vector2d::Zero();
+    Eigen::Matrix<double, 2, 7> h_pose = Eigen::Matrix<double, 2, 7>::Zero();  // ∂z/∂eta_map_robot
+    Eigen::Matrix<double, 7, 2> k_pose = Eigen::Matrix<double, 7, 2>::Zero();  // P_pose,· Hᵀ S⁻¹
+  };
+  struct Match {
+    int prediction = 0;
+    int feature = 0;
+    bool inlier = false;
+  };
+
+  [[nodiscard]] Status propagate(Timestamp t, const RoverInput& u) noexcept;
+  [[nodiscard]] bool predict_measurement(const MeasurementBlock& block, Prediction& p, Eigen::Matrix2d& s) const noexcept;
+  void predict_landmarks() noexcept;
+  void run_ransac() noexcept;
+  [[nodiscard]] Status update_matches(bool inliers, const vision::FeatureFrame& features, int& accepted) noexcept;
+  void create_landmarks(const vision::FeatureFrame& features) noexcept;
+  void make_room(int states_needed) noexcept;
+  void create_rigid_body() noexcept;
+  void prune_descriptor_tables() noexcept;
+  [[nodiscard]] const vision::Descriptor256* point_descriptor(LandmarkId id) const noexcept;
+  [[nodiscard]] BodyDescriptors* body_descriptors(LandmarkId id) noexcept;
+
+  RoverSlamConfig config_{};
+  const vision::LensModel* lens_ = nullptr;
+  LensProjection projection_{};
+  RoverMotionModel model_{};
+  Estimator estimator_;
+  RoverSlamHealth health_{};
+  Timestamp last_time_ = Timestamp::invalid();
+  Timestamp last_vision_time_ = Timestamp::invalid();
+  RoverInput last_input_{};
+  bool initialised_ = false;
+  Eigen::Matrix2d r_pixel_ = Eigen::Matrix2d::Identity();
+  std::uint64_t rng_state_ = 0x9e3779b97f4a7c15ULL;
+  int cluster_cursor_ = 0;
+  const vision::FeatureFrame* current_features_ = nullptr;  // during process_frame only
+
+  // Descriptor side tables: ids ascend in creation order, so the point table stays sorted by id.
+  std::array<PointDescriptor, kMaxLandmarks> point_descriptors_{};
+  int point_descriptor_count_ = 0;
+  std::array<BodyDescriptors, kMaxRigidBodies> body_descriptors_{};
+
+  // Per-frame scratch (fixed size).
+  std::array<Prediction, kMaxPredictions> predictions_{};
+  std::array<vision::LandmarkPrediction, kMaxPredictions> vision_predictions_{};
+  int prediction_count_ = 0;
+  std::array<vision::Association, kMaxPredictions> associations_{};
+  std::array<Match, kMaxPredictions> matches_{};
+  int match_count_ = 0;
+  std::array<bool, kMaxLandmarks> in_view_{};
+  std::array<bool, vision::kMaxFeatures> feature_used_{};
+  std::array<PointObservation, kMaxMeasurementBlocks> observations_{};
+  std::array<MeasurementBlock, kMaxMeasurementBlocks> extra_blocks_{};
+  std::array<MeasurementBlock, kMaxBodyPoints> rb_blocks_{};
+  std::array<BodyPointMatch, kMaxBodyPoints> body_matches_{};
+  std::array<LandmarkId, kMaxLandmarks> missed_{};
+  static constexpr int kMaxCells = 256;
+  static constexpr int kMaxPerCell = 4;
+  std::array<int, kMaxCells * kMaxPerCell> cell_best_{};
+  std::array<Eigen::Vector2d, 64> created_z_{};
+  std::array<int, kMaxCells> cell_count_{};
+  RigidBodyLifecycleWorkspace rb_workspace_{};
+  std::array<LandmarkId, kMaxLandmarks> cluster_ids_{};
+  std::array<Eigen::Vector3d, kMaxLandmarks> cluster_positions_{};
+  std::array<int, kMaxLandmarks> cluster_offsets_{};
+};
+
+}  // namespace cairn::estimation

@@ -1,0 +1,758 @@
+// The rover's visual EKF-SLAM frame loop (rover_slam.hpp; spec §6.5, §9.9, §9.13). Every loop below is bounded by
+// a fixed table size (landmarks, predictions, features, hypotheses); nothing allocates after init().
+#include "cairn/estimation/rover_slam.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/LU>
+
+namespace cairn::estimation {
+namespace {
+
+std::uint64_t splitmix64(std::uint64_t& s) noexcept {
+  s += 0x9e3779b97f4a7c15ULL;
+  std::uint64_t z = s;
+  z = (z ^ (z >> 30U)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27U)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31U);
+}
+
+bool finite_input(const RoverInput& u) noexcept {
+  return std::isfinite(u.forward_speed) && std::isfinite(u.wheel_yaw_rate) && u.gyro.allFinite();
+}
+
+Eigen::Vector2d feature_z(const vision::FeatureFrame& f, int i) noexcept {
+  const vision::Feature& ft = f.features[static_cast<std::size_t>(i)];
+  return {static_cast<double>(ft.x), static_cast<double>(ft.y)};
+}
+
+// Default initial variances of the 16 robot states for entries the caller left at zero: the start pose is the
+// gauge (near zero), the rover starts nearly at rest, the gyro bias is the datasheet's turn-on bias.
+constexpr std::array<double, kRoverDim> kDefaultP0{1e-10, 1e-10, 1e-10, 1e-10, 1e-10, 1e-10, 1e-10, 1e-4,
+                                                   1e-4,  1e-4,  1e-4,  1e-4,  1e-4,  1e-6,  1e-6,  1e-6};
+
+// A 2-row body-point prediction block (spec §4.6, Eqs. 44–45) in the rig's pixels: the body point Δ of the rigid
+// body at `offset` (pose `land`) seen from the robot pose; R = R_px + (∂z/∂Δ) P_Δ (∂z/∂Δ)ᵀ.
+bool body_point_prediction(const CameraRig& rig, const PointQuaternion& pose, const PointQuaternion& land, int offset,
+                           LandmarkId id, const Eigen::Vector3d& delta, const Eigen::Matrix3d& p_delta,
+                           const Eigen::Matrix2d& r_pixel, MeasurementBlock& block) noexcept {
+  const Eigen::Vector3d l_map = land.transop(delta);
+  Eigen::Vector2d z;
+  Matrix27d h_pose;
+  Matrix23d h_point;
+  if (!predict_map_point(rig, pose, l_map, z, &h_pose, &h_point)) return false;
+  block.reset(MeasurementKind::kBodyPoint, id, 2, 2);
+  const int c0 = block.add_segment(robot::kPosition, robot::kPoseDim);
+  const int c1 = block.add_segment(offset, 7);
+  block.h.block<2, 7>(0, c0) = h_pose;
+  block.h.block<2, 7>(0, c1) = h_point * d_transop_d_eta(land, delta);
+  const Matrix23d h_delta = h_point * land.rotation();
+  block.r.topLeftCorner<2, 2>() = r_pixel + h_delta * p_delta * h_delta.transpose();
+  block.residual.head<2>() = -z;
+  return true;
+}
+
+PointQuaternion landmark_pose(const EkfState& state, int offset) noexcept {
+  PointQuaternion land;
+  land.t = state.segment<3>(offset + rigid_body::kPosition);
+  land.q = state.segment<4>(offset + rigid_body::kQuaternion);
+  return land;
+}
+
+}  // namespace
+
+Status RoverSlam::init(const RoverSlamConfig& config, const vision::LensModel& lens,
+                       const PointQuaternion& eta_body_camera) {
+  initialised_ = false;
+  const bool bad = !eta_body_camera.vector().allFinite() || !(eta_body_camera.q.norm() > 0.5) ||
+                   !(config.pixel_sigma > 0.0) || !(config.max_step_s > 0.0) || config.max_substeps < 1 ||
+                   config.grid_cols < 1 || config.grid_rows < 1 ||
+                   config.grid_cols * config.grid_rows > kMaxCells ||
+                   config.max_new_per_frame < 0 || config.ransac_max_hypotheses < 1 ||
+                   !(config.ransac_threshold_px > 0.0) || !(config.ransac_confidence > 0.0 && config.ransac_confidence < 1.0) ||
+                   config.rigid_body.generation.window < 3 || config.rigid_body.generation.window > kMaxBodyPoints ||
+                   config.max_point_updates < 0 || lens.params().width <= 0 || lens.params().height <= 0;
+  if (bad) return Status::kConfig;
+  config_ = config;
+  config_.estimator.robot_dim = kRoverDim;
+  for (int i = 0; i < kRoverDim; ++i) {
+    double& p = config_.estimator.p0_diag[static_cast<std::size_t>(i)];
+    if (!(p > 0.0)) p = kDefaultP0[static_cast<std::size_t>(i)];
+  }
+  Eigen::Vector4d q0;
+  for (int i = 0; i < 4; ++i) q0[i] = config_.estimator.x0[static_cast<std::size_t>(robot::kQuaternion + i)];
+  if (!(q0.norm() > 0.5)) return Status::kConfig;
+  q0.normalize();
+  for (int i = 0; i < 4; ++i) config_.estimator.x0[static_cast<std::size_t>(robot::kQuaternion + i)] = q0[i];
+
+  lens_ = &lens;
+  projection_.set_lens(&lens);
+  model_ = RoverMotionModel(config_.noise);
+  CameraRig rig;
+  rig.projection = &projection_;
+  rig.eta_robot_cam = eta_body_camera;
+  rig.eta_robot_cam.q.normalize();
+  if (const Status s = estimator_.init(config_.estimator, rig); !ok(s)) return s;
+  r_pixel_ = Eigen::Matrix2d::Identity() * config_.pixel_sigma * config_.pixel_sigma;
+  health_ = RoverSlamHealth{};
+  last_time_ = Timestamp::invalid();
+  last_vision_time_ = Timestamp::invalid();
+  last_input_ = RoverInput{};
+  rng_state_ = 0x9e3779b97f4a7c15ULL;
+  cluster_cursor_ = 0;
+  point_descriptor_count_ = 0;
+  for (BodyDescriptors& b : body_descriptors_) b.id = kInvalidLandmarkId;
+  initialised_ = true;
+  return Status::kOk;
+}
+
+const Estimator& RoverSlam::estimator() const noexcept { return estimator_; }
+const RoverMotionModel& RoverSlam::motion_model() const noexcept { return model_; }
+const RoverSlamHealth& RoverSlam::health() const noexcept { return health_; }
+
+Status RoverSlam::propagate(Timestamp t, const RoverInput& u) noexcept {
+  if (!last_time_.valid()) {
+    last_time_ = t;  // the first time stamp starts the timeline; the state is the configured start
+    return Status::kOk;
+  }
+  const double dt = (t - last_time_).seconds_f();
+  if (!(dt > 0.0)) return Status::kOk;
+  const double ratio = std::ceil(dt / config_.max_step_s);
+  const int n = ratio >= static_cast<double>(config_.max_substeps) ? config_.max_substeps
+                                                                    : std::max(1, static_cast<int>(ratio));
+  const double step = dt / n;
+  const MotionInput in = make_rover_input(u);
+  last_time_ = t;
+  for (int i = 0; i < n; ++i) {
+    if (const Status s = estimator_.predict(model_, in, step); !ok(s)) return s;
+  }
+  return Status::kOk;
+}
+
+Status RoverSlam::predict_to(Timestamp t, const RoverInput& u) noexcept {
+  if (!initialised_) return Status::kInvalidInput;
+  if (!t.valid() || !finite_input(u) || (last_time_.valid() && t < last_time_)) {
+    ++health_.rejected_inputs;
+    return Status::kInvalidInput;
+  }
+  const Status s = propagate(t, u);
+  last_input_ = u;
+  return s;
+}
+
+bool RoverSlam::predict_measurement(const MeasurementBlock& block, Prediction& p, Eigen::Matrix2d& s) const noexcept {
+  const EkfState& state = estimator_.state();
+  const int w = block.total_width();
+  // P over the block's own columns (w ≤ 32) and its robot-pose rows.
+  Eigen::Matrix<double, MeasurementBlock::kMaxColumns, MeasurementBlock::kMaxColumns> pb;
+  Eigen::Matrix<double, 7, MeasurementBlock::kMaxColumns> pose_rows;
+  std::array<int, MeasurementBlock::kMaxColumns> index{};
+  int c = 0;
+  int pose_col = -1;
+  for (int sgm = 0; sgm < block.segment_count; ++sgm) {
+    const MeasurementBlock::Segment& sg = block.segments[static_cast<std::size_t>(sgm)];
+    if (sg.offset == robot::kPosition && sg.width >= robot::kPoseDim) pose_col = c;
+    for (int i = 0; i < sg.width; ++i) index[static_cast<std::size_t>(c++)] = sg.offset + i;
+  }
+  if (pose_col < 0) return false;
+  for (int i = 0; i < w; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      const double v = state.cov(index[static_cast<std::size_t>(i)], index[static_cast<std::size_t>(j)]);
+      pb(i, j) = v;
+      pb(j, i) = v;
+    }
+    for (int r = 0; r < robot::kPoseDim; ++r) pose_rows(r, i) = state.cov(r, index[static_cast<std::size_t>(i)]);
+  }
+  const auto h = block.h.topLeftCorner(2, w);
+  Eigen::Matrix<double, 2, MeasurementBlock::kMaxColumns> hp;
+  hp.leftCols(w).noalias() = h.lazyProduct(pb.topLeftCorner(w, w));
+  s.noalias() = hp.leftCols(w).lazyProduct(h.transpose());
+  s += block.r.topLeftCorner<2, 2>();
+  s = 0.5 * (s + s.transpose());
+  const double det = s.determinant();
+  if (!(det > 0.0) || !(s(0, 0) > 0.0) || !s.allFinite()) return false;
+  const Eigen::Matrix<double, 7, 2> pht = pose_rows.leftCols(w).lazyProduct(h.transpose());
+  p.k_pose = pht * s.inverse();
+  p.h_pose = block.h.block<2, 7>(0, pose_col);
+  p.z = -block.residual.head<2>();
+  return p.z.allFinite() && p.k_pose.allFinite();
+}
+
+const vision::Descriptor256* RoverSlam::point_descriptor(LandmarkId id) const noexcept {
+  int lo = 0;
+  int hi = point_descriptor_count_ - 1;
+  while (lo <= hi) {  // binary search: ≤ log2(kMaxLandmarks) + 1 steps
+    const int mid = lo + (hi - lo) / 2;
+    const LandmarkId m = point_descriptors_[static_cast<std::size_t>(mid)].id;
+    if (m == id) return &point_descriptors_[static_cast<std::size_t>(mid)].descriptor;
+    if (m < id) {
+      lo = mid + 1;
+    } else {
+      hi = mid - 1;
+    }
+  }
+  return nullptr;
+}
+
+RoverSlam::BodyDescriptors* RoverSlam::body_descriptors(LandmarkId id) noexcept {
+  for (BodyDescriptors& b : body_descriptors_) {
+    if (b.id == id && id != kInvalidLandmarkId) return &b;
+  }
+  return nullptr;
+}
+
+void RoverSlam::prune_descriptor_tables() noexcept {
+  // Both the estimator's table and the point side table are sorted by id (creation order): one merge pass.
+  const std::span<const LandmarkEntry> entries = estimator_.landmarks().entries();
+  std::size_t e = 0;
+  int kept = 0;
+  for (int i = 0; i < point_descriptor_count_; ++i) {
+    const PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(i)];
+    while (e < entries.size() && entries[e].id < d.id) ++e;
+    if (e < entries.size() && entries[e].id == d.id && entries[e].type != LandmarkType::kRigidBody) {
+      point_descriptors_[static_cast<std::size_t>(kept++)] = d;
+    }
+  }
+  point_descriptor_count_ = kept;
+  for (BodyDescriptors& b : body_descriptors_) {
+    if (b.id != kInvalidLandmarkId && estimator_.landmark(b.id) == nullptr) b.id = kInvalidLandmarkId;
+  }
+}
+
+void RoverSlam::predict_landmarks() noexcept {
+  prediction_count_ = 0;
+  in_view_.fill(false);
+  const EkfState& state = estimator_.state();
+  const CameraRig& rig = estimator_.rig();
+  const PointQuaternion pose = estimator_.robot_pose();
+  const std::span<const LandmarkEntry> entries = estimator_.landmarks().entries();
+  const double margin = config_.image_margin_px;
+  MeasurementBlock block;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const LandmarkEntry& e = entries[i];
+    if (e.type != LandmarkType::kRigidBody) {
+      const vision::Descriptor256* d = point_descriptor(e.id);
+      if (d == nullptr) continue;
+      if (prediction_count_ >= kMaxPredictions) {
+        ++health_.prediction_overflow;
+        break;
+      }
+      if (!ok(make_point_block(state, e, rig, Eigen::Vector2d::Zero(), r_pixel_, block))) continue;
+      Prediction& p = predictions_[static_cast<std::size_t>(prediction_count_)];
+      Eigen::Matrix2d s;
+      if (!predict_measurement(block, p, s) || !lens_->in_image(p.z, margin)) continue;
+      p.id = e.id;
+      p.table_index = static_cast<int>(i);
+      p.body_index = -1;
+      vision::LandmarkPrediction& vp = vision_predictions_[static_cast<std::size_t>(prediction_count_)];
+      vp.uv = p.z;
+      vp.S = s;
+      vp.descriptor = *d;
+      in_view_[i] = true;
+      ++prediction_count_;
+      continue;
+    }
+    const BodyDescriptors* bd = body_descriptors(e.id);
+    const RigidBodyShape* shape = estimator_.rigid_body_shape(e.id);
+    if (bd == nullptr || shape == nullptr) continue;
+    const PointQuaternion land = landmark_pose(state, e.offset);
+    const int n = std::min(shape->point_count, bd->count);
+    for (int b = 0; b < n; ++b) {
+      if (prediction_count_ >= kMaxPredictions) {
+        ++health_.prediction_overflow;
+        break;
+      }
+      if (!body_point_prediction(rig, pose, land, e.offset, e.id, shape->body_points[static_cast<std::size_t>(b)],
+                                 shape->body_point_covariances[static_cast<std::size_t>(b)], r_pixel_, block)) {
+        continue;
+      }
+      Prediction& p = predictions_[static_cast<std::size_t>(prediction_count_)];
+      Eigen::Matrix2d s;
+      if (!predict_measurement(block, p, s) || !lens_->in_image(p.z, margin)) continue;
+      p.id = e.id;
+      p.table_index = static_cast<int>(i);
+      p.body_index = b;
+      vision::LandmarkPrediction& vp = vision_predictions_[static_cast<std::size_t>(prediction_count_)];
+      vp.uv = p.z;
+      vp.S = s;
+      vp.descriptor = bd->descriptors[static_cast<std::size_t>(b)];
+      in_view_[i] = true;
+      ++prediction_count_;
+    }
+  }
+}
+
+void RoverSlam::run_ransac() noexcept {
+  const int m = match_count_;
+  for (int k = 0; k < m; ++k) matches_[static_cast<std::size_t>(k)].inlier = !config_.ransac;
+  if (!config_.ransac) return;
+  if (m < config_.ransac_min_matches) {
+    for (int k = 0; k < m; ++k) matches_[static_cast<std::size_t>(k)].inlier = true;
+    return;
+  }
+  const double thr2 = config_.ransac_threshold_px * config_.ransac_threshold_px;
+  int best_count = -1;
+  Eigen::Matrix<double, 7, 1> best_dx = Eigen::Matrix<double, 7, 1>::Zero();
+  int needed = config_.ransac_max_hypotheses;
+  const vision::FeatureFrame* f = current_features_;
+  for (int h = 0; h < needed && h < config_.ransac_max_hypotheses; ++h) {
+    const int k = static_cast<int>(splitmix64(rng_state_) % static_cast<std::uint64_t>(m));
+    const Match& mk = matches_[static_cast<std::size_t>(k)];
+    const Prediction& pk = predictions_[static_cast<std::size_t>(mk.prediction)];
+    // The pose the single match alone would give (EKF update restricted to the robot pose): Civera's hypothesis.
+    const Eigen::Matrix<double, 7, 1> dx = pk.k_pose * (feature_z(*f, mk.feature) - pk.z);
+    int count = 0;
+    for (int j = 0; j < m; ++j) {
+      const Match& mj = matches_[static_cast<std::size_t>(j)];
+      const Prediction& pj = predictions_[static_cast<std::size_t>(mj.prediction)];
+      const Eigen::Vector2d e = feature_z(*f, mj.feature) - (pj.z + pj.h_pose * dx);
+      count += e.squaredNorm() < thr2 ? 1 : 0;
+    }
+    if (count > best_count) {
+      best_count = count;
+      best_dx = dx;
+      const double eps = static_cast<double>(count) / m;
+      if (eps >= 1.0) {
+        needed = h + 1;
+      } else {
+        const double nh = std::log(1.0 - config_.ransac_confidence) / std::log(1.0 - eps);
+        needed = nh < config_.ransac_max_hypotheses ? static_cast<int>(std::ceil(nh)) : config_.ransac_max_hypotheses;
+      }
+    }
+  }
+  for (int j = 0; j < m; ++j) {
+    Match& mj = matches_[static_cast<std::size_t>(j)];
+    const Prediction& pj = predictions_[static_cast<std::size_t>(mj.prediction)];
+    const Eigen::Vector2d e = feature_z(*f, mj.feature) - (pj.z + pj.h_pose * best_dx);
+    mj.inlier = e.squaredNorm() < thr2;
+  }
+}
+
+Status RoverSlam::update_matches(bool inliers, const vision::FeatureFrame& features, int& accepted) noexcept {
+  accepted = 0;
+  const EkfState& state = estimator_.state();
+  const CameraRig& rig = estimator_.rig();
+  const PointQuaternion pose = estimator_.robot_pose();
+  int np = 0;
+  int ne = 0;
+  int rows = 0;
+  int submitted = 0;
+  MeasurementBlock block;
+  Prediction scratch;
+  // The rescue pass re-predicts each remaining match from the state after the first update and gates it (χ²).
+  const auto rescue_ok = [&](const Match& mt) -> bool {
+    const Prediction& p = predictions_[static_cast<std::size_t>(mt.prediction)];
+    // The first update leaves the table as it was, unless a fault reset the state: then nothing is rescued.
+    if (p.table_index >= estimator_.landmarks().size() || estimator_.landmarks().at(p.table_index).id != p.id) return false;
+    const LandmarkEntry& e = estimator_.landmarks().at(p.table_index);
+    if (p.body_index < 0) {
+      if (!ok(make_point_block(state, e, rig, Eigen::Vector2d::Zero(), r_pixel_, block))) return false;
+    } else {
+      const RigidBodyShape* shape = estimator_.rigid_body_shape(e.id);
+      if (shape == nullptr) return false;
+      const auto b = static_cast<std::size_t>(p.body_index);
+      if (!body_point_prediction(rig, pose, landmark_pose(state, e.offset), e.offset, e.id, shape->body_points[b],
+                                 shape->body_point_covariances[b], r_pixel_, block)) {
+        return false;
+      }
+    }
+    Eigen::Matrix2d s;
+    if (!predict_measurement(block, scratch, s)) return false;
+    const Eigen::Vector2d y = feature_z(features, mt.feature) - scratch.z;
+    return y.dot(s.inverse() * y) <= config_.rescue_chi2;
+  };
+  // Rigid bodies first: a virtual observation carries a whole object. Matches of one body are contiguous
+  // (predictions are made body by body and associations come back in prediction order).
+  int k = 0;
+  while (k < match_count_) {
+    const Prediction& p0 = predictions_[static_cast<std::size_t>(matches_[static_cast<std::size_t>(k)].prediction)];
+    if (p0.body_index < 0) {
+      ++k;
+      continue;
+    }
+    int n = 0;
+    int end = k;
+    while (end < match_count_ &&
+           predictions_[static_cast<std::size_t>(matches_[static_cast<std::size_t>(end)].prediction)].id == p0.id &&
+           predictions_[static_cast<std::size_t>(matches_[static_cast<std::size_t>(end)].prediction)].body_index >= 0) {
+      const Match& mt = matches_[static_cast<std::size_t>(end)];
+      const bool take = inliers ? mt.inlier : (!mt.inlier && rescue_ok(mt));
+      if (!inliers && !mt.inlier && !take) ++health_.ransac_rejected;
+      if (take && n < kMaxBodyPoints) {
+        body_matches_[static_cast<std::size_t>(n)].body_index =
+            predictions_[static_cast<std::size_t>(mt.prediction)].body_index;
+        body_matches_[static_cast<std::size_t>(n)].uv = feature_z(features, mt.feature);
+        ++n;
+      }
+      ++end;
+    }
+    k = end;
+    if (n == 0) continue;
+    RigidBodyMeasurementResult rr;
+    if (!ok(rigid_body_observation_blocks(estimator_, p0.id, std::span(body_matches_.data(), static_cast<std::size_t>(n)),
+                                          r_pixel_, config_.virtual_observation, config_.form, rb_blocks_, rr))) {
+      continue;
+    }
+    for (int b = 0; b < rr.blocks; ++b) {
+      const MeasurementBlock& mb = rb_blocks_[static_cast<std::size_t>(b)];
+      if (ne >= kMaxMeasurementBlocks || rows + mb.dim > kMaxMeasurementRows) break;
+      extra_blocks_[static_cast<std::size_t>(ne++)] = mb;
+      rows += mb.dim;
+      if (mb.kind == MeasurementKind::kRigidBodyPose) {
+        ++health_.virtual_observations;
+      } else {
+        ++health_.body_point_blocks;
+      }
+    }
+    submitted += n;
+    if (!inliers) health_.rescued += static_cast<std::uint64_t>(n);
+  }
+  for (int j = 0; j < match_count_; ++j) {
+    const Match& mt = matches_[static_cast<std::size_t>(j)];
+    const Prediction& p = predictions_[static_cast<std::size_t>(mt.prediction)];
+    if (p.body_index >= 0) continue;
+    if (np >= config_.max_point_updates || ne + np >= kMaxMeasurementBlocks || rows + 2 > kMaxMeasurementRows) break;
+    const bool take = inliers ? mt.inlier : (!mt.inlier && rescue_ok(mt));
+    if (!take) {
+      if (!inliers && !mt.inlier) ++health_.ransac_rejected;
+      continue;
+    }
+    PointObservation& o = observations_[static_cast<std::size_t>(np++)];
+    o.id = p.id;
+    o.z = feature_z(features, mt.feature);
+    o.r = r_pixel_;
+    rows += 2;
+    ++submitted;
+    if (!inliers) ++health_.rescued;
+  }
+  if (np == 0 && ne == 0) return Status::kOk;
+  UpdateResult result;
+  const Status s = estimator_.update(std::span(observations_.data(), static_cast<std::size_t>(np)),
+                                     std::span(extra_blocks_.data(), static_cast<std::size_t>(ne)), &result);
+  if (!ok(s)) {
+    ++health_.update_failures;
+    return s;
+  }
+  accepted = result.accepted;
+  health_.gated += static_cast<std::uint64_t>(result.gated);
+  health_.rigid_body_updates_accepted +=
+      static_cast<std::uint64_t>(result.accepted_by_kind[static_cast<std::size_t>(MeasurementKind::kRigidBodyPose)] +
+                                 result.accepted_by_kind[static_cast<std::size_t>(MeasurementKind::kBodyPoint)]);
+  if (inliers) health_.last_inliers = static_cast<std::uint32_t>(submitted);
+  return Status::kOk;
+}
+
+void RoverSlam::make_room(int states_needed) noexcept {
+  const int cap = std::min(config_.max_state_dim, estimator_.state().capacity());
+  const int max_lm = std::min(config_.estimator.max_landmarks, kMaxLandmarks);
+  const int new_landmarks = states_needed > 0 ? (states_needed + 5) / 6 : 0;
+  for (int iter = 0; iter < kMaxLandmarks; ++iter) {
+    const LandmarkTable& table = estimator_.landmarks();
+    if (estimator_.state().dim() + states_needed <= cap && table.size() + new_landmarks <= max_lm) return;
+    // Least recently seen landmark out of view; points before rigid bodies (bodies are the long-lived map).
+    int victim = -1;
+    bool victim_rigid = true;
+    std::uint32_t victim_frame = 0;
+    for (int i = 0; i < table.size(); ++i) {
+      if (in_view_[static_cast<std::size_t>(i)]) continue;
+      const LandmarkEntry& e = table.at(i);
+      const bool rigid = e.type == LandmarkType::kRigidBody;
+      if (victim < 0 || (victim_rigid && !rigid) || (rigid == victim_rigid && e.last_hit_frame < victim_frame)) {
+        victim = i;
+        victim_rigid = rigid;
+        victim_frame = e.last_hit_frame;
+      }
+    }
+    if (victim < 0) return;
+    if (!ok(estimator_.remove_landmark(table.at(victim).id))) return;
+    for (int i = victim; i + 1 < kMaxLandmarks; ++i) in_view_[static_cast<std::size_t>(i)] = in_view_[static_cast<std::size_t>(i + 1)];
+    ++health_.evicted;
+  }
+}
+
+void RoverSlam::create_landmarks(const vision::FeatureFrame& features) noexcept {
+  if (!estimator_.creation_enabled() || config_.max_new_per_frame <= 0) return;
+  const int budget = std::min({config_.max_new_per_frame, config_.target_in_view - prediction_count_,
+                               static_cast<int>(created_z_.size())});
+  if (budget <= 0) return;
+  const int cols = config_.grid_cols;
+  const int rows = config_.grid_rows;
+  const int cells = cols * rows;
+  const int per_cell = std::clamp(config_.new_per_cell, 1, kMaxPerCell);
+  const double cw = static_cast<double>(lens_->params().width) / cols;
+  const double ch = static_cast<double>(lens_->params().height) / rows;
+  const auto cell_of = [&](const Eigen::Vector2d& z) {
+    const int cx = std::clamp(static_cast<int>(z.x() / cw), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(z.y() / ch), 0, rows - 1);
+    return cy * cols + cx;
+  };
+  const auto response = [&](int f) { return features.features[static_cast<std::size_t>(f)].response; };
+  std::fill(cell_count_.begin(), cell_count_.begin() + cells, 0);
+  std::fill(cell_best_.begin(), cell_best_.begin() + cells * kMaxPerCell, -1);
+  for (int i = 0; i < prediction_count_; ++i) {
+    ++cell_count_[static_cast<std::size_t>(cell_of(predictions_[static_cast<std::size_t>(i)].z))];
+  }
+  const double margin = config_.image_margin_px;
+  const double min_d2 = config_.min_new_distance_px * config_.min_new_distance_px;
+  // Per cell, the per_cell strongest unused features that keep their distance from every predicted landmark.
+  for (int f = 0; f < features.count; ++f) {
+    if (feature_used_[static_cast<std::size_t>(f)]) continue;
+    const Eigen::Vector2d z = feature_z(features, f);
+    if (!z.allFinite() || !lens_->in_image(z, margin)) continue;
+    const int c = cell_of(z);
+    if (cell_count_[static_cast<std::size_t>(c)] >= per_cell) continue;
+    int* slot = &cell_best_[static_cast<std::size_t>(c * kMaxPerCell)];
+    if (slot[per_cell - 1] >= 0 && !(response(f) > response(slot[per_cell - 1]))) continue;
+    bool clear = true;
+    for (int i = 0; i < prediction_count_ && clear; ++i) {
+      clear = (predictions_[static_cast<std::size_t>(i)].z - z).squaredNorm() >= min_d2;
+    }
+    if (!clear) continue;
+    int j = per_cell - 1;  // insertion into the cell's sorted short list
+    while (j > 0 && (slot[j - 1] < 0 || response(f) > response(slot[j - 1]))) {
+      slot[j] = slot[j - 1];
+      --j;
+    }
+    slot[j] = f;
+  }
+  make_room(6 * budget);
+  prune_descriptor_tables();
+  int created = 0;
+  // Rank by rank over the cells (every cell's best first), from a rotating cell so that a small budget does not
+  // always favour the top of the image.
+  const int start = static_cast<int>(health_.frames % static_cast<std::uint64_t>(cells));
+  for (int rank = 0; rank < per_cell && created < budget; ++rank) {
+    for (int ci = 0; ci < cells && created < budget; ++ci) {
+      const int c = (start + ci) % cells;
+      if (cell_count_[static_cast<std::size_t>(c)] + rank >= per_cell) continue;
+      const int f = cell_best_[static_cast<std::size_t>(c * kMaxPerCell + rank)];
+      if (f < 0) continue;
+      const Eigen::Vector2d z = feature_z(features, f);
+      bool clear = true;
+      for (int i = 0; i < created && clear; ++i) clear = (created_z_[static_cast<std::size_t>(i)] - z).squaredNorm() >= min_d2;
+      if (!clear || point_descriptor_count_ >= kMaxLandmarks) continue;
+      const Result<LandmarkId> id = estimator_.add_inverse_depth_landmark(z, r_pixel_, Descriptor{});
+      if (!id.ok()) continue;
+      PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(point_descriptor_count_++)];
+      d.id = id.value();
+      d.descriptor = features.descriptors[static_cast<std::size_t>(f)];
+      created_z_[static_cast<std::size_t>(created++)] = z;
+    }
+  }
+  health_.landmarks_created += static_cast<std::uint64_t>(created);
+}
+
+void RoverSlam::create_rigid_body() noexcept {
+  if (!config_.rigid_bodies || !estimator_.creation_enabled()) return;
+  const LandmarkTable& table = estimator_.landmarks();
+  if (table.count(LandmarkType::kRigidBody) >= std::min(config_.max_rigid_bodies, kMaxRigidBodies)) {
+    // Full: the body seen least recently makes room if it has not been seen for a while (a rover drives on; the
+    // paper's bodies are permanent because its camera keeps coming back).
+    int oldest = -1;
+    for (int i = 0; i < table.size(); ++i) {
+      if (table.at(i).type != LandmarkType::kRigidBody) continue;
+      if (oldest < 0 || table.at(i).last_hit_frame < table.at(oldest).last_hit_frame) oldest = i;
+    }
+    const std::uint32_t stale = 2 * config_.estimator.delete_after_misses;
+    if (oldest < 0 || table.at(oldest).last_hit_frame + stale >= estimator_.frame()) return;
+    if (!ok(estimator_.remove_landmark(table.at(oldest).id))) return;
+    ++health_.evicted;
+    prune_descriptor_tables();
+  }
+  const RigidBodyGenerationConfig& gen = config_.rigid_body.generation;
+  const EkfState& state = estimator_.state();
+  const int confirmed = estimator_.confirmed_xyz_points(rb_workspace_.candidates);
+  // Candidates: confirmed XYZ points whose position is known well enough to be part of a body's shape.
+  int k = 0;
+  const double max_var = config_.max_point_sigma_m * config_.max_point_sigma_m;
+  for (int i = 0; i < confirmed; ++i) {
+    const LandmarkEntry* e = estimator_.landmark(rb_workspace_.candidates[static_cast<std::size_t>(i)]);
+    if (e == nullptr || point_descriptor(e->id) == nullptr) continue;
+    const Eigen::Matrix3d p = state.cov_block<3, 3>(e->offset, e->offset);
+    if (!(p.diagonal().maxCoeff() <= max_var)) continue;
+    cluster_ids_[static_cast<std::size_t>(k)] = e->id;
+    cluster_positions_[static_cast<std::size_t>(k)] = state.segment<3>(e->offset);
+    cluster_offsets_[static_cast<std::size_t>(k)] = e->offset;
+    ++k;
+  }
+  health_.last_rigid_body_candidates = static_cast<std::uint32_t>(k);
+  if (k < gen.window) return;
+  const CovarianceView pv = CovarianceView::lower(state.cov_data(), state.leading_dimension(), state.dim());
+  const double r2 = config_.cluster_radius_m * config_.cluster_radius_m;
+  const int seeds = std::min(config_.cluster_seeds_per_frame, k);
+  RigidBodyLifecycleWorkspace& ws = rb_workspace_;
+  for (int sd = 0; sd < seeds; ++sd) {
+    const int seed = (cluster_cursor_ + sd) % k;
+    const Eigen::Vector3d centre = cluster_positions_[static_cast<std::size_t>(seed)];
+    int n = 0;
+    for (int i = 0; i < k; ++i) {
+      if ((cluster_positions_[static_cast<std::size_t>(i)] - centre).squaredNorm() > r2) continue;
+      ws.candidates[static_cast<std::size_t>(n)] = cluster_ids_[static_cast<std::size_t>(i)];
+      ws.positions[static_cast<std::size_t>(n)] = cluster_positions_[static_cast<std::size_t>(i)];
+      ws.offsets[static_cast<std::size_t>(n)] = cluster_offsets_[static_cast<std::size_t>(i)];
+      ++n;
+    }
+    if (n < gen.window) continue;
+    ++health_.rigid_body_clusters;
+    // The best window of the cluster whatever its index (telemetry shows how close clusters come), then the
+    // threshold test of §3.
+    RigidBodyGenerationConfig any = gen;
+    any.threshold = std::numeric_limits<double>::max();
+    if (!ok(select_rigid_body_group(std::span<const Eigen::Vector3d>(ws.positions.data(), static_cast<std::size_t>(n)),
+                                    std::span<const int>(ws.offsets.data(), static_cast<std::size_t>(n)), pv, any,
+                                    ws.group))) {
+      ++health_.rigid_body_rejected;
+      continue;
+    }
+    health_.last_rigid_body_var_index = ws.group.var_index;
+    if (!(ws.group.var_index < gen.threshold)) {
+      ++health_.rigid_body_rejected;
+      continue;
+    }
+    const int m = ws.group.count;
+    BodyDescriptors descriptors;
+    descriptors.count = m;
+    for (int w = 0; w < m; ++w) {
+      const int c = ws.group.members[static_cast<std::size_t>(w)];
+      ws.members[static_cast<std::size_t>(w)] = ws.candidates[static_cast<std::size_t>(c)];
+      ws.member_positions[static_cast<std::size_t>(w)] = ws.positions[static_cast<std::size_t>(c)];
+      ws.member_offsets[static_cast<std::size_t>(w)] = ws.offsets[static_cast<std::size_t>(c)];
+      const vision::Descriptor256* d = point_descriptor(ws.members[static_cast<std::size_t>(w)]);
+      descriptors.descriptors[static_cast<std::size_t>(w)] = d != nullptr ? *d : vision::Descriptor256{};
+    }
+    if (!ok(fuse_rigid_body(std::span<const Eigen::Vector3d>(ws.member_positions.data(), static_cast<std::size_t>(m)),
+                            std::span<const int>(ws.member_offsets.data(), static_cast<std::size_t>(m)), pv,
+                            config_.rigid_body.fusion, ws.fusion, ws.result))) {
+      ++health_.rigid_body_rejected;
+      continue;
+    }
+    ws.shape.point_count = m;
+    ws.shape.has_last_observation = false;
+    for (int w = 0; w < m; ++w) {
+      ws.shape.body_points[static_cast<std::size_t>(w)] = ws.result.body_points[static_cast<std::size_t>(w)];
+      ws.shape.body_point_covariances[static_cast<std::size_t>(w)] =
+          ws.result.body_point_covariances[static_cast<std::size_t>(w)];
+      ws.shape.descriptors[static_cast<std::size_t>(w)] = Descriptor{};
+    }
+    const ConstMatrixView j_p(ws.result.jacobian.data(), 7, 3 * m, Eigen::OuterStride<>(7));
+    BodyDescriptors* slot = body_descriptors(kInvalidLandmarkId);
+    for (BodyDescriptors& b : body_descriptors_) {
+      if (b.id == kInvalidLandmarkId) {
+        slot = &b;
+        break;
+      }
+    }
+    if (slot == nullptr) return;
+    const Result<LandmarkId> id = estimator_.fuse_points_into_rigid_body(
+        std::span<const LandmarkId>(ws.members.data(), static_cast<std::size_t>(m)), ws.result.eta_map_land,
+        ws.result.covariance, j_p, ws.shape);
+    if (!id.ok()) continue;
+    *slot = descriptors;
+    slot->id = id.value();
+    ++health_.rigid_bodies_created;
+    cluster_cursor_ = (seed + 1) % k;
+    prune_descriptor_tables();
+    return;
+  }
+  cluster_cursor_ = (cluster_cursor_ + seeds) % k;
+}
+
+Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& features) noexcept {
+  ++health_.frames;
+  if (!initialised_) {
+    ++health_.frames_dropped;
+    return Status::kInvalidInput;
+  }
+  if (!t.valid() || (last_time_.valid() && t < last_time_) || features.count < 0 ||
+      features.count > vision::kMaxFeatures) {
+    ++health_.rejected_inputs;
+    ++health_.frames_dropped;
+    return Status::kInvalidInput;
+  }
+  if (const Status s = propagate(t, last_input_); !ok(s)) {
+    ++health_.frames_dropped;
+    return s;
+  }
+  if (!config_.vision_enabled) {
+    ++health_.frames_dropped;
+    return Status::kOk;
+  }
+  current_features_ = &features;
+  // Features with a non-finite position never take part (the gate would reject them; creation must too).
+  std::fill(feature_used_.begin(), feature_used_.begin() + features.count, false);
+  for (int f = 0; f < features.count; ++f) {
+    if (!feature_z(features, f).allFinite()) {
+      feature_used_[static_cast<std::size_t>(f)] = true;
+      ++health_.rejected_features;
+    }
+  }
+  predict_landmarks();
+  health_.predicted_in_view += static_cast<std::uint64_t>(prediction_count_);
+  health_.last_in_view = static_cast<std::uint32_t>(prediction_count_);
+  vision::AssociationCounters& counters = health_.association;
+  const std::int32_t na =
+      vision::associate(std::span<const vision::LandmarkPrediction>(vision_predictions_.data(),
+                                                                    static_cast<std::size_t>(prediction_count_)),
+                        features, config_.association, std::span(associations_), counters);
+  match_count_ = 0;
+  for (int a = 0; a < na; ++a) {
+    const vision::Association& as = associations_[static_cast<std::size_t>(a)];
+    if (as.feature < 0 || as.feature >= features.count || feature_used_[static_cast<std::size_t>(as.feature)]) continue;
+    feature_used_[static_cast<std::size_t>(as.feature)] = true;
+    matches_[static_cast<std::size_t>(match_count_++)] = Match{as.landmark, as.feature, false};
+  }
+  health_.associations += static_cast<std::uint64_t>(match_count_);
+  health_.last_associations = static_cast<std::uint32_t>(match_count_);
+  health_.last_inliers = 0;
+  run_ransac();
+
+  const std::uint32_t frame_before = estimator_.frame();
+  int accepted_inliers = 0;
+  int accepted_rescued = 0;
+  const Status s1 = update_matches(true, features, accepted_inliers);
+  const Status s2 = ok(s1) ? update_matches(false, features, accepted_rescued) : s1;
+  if (accepted_inliers + accepted_rescued > 0) last_vision_time_ = t;
+
+  // Expected in view but not seen (or not accepted) this frame: a miss (spec §6.5 step 8).
+  int nm = 0;
+  const LandmarkTable& table = estimator_.landmarks();
+  for (int i = 0; i < table.size(); ++i) {
+    if (!in_view_[static_cast<std::size_t>(i)]) continue;
+    const LandmarkEntry& e = table.at(i);
+    if (e.last_hit_frame <= frame_before) missed_[static_cast<std::size_t>(nm++)] = e.id;
+  }
+  estimator_.mark_missed(std::span<const LandmarkId>(missed_.data(), static_cast<std::size_t>(nm)));
+
+  create_landmarks(features);
+  const Status s3 = estimator_.end_frame();
+  prune_descriptor_tables();
+  create_rigid_body();
+  current_features_ = nullptr;
+  if (!ok(s2)) return s2;
+  return s3;
+}
+
+RoverPoseEstimate RoverSlam::estimate() const noexcept {
+  RoverPoseEstimate out;
+  out.time = last_time_;
+  if (!initialised_) return out;
+  const EkfState& state = estimator_.state();
+  PointQuaternion pose = estimator_.robot_pose();
+  const double qn = pose.q.norm();
+  if (qn > 0.0) pose.q /= qn;
+  out.eta_map_body = pose;
+  out.velocity_map = state.segment<3>(robot::kVelocity);
+  // Map-frame attitude error: q = quat_exp(δθ)·q̂ ⇒ δθ ≈ 2 vec(δq · q̂*), δq the error of the (unit) 4-vector.
+  Eigen::Matrix<double, 6, 7> j = Eigen::Matrix<double, 6, 7>::Zero();
+  j.topLeftCorner<3, 3>().setIdentity();
+  j.bottomRightCorner<3, 4>() = 2.0 * quat_right_matrix(quat_conjugate(pose.q)).bottomRows<3>() / (qn > 0.0 ? qn : 1.0);
+  const Matrix7d p = state.cov_block<7, 7>(0, 0);
+  out.covariance = j * p * j.transpose();
+  out.tracking = last_vision_time_.valid() && last_time_.valid() &&
+                 (last_time_ - last_vision_time_).seconds_f() <= config_.tracking_timeout_s;
+  return out;
+}
+
+}  // namespace cairn::estimation

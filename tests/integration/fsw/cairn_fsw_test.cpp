@@ -1,0 +1,398 @@
+// cairn-fsw end to end, as child processes: configuration errors, a missing recording, a recording written here
+// replayed fast -> UDP -> cairn-ground (packets, CRC errors, overruns, heap allocations after init), byte-identical
+// telemetry of two fast replays, the unreachable-destination degraded mode, and the map output.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cairn/telemetry/decoder.hpp"
+#include "subprocess.hpp"
+#include "test_recording.hpp"
+
+namespace cairn::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kWaitMs = 120000;
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+class CairnFsw : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("cairn_fsw_" + std::to_string(getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  // A failed test keeps its directory for a look, and so does every test with CAIRN_FSW_TEST_KEEP set.
+  void TearDown() override {
+    if (!HasFailure() && std::getenv("CAIRN_FSW_TEST_KEEP") == nullptr) fs::remove_all(dir_);
+  }
+
+  // The default configuration with `edit` applied (a line replaced), written next to a copy of the DBC.
+  fs::path config(const std::string& from = "", const std::string& to = "") {
+    std::string text = read_text(fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml");
+    if (!from.empty()) {
+      const auto at = text.find(from);
+      EXPECT_NE(at, std::string::npos) << from;
+      if (at != std::string::npos) text.replace(at, from.size(), to);
+    }
+    fs::copy_file(fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc", dir_ / "rover.dbc",
+                  fs::copy_options::overwrite_existing);
+    const fs::path p = dir_ / "rover.yaml";
+    std::ofstream(p) << text;
+    return p;
+  }
+
+  int run_fsw(const std::vector<std::string>& args, std::string& err) {
+    std::vector<std::string> argv{CAIRN_FSW_EXE};
+    argv.insert(argv.end(), args.begin(), args.end());
+    Subprocess fsw(argv, (dir_ / "fsw_stdout.txt").string());
+    EXPECT_TRUE(fsw.ok());
+    const int code = fsw.wait(kWaitMs);
+    err = fsw.stderr_text();
+    return code;
+  }
+
+  // Starts cairn-ground on an ephemeral port with --summary (and --raw when given); returns the port.
+  std::uint16_t start_ground(const std::string& tag, const std::string& raw = "") {
+    std::vector<std::string> argv{CAIRN_GROUND_EXE, "--listen", "127.0.0.1:0", "--summary",
+                                  (dir_ / (tag + "_summary.json")).string()};
+    if (!raw.empty()) {
+      argv.push_back("--raw");
+      argv.push_back(raw);
+    }
+    ground_ = std::make_unique<Subprocess>(argv, (dir_ / (tag + "_ground.txt")).string());
+    if (!ground_->ok()) return 0;
+    const std::string line = ground_->wait_for_stderr_line("listening on", 20000);
+    const auto colon = line.rfind(':');
+    return colon == std::string::npos ? 0 : static_cast<std::uint16_t>(std::stoi(line.substr(colon + 1)));
+  }
+
+  nlohmann::json stop_ground(const std::string& tag) {
+    usleep(300'000);  // let the last datagrams land before the stop
+    kill(ground_->pid(), SIGINT);
+    EXPECT_EQ(ground_->wait(20000), 0) << ground_->stderr_text();
+    std::ifstream in(dir_ / (tag + "_summary.json"));
+    nlohmann::json j;
+    if (in) in >> j;
+    return j;
+  }
+
+  fs::path recording(const TestRecordingOptions& o = {}) {
+    const fs::path r = dir_ / "recording";
+    const std::string e = write_test_recording(r, o);
+    EXPECT_EQ(e, "");
+    return r;
+  }
+
+  fs::path dir_;
+  std::unique_ptr<Subprocess> ground_;
+};
+
+TEST_F(CairnFsw, AValueOutOfRangeStopsTheStartWithTheFileLineKeyAndExpectedRange) {
+  const fs::path c = config("wheel_radius_m: 0.15", "wheel_radius_m: -0.15");
+  std::string err;
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", dir_.string()}, err), 1);
+  EXPECT_NE(err.find(c.string() + ":8: rover.wheel_radius_m: expected a number in [0.01, 5], got -0.15"),
+            std::string::npos)
+      << err;
+}
+
+TEST_F(CairnFsw, AnUnknownKeyIsAnErrorAtItsOwnLine) {
+  const fs::path c = config("  track_width_m: 0.60", "  track_width_m: 0.60\n  trak_width_m: 0.60");
+  std::string err;
+  EXPECT_EQ(run_fsw({"--config", c.string()}, err), 1);
+  EXPECT_NE(err.find(c.string() + ":10: rover.trak_width_m: unknown key"), std::string::npos) << err;
+}
+
+TEST_F(CairnFsw, AMissingConfigurationFileOrRecordingIsAClearErrorWithANonZeroExit) {
+  std::string err;
+  EXPECT_EQ(run_fsw({"--config", (dir_ / "absent.yaml").string()}, err), 1);
+  EXPECT_NE(err.find("absent.yaml: cannot read the configuration file"), std::string::npos) << err;
+  const fs::path c = config();
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", (dir_ / "no-such-recording").string()}, err), 1);
+  EXPECT_NE(err.find("no-such-recording: no such recording directory"), std::string::npos) << err;
+  fs::create_directories(dir_ / "empty");
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", (dir_ / "empty").string()}, err), 1);
+  EXPECT_NE(err.find("not a recording"), std::string::npos) << err;
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", dir_.string(), "--telemetry", "localhost"}, err), 2);
+  EXPECT_NE(err.find("telemetry destination 'localhost'"), std::string::npos) << err;
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--frobnicate"}, err), 2);
+  EXPECT_NE(err.find("unknown argument '--frobnicate'"), std::string::npos) << err;
+}
+
+TEST_F(CairnFsw, AnUnknownCameraDriverIsRefusedAtItsLine) {
+  const fs::path c = config("  driver: v4l2", "  driver: gige");
+  std::string err;
+  EXPECT_EQ(run_fsw({"--config", c.string()}, err), 1);
+  EXPECT_NE(err.find("camera.driver: expected one of {v4l2, aravis, replay}, got 'gige'"), std::string::npos) << err;
+}
+
+TEST_F(CairnFsw, AFastReplayReachesTheGroundWithNoCrcErrorsNoOverrunsAndNoHeapAfterInit) {
+  const fs::path c = config();
+  const fs::path r = recording();
+  const std::uint16_t port = start_ground("a");
+  ASSERT_NE(port, 0);
+  std::string err;
+  ASSERT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry",
+                     "127.0.0.1:" + std::to_string(port)},
+                    err),
+            0)
+      << err;
+  const nlohmann::json s = stop_ground("a");
+  // 2 s of recording, poses at 10 Hz: 20 scheduled plus the final one; health at 1 Hz plus the final one.
+  EXPECT_GE(s["apid"]["pose"]["packets"].get<int>(), 20) << s.dump(2);
+  EXPECT_GE(s["apid"]["health"]["packets"].get<int>(), 2) << s.dump(2);
+  EXPECT_EQ(s["crc_errors"], 0);
+  EXPECT_EQ(s["sequence_gaps"], 0);
+  EXPECT_EQ(s["overruns"], 0);
+  EXPECT_EQ(s["slips"], 0);
+  EXPECT_EQ(s["heap_allocs_after_init"], 0) << err;
+  // The summary line: every camera frame was estimated, every CAN frame read.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(err, m, std::regex(R"((\d+) camera frames \((\d+) estimated, (\d+) dropped\), (\d+) CAN frames)")))
+      << err;
+  EXPECT_EQ(m[1], "30");
+  EXPECT_EQ(m[2], "30");
+  EXPECT_EQ(m[3], "0");
+  EXPECT_EQ(m[4], std::to_string(201 + 401));  // 100 Hz wheels + 200 Hz gyro over 2 s, both ends included
+  EXPECT_NE(err.find(", 0 heap allocations after init"), std::string::npos) << err;
+}
+
+TEST_F(CairnFsw, TwoFastReplaysGiveByteIdenticalTelemetry) {
+  const fs::path c = config();
+  const fs::path r = recording();
+  std::string raw[2];
+  for (int run = 0; run < 2; ++run) {
+    const std::string tag = "run" + std::to_string(run);
+    const fs::path raw_path = dir_ / (tag + ".bin");
+    const std::uint16_t port = start_ground(tag, raw_path.string());
+    ASSERT_NE(port, 0);
+    std::string err;
+    ASSERT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry",
+                       "127.0.0.1:" + std::to_string(port)},
+                      err),
+              0)
+        << err;
+    const nlohmann::json s = stop_ground(tag);
+    EXPECT_EQ(s["sequence_gaps"], 0) << "a lost datagram would make the comparison meaningless";
+    raw[run] = read_text(raw_path);
+  }
+  EXPECT_GT(raw[0].size(), 20u * 200u);
+  EXPECT_TRUE(raw[0] == raw[1]) << "telemetry differs: " << raw[0].size() << " vs " << raw[1].size() << " bytes";
+}
+
+TEST_F(CairnFsw, AnUnreachableDestinationIsADegradedModeNotAFailure) {
+  const fs::path c = config();
+  const fs::path r = recording();
+  // A port nobody listens on: the kernel answers with ICMP port unreachable, sends then fail with ECONNREFUSED.
+  std::string err;
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9"}, err), 0) << err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(err, m, std::regex(R"(\((\d+) packets, (\d+) send failures\))"))) << err;
+  EXPECT_GT(std::stoi(m[2]), 0) << err;
+}
+
+TEST_F(CairnFsw, DeadReckoningAndTheMapOutputAtExit) {
+  const fs::path c = config();
+  const fs::path r = recording();
+  std::string err;
+  const fs::path map = dir_ / "map.csv";
+  ASSERT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9", "--map-out",
+                     map.string()},
+                    err),
+            0)
+      << err;
+  const std::string text = read_text(map);
+  ASSERT_FALSE(text.empty()) << err;
+  EXPECT_EQ(text.rfind("# id,type,x,y,z", 0), 0u);
+  // Dead reckoning: no vision, so no landmark at all.
+  const fs::path dr_map = dir_ / "dr_map.csv";
+  ASSERT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9", "--dead-reckoning",
+                     "--map-out", dr_map.string()},
+                    err),
+            0)
+      << err;
+  std::istringstream lines(read_text(dr_map));
+  int count = 0;
+  for (std::string l; std::getline(lines, l);) count += l.empty() || l[0] == '#' ? 0 : 1;
+  EXPECT_EQ(count, 0);
+  EXPECT_NE(err.find("dead reckoning"), std::string::npos) << err;
+}
+
+TEST_F(CairnFsw, MaxDurationEndsTheRunEarly) {
+  const fs::path c = config();
+  TestRecordingOptions o;
+  o.duration_s = 4.0;
+  o.camera = false;
+  const fs::path r = recording(o);
+  std::string err;
+  ASSERT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9", "--max-duration",
+                     "1"},
+                    err),
+            0)
+      << err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(err, m, std::regex(R"((\d+) CAN frames)"))) << err;
+  // 1 s of a 300 frame/s bus (the horizon delays nothing here: reception is not delayed).
+  EXPECT_NEAR(std::stoi(m[1]), 300, 3) << err;
+}
+
+// Splits a cairn-ground --raw capture (datagrams back to back, each one CCSDS packet) into decoded packets.
+std::vector<telemetry::DecodedPacket> decode_capture(const std::string& raw) {
+  std::vector<telemetry::DecodedPacket> out;
+  std::size_t at = 0;
+  while (at + 6 <= raw.size()) {
+    const auto* bytes = reinterpret_cast<const std::uint8_t*>(raw.data() + at);
+    const std::size_t size = 7 + ((static_cast<std::size_t>(bytes[4]) << 8) | bytes[5]);  // header + length + 1
+    if (at + size > raw.size()) break;
+    telemetry::DecodedPacket p;
+    telemetry::DecodeError e{};
+    EXPECT_EQ(telemetry::decode_packet(std::span<const std::uint8_t>(bytes, size), p, e), Status::kOk)
+        << telemetry::to_string(e);
+    out.push_back(p);
+    at += size;
+  }
+  EXPECT_EQ(at, raw.size()) << "the capture ends inside a packet";
+  return out;
+}
+
+// Issue 11: a run with every kind of injected fault keeps running and sending poses, flags what it lost while it
+// lost it, counts the faults in health, and ends where the clean run ends.
+TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
+  const fs::path c = config();
+  TestRecordingOptions o;
+  o.duration_s = 12.0;
+  o.camera_rate_hz = 5.0;
+  const fs::path r = recording(o);
+  const fs::path faults = dir_ / "faults.yaml";
+  std::ofstream(faults) << "format: cairn-faults\nversion: 1\nseed: 11\n"
+                           "can:\n  silence: [3, 1.5]\n  corrupt_checksum: 0.02\n  corrupt_counter: 0.01\n"
+                           "  wrong_dlc: 0.01\n  unknown_id: 0.01\n  duplicate: 0.01\n  reorder: 0.01\n"
+                           "camera:\n  black: [6, 1.5]\n  frozen: [9, 0.6]\n"
+                           "link:\n  down: [8, 0.5]\n";
+  // The same faults without the CAN silence: what corrupted frames, camera faults and a lost link cost alone.
+  const fs::path no_silence = dir_ / "faults-no-silence.yaml";
+  {
+    std::string text = read_text(faults);
+    text.replace(text.find("  silence: [3, 1.5]\n"), std::string("  silence: [3, 1.5]\n").size(), "");
+    std::ofstream(no_silence) << text;
+  }
+  telemetry::PoseTelemetry last[3];
+  std::string raw[3];
+  std::string fsw_err[3];
+  nlohmann::json summary[3];
+  for (int run = 0; run < 3; ++run) {
+    const std::string tag = run == 0 ? "clean" : run == 1 ? "faulty" : "faulty-no-silence";
+    const fs::path raw_path = dir_ / (tag + ".bin");
+    const std::uint16_t port = start_ground(tag, raw_path.string());
+    ASSERT_NE(port, 0);
+    std::vector<std::string> args{"--config", c.string(), "--replay", r.string(), "--telemetry",
+                                  "127.0.0.1:" + std::to_string(port)};
+    if (run > 0) {
+      args.push_back("--faults");
+      args.push_back((run == 1 ? faults : no_silence).string());
+    }
+    ASSERT_EQ(run_fsw(args, fsw_err[run]), 0) << fsw_err[run];
+    summary[run] = stop_ground(tag);
+    raw[run] = read_text(raw_path);
+  }
+  EXPECT_NE(fsw_err[1].find("injecting faults"), std::string::npos) << fsw_err[1];
+
+  const auto packets = decode_capture(raw[1]);
+  const auto rel = [](Timestamp t) { return t.seconds_f() - 1.0; };  // the test recording starts at 1 s
+  int silent_poses = 0, silent_with_odometry = 0, later_with_odometry = 0;
+  int black_poses = 0, black_with_vision = 0, vision_before = 0, vision_after = 0;
+  std::uint32_t rejected = 0, send_failures = 0;
+  for (const auto& p : packets) {
+    if (p.apid == telemetry::Apid::kHealth) {
+      rejected = p.health.rejected_inputs;
+      send_failures = p.health.udp_send_failures;
+      EXPECT_EQ(p.health.heap_allocs_after_init, 0u);
+      continue;
+    }
+    if (p.apid != telemetry::Apid::kPose) continue;
+    const double t = rel(p.pose.time);
+    const bool odometry = (p.pose.flags & telemetry::pose_flags::kOdometryUsed) != 0;
+    const bool vision = (p.pose.flags & telemetry::pose_flags::kVisionUpdated) != 0;
+    for (double v : p.pose.position) ASSERT_TRUE(std::isfinite(v)) << t;
+    if (t > 3.3 && t < 4.4) {
+      ++silent_poses;
+      silent_with_odometry += odometry ? 1 : 0;
+    }
+    if (t > 5.0) later_with_odometry += odometry ? 1 : 0;
+    if (t > 6.3 && t < 7.5) {
+      ++black_poses;
+      black_with_vision += vision ? 1 : 0;
+    }
+    if (t > 1.0 && t < 6.0) vision_before += vision ? 1 : 0;
+    if (t > 7.8) vision_after += vision ? 1 : 0;
+    last[1] = p.pose;
+  }
+  for (const int run : {0, 2}) {
+    for (const auto& p : decode_capture(raw[run])) {
+      if (p.apid == telemetry::Apid::kPose) last[run] = p.pose;
+    }
+  }
+  // CAN silence: poses keep flowing, flagged as propagated without odometry, and odometry comes back.
+  EXPECT_GE(silent_poses, 8) << "10 Hz poses must go on while the bus is silent";
+  EXPECT_EQ(silent_with_odometry, 0);
+  EXPECT_GT(later_with_odometry, 30);
+  // Black frames: no vision update while the camera shows nothing; updates before and after.
+  EXPECT_GE(black_poses, 8);
+  EXPECT_EQ(black_with_vision, 0);
+  EXPECT_GT(vision_before, 0);
+  EXPECT_GT(vision_after, 0) << "vision updates resume after the black frames";
+  // Corrupted, duplicated and reordered frames are refused and counted, never used.
+  EXPECT_GT(rejected, 10u);
+  // The link went down for 0.5 s: sends failed, the ground saw the gap, and the run went on.
+  EXPECT_GT(send_failures, 0u);
+  EXPECT_GT(summary[1]["sequence_gaps"].get<int>(), 0);
+  EXPECT_EQ(summary[1]["crc_errors"], 0);
+  EXPECT_EQ(summary[0]["sequence_gaps"], 0);
+  // Recovery. Refused frames, camera faults and the lost link cost centimetres of the 6 m drive. A total silence
+  // of the odometry (no wheel and no gyro sample) holds the pose with a growing covariance (rover_motion_model.hpp,
+  // "dead"), so that run ends behind by at most the 0.75 m driven during the 1.5 s silence.
+  const auto distance = [&](int a, int b) {
+    return std::hypot(last[a].position[0] - last[b].position[0], last[a].position[1] - last[b].position[1]);
+  };
+  EXPECT_LT(distance(0, 2), 0.15) << "clean (" << last[0].position[0] << ", " << last[0].position[1]
+                                  << ") faulty without silence (" << last[2].position[0] << ", "
+                                  << last[2].position[1] << ")";
+  EXPECT_LT(distance(0, 1), 0.75 + 0.15);
+}
+
+TEST_F(CairnFsw, ABadFaultPlanStopsTheStartWithItsLine) {
+  const fs::path c = config();
+  const fs::path r = recording();
+  const fs::path faults = dir_ / "faults.yaml";
+  std::ofstream(faults) << "format: cairn-faults\nversion: 1\ncan:\n  silence: [3]\n";
+  std::string err;
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9", "--faults",
+                     faults.string()},
+                    err),
+            1);
+  EXPECT_NE(err.find("faults.yaml:4"), std::string::npos) << err;
+  EXPECT_NE(err.find("pairs"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace cairn::test

@@ -1,0 +1,149 @@
+// The flight software in-process on the replay drivers: a long fast replay of a recording written here makes no
+// heap call after init (the allocation guard counts every malloc/new of this thread), and the tasks do what the
+// schedule says (every frame estimated, every CAN frame decoded into the tracker, health at 1 Hz).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "cairn/app/flight_software.hpp"
+#include "cairn/app/fsw_config.hpp"
+#include "cairn/replay/recording.hpp"
+#include "cairn/replay/replay_camera.hpp"
+#include "cairn/replay/replay_can_bus.hpp"
+#include "cairn/replay/replay_clock.hpp"
+#include "cairn/test/alloc_guard.hpp"
+#include "cairn/udp/udp_link.hpp"
+#include "test_recording.hpp"
+
+namespace cairn::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(FlightSoftware, ALongFastReplayTouchesNoHeapAfterInit) {
+  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_heap_" + std::to_string(getpid()));
+  test::TestRecordingOptions o;
+  o.duration_s = 20.0;
+  o.camera_rate_hz = 2.5;  // 50 frames of 640 x 480: 15 MB of PGM
+  ASSERT_EQ(test::write_test_recording(dir, o), "");
+
+  FswConfig config;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
+  const Result<Timestamp> start = replay::recording_start(dir.string());
+  ASSERT_TRUE(start.ok());
+  replay::ReplayClock clock(replay::ReplayClockMode::kFast, start.value());
+  replay::ReplayCanBus can(clock);
+  replay::ReplayCanConfig rc;
+  rc.log_path = (dir / "can.log").string();
+  ASSERT_EQ(can.open(rc), Status::kOk);
+  replay::ReplayCamera camera(clock);
+  replay::ReplayCameraConfig cc;
+  cc.directory = (dir / "camera0").string();
+  cc.max_width = config.camera.width;
+  cc.max_height = config.camera.height;
+  ASSERT_EQ(camera.open(cc), Status::kOk);
+  udp::UdpLink link;
+  udp::UdpConfig uc;
+  uc.destination = "127.0.0.1:9";  // nobody listens: the failing sends are counted, and must not allocate either
+  ASSERT_EQ(link.open(uc), Status::kOk);
+
+  auto flight = std::make_unique<FlightSoftware>();
+  FlightHal hal{&clock, &can, &camera, &link, nullptr};
+  ASSERT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kOk) << error;
+  ASSERT_EQ(flight->start(error), Status::kOk) << error;
+
+  ASSERT_TRUE(test::alloc_guard_active());
+  std::uint64_t frames = 0;
+  EXPECT_NO_HEAP({
+    while (!(can.finished() && camera.finished()) && frames < 100'000) {
+      if (!ok(flight->step())) break;
+      ++frames;
+    }
+    flight->end_of_input();
+    for (int i = 0; i < 1000 && !flight->drained(); ++i) (void)flight->step();
+    flight->send_final_telemetry();
+  });
+  fs::remove_all(dir);
+
+  const FlightSummary s = flight->summary();
+  EXPECT_GE(frames, 1999u);  // 20 s of 10 ms frames
+  EXPECT_EQ(s.camera_frames, 50u);
+  EXPECT_EQ(s.frames_processed, 50u);
+  EXPECT_EQ(s.can_frames, 2001u + 4001u);
+  EXPECT_EQ(flight->decoder().counters().wheel, 2001u);
+  EXPECT_EQ(flight->tracker().counters().late_dropped, 0u);
+  EXPECT_EQ(flight->tracker().counters().wheel_accepted, 2001u);
+  EXPECT_GE(flight->executive().health().major_frames, 20u);
+  EXPECT_EQ(flight->executive().health().tasks[4].runs, flight->executive().health().frames / 100 +
+                                                            (flight->executive().health().frames % 100 > 2 ? 1 : 0));
+  // The dead-reckoned yaw after 20 s at 0.1 rad/s: the prediction followed the odometry (2 rad; loose bound
+  // because vision updates may pull it).
+  const estimation::RoverPoseEstimate e = flight->slam().estimate();
+  const double yaw = 2.0 * std::atan2(e.eta_map_body.q[3], e.eta_map_body.q[0]);
+  EXPECT_NEAR(yaw, 2.0, 0.3);
+  EXPECT_EQ(flight->last_health().heap_allocs_after_init, 0u);
+}
+
+}  // namespace
+}  // namespace cairn::app
+
+namespace cairn::app {
+namespace {
+
+// A watchdog line that records its level changes.
+class RecordingGpio final : public hal::Gpio {
+ public:
+  Status set_output(std::uint32_t line, bool high) noexcept override {
+    if (line != 0) return Status::kOutOfRange;
+    toggles += high != level ? 1 : 0;
+    level = high;
+    return Status::kOk;
+  }
+  Status read_edges(std::span<hal::GpioEdge>, std::size_t& count) noexcept override {
+    count = 0;
+    return Status::kOk;
+  }
+  hal::GpioCounters counters() const noexcept override { return {}; }
+  bool level = false;
+  int toggles = 0;
+};
+
+TEST(FlightSoftware, TheHeartbeatTogglesOncePerHealthyMajorFrame) {
+  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_heartbeat_" + std::to_string(getpid()));
+  test::TestRecordingOptions o;
+  o.duration_s = 5.0;
+  o.camera = false;
+  ASSERT_EQ(test::write_test_recording(dir, o), "");
+  FswConfig config;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
+  config.heartbeat.enabled = true;
+  config.executive.heartbeat_enabled = true;
+  replay::ReplayClock clock(replay::ReplayClockMode::kFast, replay::recording_start(dir.string()).value());
+  replay::ReplayCanBus can(clock);
+  replay::ReplayCanConfig rc;
+  rc.log_path = (dir / "can.log").string();
+  ASSERT_EQ(can.open(rc), Status::kOk);
+  udp::UdpLink link;
+  udp::UdpConfig uc;
+  uc.destination = "127.0.0.1:9";
+  ASSERT_EQ(link.open(uc), Status::kOk);
+  RecordingGpio gpio;
+  auto flight = std::make_unique<FlightSoftware>();
+  FlightHal hal{&clock, &can, nullptr, &link, &gpio};
+  ASSERT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kOk) << error;
+  ASSERT_EQ(flight->start(error), Status::kOk) << error;
+  ASSERT_EQ(flight->executive().health().task_count, kTaskCount);
+  for (int i = 0; i < 450; ++i) ASSERT_EQ(flight->step(), Status::kOk);  // 4.5 s: 4 major frames closed
+  fs::remove_all(dir);
+  // The logical clock measures no time: every major frame is healthy and toggles the line once.
+  EXPECT_EQ(gpio.toggles, 4);
+  EXPECT_EQ(flight->executive().health().heartbeat_toggles, 4u);
+  EXPECT_EQ(flight->last_health().heartbeat_toggles, 4u);  // the health packet of frame 402 saw all four
+}
+
+}  // namespace
+}  // namespace cairn::app

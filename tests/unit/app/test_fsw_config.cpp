@@ -1,0 +1,158 @@
+// Specification of cairn-fsw's typed configuration: the default rover loads with the values the simulator
+// shares, and every kind of mistake names its file, line and key.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "cairn/app/fsw_config.hpp"
+#include "cairn/test/shared_data.hpp"
+
+namespace cairn::app {
+namespace {
+
+std::string rover_yaml() {
+  std::ifstream in(test::source_dir() / "config" / "rover.yaml");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The default configuration with the first occurrence of `from` replaced by `to`.
+std::string edited(const std::string& from, const std::string& to) {
+  std::string text = rover_yaml();
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+std::string error_of(const std::string& text) {
+  FswConfig c;
+  std::string error;
+  EXPECT_FALSE(parse_fsw_config(text, "/cfg/rover.yaml", c, error));
+  return error;
+}
+
+TEST(FswConfig, TheDefaultRoverLoadsWithTheSimulatorsGeometryAndSensors) {
+  FswConfig c;
+  std::string error;
+  const std::string file = (test::source_dir() / "config" / "rover.yaml").string();
+  ASSERT_TRUE(load_fsw_config(file, c, error)) << error;
+  EXPECT_EQ(c.odometry.wheels.wheel_radius_m, 0.15);
+  EXPECT_EQ(c.odometry.wheels.track_width_m, 0.60);
+  EXPECT_EQ(c.odometry.wheels.ticks_per_revolution, 4096.0);
+  EXPECT_EQ(c.estimator.noise.gyro_noise_density, 1.7e-4);
+  EXPECT_EQ(c.estimator.noise.gyro_bias_random_walk, 2e-5);
+  EXPECT_TRUE(c.odometry.use_gyro);
+  EXPECT_EQ(c.can.dbc_path, (test::source_dir() / "config" / "rover.dbc").lexically_normal().string());
+  EXPECT_EQ(c.camera.driver, CameraDriver::kV4l2);
+  EXPECT_EQ(c.camera.width, 640);
+  EXPECT_EQ(c.camera.height, 480);
+  EXPECT_EQ(c.camera.lens.kind, vision::LensKind::kPinholeRadTan);
+  EXPECT_EQ(c.camera.lens.fx, 400.0);
+  EXPECT_EQ(c.camera.lens.cy, 239.5);
+  EXPECT_EQ(c.camera.lens.distortion, (std::array<double, 5>{}));
+  EXPECT_EQ(c.executive.minor_frame, Duration::milliseconds(10));
+  EXPECT_EQ(c.tasks[static_cast<std::size_t>(TaskId::kHealth)].divisor, 100u);  // 1 Hz
+  EXPECT_EQ(c.telemetry.destination, "127.0.0.1:5600");
+  EXPECT_EQ(c.estimator.estimator.robot_dim, estimation::kRoverDim);
+  EXPECT_EQ(c.estimator.estimator.x0[3], 1.0);
+}
+
+TEST(FswConfig, TheCameraExtrinsicIsThe4x4OfTheConfigurationAsAPointQuaternion) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(rover_yaml(), "/cfg/rover.yaml", c, error)) << error;
+  const PointQuaternion& e = c.camera.eta_body_camera;
+  EXPECT_NEAR(e.t.x(), 0.30, 1e-12);
+  EXPECT_NEAR(e.t.z(), 0.85, 1e-12);
+  // The optical axis (camera z) looks forward and 20 degrees down in the body; camera x (right) is body -y.
+  const Eigen::Vector3d axis = e.rotation() * Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(axis.x(), std::cos(20.0 * M_PI / 180.0), 1e-6);
+  EXPECT_NEAR(axis.z(), -std::sin(20.0 * M_PI / 180.0), 1e-6);
+  const Eigen::Vector3d right = e.rotation() * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR(right.y(), -1.0, 1e-9);
+  // A point 1 m ahead of the camera lands where the matrix puts it.
+  const Eigen::Vector3d p = e.transop(Eigen::Vector3d(0, 0, 1));
+  EXPECT_NEAR(p.x(), 0.30 + 0.9396926, 1e-7);
+  EXPECT_NEAR(p.z(), 0.85 - 0.3420201, 1e-7);
+}
+
+TEST(FswConfig, AnOutOfRangeValueNamesItsLineKeyAndRange) {
+  EXPECT_EQ(error_of(edited("wheel_radius_m: 0.15", "wheel_radius_m: 0")),
+            "/cfg/rover.yaml:8: rover.wheel_radius_m: expected a number in [0.01, 5], got 0");
+}
+
+TEST(FswConfig, AnUnknownKeyIsAnErrorAtItsLine) {
+  const std::string e = error_of(edited("  rate_hz: 15", "  rate_hz: 15\n  frame_rate: 15"));
+  EXPECT_NE(e.find("camera.frame_rate: unknown key"), std::string::npos) << e;
+  EXPECT_EQ(e.rfind("/cfg/rover.yaml:", 0), 0u) << e;
+}
+
+TEST(FswConfig, DistortionCoefficientsMustMatchTheirModel) {
+  EXPECT_NE(error_of(edited("distortion_model: none      # none", "distortion_model: radtan      # none"))
+                .find("camera.lens.distortion: expected 4 or 5 coefficients k1, k2, p1, p2[, k3], got 0"),
+            std::string::npos);
+  EXPECT_NE(error_of(edited("distortion_model: none      # none", "distortion_model: equidistant      # none"))
+                .find("camera.lens.distortion_model: distortion_model equidistant needs lens model equidistant"),
+            std::string::npos);
+}
+
+TEST(FswConfig, AnEquidistantLensTakesFourCoefficients) {
+  std::string text = edited("model: pinhole", "model: equidistant");
+  text.replace(text.find("distortion_model: none"), 22, "distortion_model: equidistant");
+  text.replace(text.find("distortion: []"), 14, "distortion: [0.1, -0.01, 0.001, 0]");
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(text, "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_EQ(c.camera.lens.kind, vision::LensKind::kKannalaBrandt);
+  EXPECT_EQ(c.camera.lens.distortion[0], 0.1);
+  EXPECT_EQ(c.camera.lens.distortion[2], 0.001);
+}
+
+TEST(FswConfig, AnExtrinsicThatIsNoRigidTransformIsRefused) {
+  const std::string e = error_of(edited("T_body_camera: [ 0.0, -0.3420201", "T_body_camera: [ 0.5, -0.3420201"));
+  EXPECT_NE(e.find("camera.T_body_camera: expected a rigid transform"), std::string::npos) << e;
+}
+
+TEST(FswConfig, AGyroMountingThatIsNoRotationIsRefused) {
+  const std::string e = error_of(edited("body_from_sensor: [1, 0, 0,", "body_from_sensor: [-1, 0, 0,"));
+  EXPECT_NE(e.find("gyro.body_from_sensor: expected a rotation matrix"), std::string::npos) << e;
+}
+
+TEST(FswConfig, ScheduleMistakesAreRefused) {
+  EXPECT_NE(error_of(edited("camera_rx: {divisor: 2,", "camera_rx: {divisor: 3,"))
+                .find("executive.tasks.camera_rx.divisor: expected a divisor of minor_frames_per_major (100)"),
+            std::string::npos);
+  EXPECT_NE(error_of(edited("estimate:  {divisor: 2,   offset: 1", "estimate:  {divisor: 2,   offset: 2"))
+                .find("executive.tasks.estimate.offset: expected an integer in [0, 1], got 2"),
+            std::string::npos);
+  EXPECT_NE(error_of(edited("health:    {divisor: 100, offset: 2, budget_us: 500,  order: 4}", "health: {}"))
+                .find("executive.tasks.health: missing key 'divisor'"),
+            std::string::npos);
+  EXPECT_NE(error_of(edited("pose_rate_hz: 10", "pose_rate_hz: 7"))
+                .find("telemetry.pose_rate_hz: expected the telemetry task's rate"),
+            std::string::npos);
+}
+
+TEST(FswConfig, AnUnknownDriverNamesTheChoices) {
+  EXPECT_NE(error_of(edited("driver: v4l2", "driver: usb")).find("camera.driver: expected one of {v4l2, aravis, replay}, got 'usb'"),
+            std::string::npos);
+}
+
+TEST(FswConfig, AMissingSectionOrFileIsReported) {
+  std::string text = rover_yaml();
+  const auto at = text.find("telemetry:\n");
+  text.replace(at, 10, "telemetri:");
+  EXPECT_NE(error_of(text).find("missing key 'telemetry'"), std::string::npos);
+  FswConfig c;
+  std::string error;
+  EXPECT_FALSE(load_fsw_config("/nonexistent/rover.yaml", c, error));
+  EXPECT_EQ(error, "/nonexistent/rover.yaml: cannot read the configuration file (no such file)");
+}
+
+}  // namespace
+}  // namespace cairn::app
