@@ -1,57 +1,105 @@
 #!/usr/bin/env bash
-# toolchain/run demo: the main job, as far as cairn goes today. It runs the most complete pieces that exist on
-# real and simulated data, and says plainly what is still missing. `toolchain/run demo` builds first.
+# toolchain/run demo: the main job. A simulated rover drives through a Mars-yard scene; its recorded CAN traffic
+# and camera frames replay through cairn-fsw (the flight program: HAL replay drivers, cyclic executive in
+# real time, EKF-SLAM), poses go out over UDP as CCSDS packets, cairn-ground records them, and cairn-eval says how
+# good they were against the simulator's ground truth and against dead reckoning on the same drive.
+#
+# Environment (the end-to-end test uses these; a user needs none of them):
+#   CAIRN_DEMO_RECORDING=DIR   replay this recording (with its groundtruth.tum) instead of rendering one
+#   CAIRN_DEMO_FAST=1          replay in the fast deterministic mode instead of real time
+#   CAIRN_DEMO_SIM_ARGS="..."  extra cairn-sim rover arguments (e.g. "--duration 40 --seed 5")
+#   CAIRN_DEMO_SIM_DIR=DIR     where the rendered recording is cached (default build/sim/default)
+#   CAIRN_DEMO_OUT=DIR         where the report goes (default build/demo)
+#   CAIRN_DEMO_BIN=DIR         the binaries (default build/host/bin)
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-BIN="$ROOT/build/host/bin"
-DATA="${CAIRN_SHARED_DIR:-$ROOT/../shared}/data"
-OUT="$ROOT/build/demo"
+BIN="${CAIRN_DEMO_BIN:-$ROOT/build/host/bin}"
+OUT="${CAIRN_DEMO_OUT:-$ROOT/build/demo}"
+CONFIG="$ROOT/config/rover.yaml"
+REC="${CAIRN_DEMO_RECORDING:-${CAIRN_DEMO_SIM_DIR:-$ROOT/build/sim/default}}"
 mkdir -p "$OUT"
+cd "$ROOT" || exit 1
 
 step=0
 section() { step=$((step + 1)); printf '\n\033[1m[demo %d] %s\033[0m\n' "$step" "$*"; }
-missing_data() { echo "  skipped: $1 is absent (the demo reads third-party data from ../shared/data)"; }
-need_bin() { [ -x "$BIN/$1" ] || { echo "  skipped: $BIN/$1 was not built"; return 1; }; }
+die() { printf 'demo: %s\n' "$*" >&2; exit 1; }
+for tool in cairn-sim cairn-fsw cairn-ground cairn-eval; do
+  [ -x "$BIN/$tool" ] || die "$BIN/$tool was not built (toolchain/run demo builds it; see the build output above)"
+done
 
-cat <<'EOF'
-cairn demo. The end-to-end Mars-yard run (cairn-fsw replaying a simulated rover drive with CAN and camera
-through the executive, poses over UDP to cairn-ground) is not built yet: cairn-fsw (issue 8) and the rover
-simulator (issue 9) are missing. Until then the demo runs the parts that exist, each on real or simulated data.
-EOF
-
-section "CAN: decode a real Honda Civic drive with its DBC (cairn-can decode)"
-log="$DATA/can-real/civic_19_type_r-turnonanddrive.log"
-dbc="$DATA/can-real/honda_civic_hatchback_ex_2017_can_generated.dbc"
-if [ ! -f "$log" ]; then missing_data "$log"
-elif need_bin cairn-can; then
-  "$BIN/cairn-can" decode --dbc "$dbc" "$log" >"$OUT/civic-decoded.txt" 2>"$OUT/civic-decode.err"
-  echo "  $(wc -l <"$OUT/civic-decoded.txt") frames decoded into signals; first lines:"
-  head -3 "$OUT/civic-decoded.txt" | cut -c1-150 | sed 's/^/    /'
-  sed 's/^/  /' "$OUT/civic-decode.err" | tail -3
+# ---- 1. the recording (cached: regenerated only when the simulator's sources or the route changed) ----------
+section "Recording: a simulated rover drive through a Mars-yard scene (cairn-sim rover)"
+# shellcheck disable=SC2206  # CAIRN_DEMO_SIM_ARGS is a list of words on purpose
+sim_args=(rover --out "$REC" --seed 1 ${CAIRN_DEMO_SIM_ARGS:-})
+stamp_of() {  # what the default recording depends on
+  { printf '%s\n' "${sim_args[*]}"; cat tools/sim/src/*.cpp tools/sim/include/cairn/sim/*.hpp config/sim/* \
+      config/rover.dbc 2>/dev/null; } | sha256sum | cut -d' ' -f1
+}
+if [ -n "${CAIRN_DEMO_RECORDING:-}" ]; then
+  [ -d "$REC" ] || die "CAIRN_DEMO_RECORDING=$REC is not a directory"
+  echo "  using $REC"
+elif [ -f "$REC/.demo-stamp" ] && [ "$(cat "$REC/.demo-stamp")" = "$(stamp_of)" ]; then
+  echo "  cached: ${REC#"$ROOT"/} (delete it to render again)"
+else
+  rm -rf "$REC"
+  start=$(date +%s)
+  "$BIN/cairn-sim" "${sim_args[@]}" || die "cairn-sim rover failed"
+  stamp_of >"$REC/.demo-stamp"
+  echo "  rendered in $(( $(date +%s) - start )) s"
 fi
+[ -f "$REC/groundtruth.tum" ] || die "$REC has no groundtruth.tum"
 
-section "Odometry: dead reckoning of the MRCLAM robots through rover.dbc CAN frames (cairn-mrclam)"
-if [ ! -d "$DATA/mrclam-ds6" ]; then missing_data "$DATA/mrclam-ds6"
-elif need_bin cairn-mrclam; then
-  for robot in 1 2 3 4 5; do
-    rec="$OUT/mrclam-robot$robot"
-    "$BIN/cairn-mrclam" encode "$DATA/mrclam-ds6" "$robot" "$rec" >/dev/null 2>&1 \
-      && "$BIN/cairn-mrclam" dead-reckon "$rec" 2>&1 | tail -1 | sed "s/^/  robot $robot: /"
+# ---- 2. the flight software on the recording, poses over UDP to the ground tool ------------------------------
+# run_fsw NAME [cairn-fsw options...]: cairn-ground on a free loopback port, cairn-fsw replaying into it.
+run_fsw() {
+  local name="$1"; shift
+  local port_file="$OUT/$name.ground.err"
+  rm -f "$OUT/$name.tum" "$OUT/$name.health.csv" "$OUT/$name.ground.json" "$OUT/$name.raw"
+  local ground_out=/dev/stdout
+  [ -n "${GROUND_PROGRESS:-}" ] || ground_out="$OUT/$name.ground.out"
+  "$BIN/cairn-ground" --listen 127.0.0.1:0 --tum "$OUT/$name.tum" --csv "$OUT/$name.health.csv" \
+    --summary "$OUT/$name.ground.json" --raw "$OUT/$name.raw" ${GROUND_PROGRESS:-} 2>"$port_file" >"$ground_out" &
+  local ground=$! port="" i
+  for i in $(seq 1 100); do
+    port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$port_file" | head -1)
+    [ -n "$port" ] && break
+    sleep 0.05
   done
-fi
+  [ -n "$port" ] || { kill "$ground" 2>/dev/null; cat "$port_file" >&2; die "cairn-ground did not start"; }
+  local rc=0
+  if [ -n "${GROUND_PROGRESS:-}" ]; then  # the main run shows its progress; the baseline runs quietly
+    "$BIN/cairn-fsw" --config "$CONFIG" --replay "$REC" --telemetry "127.0.0.1:$port" "$@" \
+      2> >(tee "$OUT/$name.fsw.err" >&2) || rc=$?
+  else
+    "$BIN/cairn-fsw" --config "$CONFIG" --replay "$REC" --telemetry "127.0.0.1:$port" "$@" \
+      2>"$OUT/$name.fsw.err" || rc=$?
+  fi
+  sleep 0.3  # the last datagrams in flight
+  kill -INT "$ground" 2>/dev/null
+  wait "$ground" 2>/dev/null
+  [ "$rc" -eq 0 ] || die "cairn-fsw ($name) exited with $rc; see $OUT/$name.fsw.err"
+  [ -s "$OUT/$name.tum" ] || die "cairn-ground received no pose ($name); see $port_file"
+}
 
-section "Estimator: the paper's simulation, U-shaped path, Test 1 (cairn-sim paper)"
-if need_bin cairn-sim; then
-  "$BIN/cairn-sim" paper --path u --test 1 --runs 1 --tum "$OUT/paper-u-test1.tum" | sed 's/^/  /'
-  echo "  the paper reports a mean error of 1.79 (std 0.69) for this row; toolchain/run bench paper-table runs all 24"
-fi
+mode=(--realtime)
+[ "${CAIRN_DEMO_FAST:-0}" = 1 ] && mode=()
+section "cairn-fsw: replay through the HAL and the executive ${mode[*]:-(fast mode)}, poses over UDP to cairn-ground"
+GROUND_PROGRESS=--progress run_fsw slam "${mode[@]}" --map-out "$OUT/map.csv"
 
-section "Evaluation: OpenVINS on EuRoC V1_01 against the ground truth (cairn-eval)"
-gt="$DATA/euroc-v1_01-micro/groundtruth_tum.txt"
-est="$DATA/euroc-v1_01-micro/openvins_estimate_tum.txt"
-if [ ! -f "$gt" ]; then missing_data "$gt"
-elif need_bin cairn-eval; then
-  "$BIN/cairn-eval" --gt "$gt" --est "$est" --align se3 2>&1 | sed 's/^/  /'
-fi
+section "Baseline: the same drive, dead reckoning only (wheels + gyro, vision off; fast mode)"
+GROUND_PROGRESS="" run_fsw dr --dead-reckoning
+echo "  $(grep -m1 "cairn-fsw: done:" "$OUT/dr.fsw.err")"
 
-printf '\n[demo] outputs in %s\n' "${OUT#"$ROOT"/}"
+# ---- 3. evaluation and report ---------------------------------------------------------------------------------
+section "Evaluation against ground truth (cairn-eval, SE(3) alignment)"
+gt="$REC/groundtruth.tum"
+"$BIN/cairn-eval" --gt "$gt" --est "$OUT/slam.tum" --align se3 --json >"$OUT/slam.eval.json" \
+  || die "cairn-eval failed on the estimate"
+"$BIN/cairn-eval" --gt "$gt" --est "$OUT/dr.tum" --align se3 --json >"$OUT/dr.eval.json" \
+  || die "cairn-eval failed on dead reckoning"
+/usr/bin/python3 "$ROOT/tools/demo/report.py" --out "$OUT" --recording "$REC" \
+  --slam-eval "$OUT/slam.eval.json" --dr-eval "$OUT/dr.eval.json" --ground "$OUT/slam.ground.json" \
+  --slam-tum "$OUT/slam.tum" --dr-tum "$OUT/dr.tum" --map "$OUT/map.csv" --fsw-log "$OUT/slam.fsw.err" \
+  || die "the report failed"
+printf '\n[demo] report: %s, %s, %s\n' "${OUT#"$ROOT"/}/report.md" "${OUT#"$ROOT"/}/trajectory.png" \
+  "${OUT#"$ROOT"/}/summary.json"

@@ -13,7 +13,16 @@
 #include <thread>
 #include <vector>
 
+#include <ctime>
+#include <fstream>
+#include <random>
+
+#include <Eigen/Core>
+
 #include "cairn/bench/bench_report.hpp"
+#include "cairn/estimation/constant_velocity_model.hpp"
+#include "cairn/estimation/ekf_state.hpp"
+#include "cairn/estimation/ekf_update.hpp"
 #include "cairn/sim/paper_study.hpp"
 
 namespace {
@@ -58,6 +67,92 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
+
+// ---- Fig. 7: predict + update time against the number of map features -----------------------------------
+// The paper times its SLAM on the U-shaped configuration with a growing map. Here the map is built directly so
+// that only its size changes: N features as N XYZ points (n = 13 + 3N), or as N/10 rigid bodies of 10 body
+// points (n = 13 + 7N/10, spec §5, Eq. 50). Each frame has the same 56 measurement rows, about the U test's
+// ~30 matched points: 28 point observations of 2 rows, or 8 virtual observations of 7 rows, each touching the
+// camera pose and one landmark. The rigid-body frame also normalises every body quaternion (spec §6.6).
+namespace est = cairn::estimation;
+
+struct TimingFilter {
+  est::EkfState state;
+  est::ConstantVelocityModel model{est::ConstantVelocityConfig{30.0, 1.0}};
+  est::MotionPrediction pred;
+  std::vector<est::MeasurementBlock> blocks;
+  std::vector<int> quats;
+  est::UpdateConfig cfg;
+
+  bool init(int landmarks, int width, int block_rows, int rows) {
+    const int n = 13 + width * landmarks;
+    if (state.init(std::max(n, 64)) != cairn::Status::kOk) return false;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    x[3] = 1.0;
+    quats.assign(1, 3);
+    for (int l = 0; l < landmarks && width == 7; ++l) {
+      x[13 + 7 * l + 3] = 1.0;
+      quats.push_back(13 + 7 * l + 3);
+    }
+    // A dense, well-conditioned covariance (a real map is fully correlated).
+    Eigen::MatrixXd p0 = Eigen::MatrixXd::Constant(n, n, 1e-4);
+    p0.diagonal().array() += 1e-2;
+    if (state.reset(x.data(), est::view(p0)) != cairn::Status::kOk) return false;
+    std::mt19937 rng(5);
+    std::normal_distribution<double> nd;
+    std::uniform_int_distribution<int> pick(0, landmarks - 1);
+    blocks.clear();
+    for (int r = 0; r + block_rows <= rows; r += block_rows) {
+      est::MeasurementBlock b;
+      b.reset(width == 7 ? est::MeasurementKind::kRigidBodyPose : est::MeasurementKind::kXyzPoint, 0, block_rows,
+              std::min(block_rows, 6));
+      const int c0 = b.add_segment(0, 7);
+      const int c1 = b.add_segment(13 + width * pick(rng), width);
+      for (int i = 0; i < block_rows; ++i) {
+        for (int k = 0; k < 7; ++k) b.h(i, c0 + k) = nd(rng) * 0.1;
+        for (int k = 0; k < width; ++k) b.h(i, c1 + k) = nd(rng) * 0.1;
+      }
+      b.r.topLeftCorner(block_rows, block_rows).setIdentity();
+      b.s_regularization = 1e-9;
+      blocks.push_back(b);
+    }
+    cfg.chi2_gate.fill(1e30);
+    pred.x.resize(13);
+    pred.f.resize(13, 13);
+    pred.q.resize(13, 13);
+    return true;
+  }
+
+  bool predict_update() {
+    const Eigen::Map<const Eigen::VectorXd> xr(state.mean_data(), 13);
+    if (model.predict(xr, est::MotionInput{}, 1.0 / 15, pred) != cairn::Status::kOk) return false;
+    const est::ConstMatrixView q = est::view(pred.q);
+    if (state.transform_block(0, 13, 13, est::view(pred.f), pred.x.data(), &q) != cairn::Status::kOk) return false;
+    est::UpdateResult res;
+    return est::batched_update(state, blocks, quats, cfg, res) == cairn::Status::kOk;
+  }
+};
+
+// Thread CPU time: the host is shared, and CPU time is what a dedicated core would see.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// Minimum over repetitions of one predict + update; negative if the filter refused the frame.
+double predict_update_ms(int landmarks, int width, int block_rows, int reps) {
+  TimingFilter f;
+  if (!f.init(landmarks, width, block_rows, 56) || !f.predict_update()) return -1.0;
+  double best = 1e300;
+  for (int r = 0; r < reps; ++r) {
+    const double t0 = thread_cpu_ms();
+    if (!f.predict_update()) return -1.0;
+    best = std::min(best, thread_cpu_ms() - t0);
+  }
+  return best;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -66,6 +161,14 @@ int main(int argc, char** argv) {
   int threads = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   std::vector<PaperPath> paths(std::begin(cairn::sim::kAllPaperPaths), std::end(cairn::sim::kAllPaperPaths));
   std::vector<int> tests{1, 2, 3, 4, 5, 6};
+  bool table = true, fig7 = true;
+  std::string fig7_json = "paper-table-fig7.json", fig7_png = "paper-table-fig7.png";
+  if (!report.json_path().empty()) {
+    std::string base = report.json_path();
+    if (base.size() > 5 && base.substr(base.size() - 5) == ".json") base.resize(base.size() - 5);
+    fig7_json = base + "-fig7.json";
+    fig7_png = base + "-fig7.png";
+  }
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
@@ -82,11 +185,16 @@ int main(int argc, char** argv) {
         }
         paths.push_back(path);
       }
+    } else if (a == "--no-table") {
+      table = false;
+    } else if (a == "--no-fig7") {
+      fig7 = false;
     } else if (a == "--tests" && i + 1 < argc) {
       tests.clear();
       for (const auto& t : split(argv[++i])) tests.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: cairn-bench-paper-table [--runs N] [--threads T] [--paths u,s,lost,s+r] [--tests 1,..,6]\n");
+      std::fprintf(stderr, "usage: cairn-bench-paper-table [--runs N] [--threads T] [--paths u,s,lost,s+r] [--tests 1,..,6]\n"
+                           "                             [--no-table] [--no-fig7]\n");
       return 2;
     }
   }
@@ -101,12 +209,14 @@ int main(int argc, char** argv) {
     int run;
   };
   std::vector<Job> jobs;
+  if (!table) paths.clear();
   for (PaperPath p : paths) {
     for (int t : tests) {
       for (int r = 0; r < runs; ++r) jobs.push_back({p, t, r});
     }
   }
   std::vector<cairn::sim::PaperRunResult> results(jobs.size());
+  std::vector<std::uint64_t> seeds(jobs.size());
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
   std::mutex print_mutex;
@@ -114,9 +224,8 @@ int main(int argc, char** argv) {
   const cairn::sim::PaperRunOptions options;
   auto worker = [&] {
     for (std::size_t j = next++; j < jobs.size(); j = next++) {
-      results[j] = cairn::sim::run_paper(jobs[j].path, jobs[j].test, 1000ULL * static_cast<unsigned>(jobs[j].test) +
-                                                                          static_cast<unsigned>(jobs[j].run) + 1,
-                                         options);
+      seeds[j] = 1000ULL * static_cast<unsigned>(jobs[j].test) + static_cast<unsigned>(jobs[j].run) + 1;
+      results[j] = cairn::sim::run_paper(jobs[j].path, jobs[j].test, seeds[j], options);
       results[j].estimate.clear();
       results[j].truth.clear();
       const std::size_t d = ++done;
@@ -132,8 +241,23 @@ int main(int argc, char** argv) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::fprintf(stderr, "\n");
 
-  std::printf("\n| Path | Test | cairn mean | cairn std | cairn fail %% | paper mean | paper std | paper fail %% |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  if (table) {
+    // Every run, for the CI regression bounds and for looking at single seeds.
+    std::string runs_csv = fig7_json;
+    runs_csv.replace(runs_csv.size() - std::string("-fig7.json").size(), std::string::npos, "-runs.csv");
+    if (FILE* f = std::fopen(runs_csv.c_str(), "w"); f != nullptr) {
+      std::fprintf(f, "path,test,seed,mean_error,failed,scale,rigid_bodies,faults,seconds\n");
+      for (std::size_t j = 0; j < jobs.size(); ++j) {
+        const auto& r = results[j];
+        std::fprintf(f, "%s,%d,%llu,%.4f,%d,%.4f,%d,%llu,%.2f\n", std::string(cairn::sim::name(jobs[j].path)).c_str(),
+                     jobs[j].test, static_cast<unsigned long long>(seeds[j]), r.mean_error, r.failed ? 1 : 0, r.scale,
+                     r.rigid_bodies_created, static_cast<unsigned long long>(r.faults), r.seconds);
+      }
+      std::fclose(f);
+    }
+    std::printf("\n| Path | Test | cairn mean | cairn std | cairn fail %% | paper mean | paper std | paper fail %% |\n");
+    std::printf("|---|---|---|---|---|---|---|---|\n");
+  }
   int at_or_below = 0, rows = 0;
   for (PaperPath p : paths) {
     for (int t : tests) {
@@ -173,6 +297,54 @@ int main(int argc, char** argv) {
       row["paper_mean"] = paper->mean ? nlohmann::json(*paper->mean) : nlohmann::json(nullptr);
       row["paper_std"] = paper->std_dev ? nlohmann::json(*paper->std_dev) : nlohmann::json(nullptr);
       report.row(row);
+    }
+  }
+  if (fig7) {
+    // Fig. 7. Sizes up to the rigid-body capacity (kMaxRigidBodies bodies of 10 points).
+    std::printf("\nFig. 7: predict + update time (min thread-CPU ms) against the number of map features\n");
+    std::printf("%9s %9s %9s %12s %12s %8s %8s\n", "features", "n_point", "n_rigid", "point ms", "rigid ms", "ratio",
+                "n ratio²");
+    nlohmann::json series = nlohmann::json::array();
+    double last_ratio = 0.0;
+    int last_features = 0;
+    const int max_bodies = est::kMaxRigidBodies;
+    for (int bodies : {5, 10, 20, 30, 40, 50, 64, 100, 130}) {
+      if (bodies > max_bodies || 13 + 30 * bodies > est::kStateCeiling) continue;
+      const int features = 10 * bodies;
+      const int reps = features <= 300 ? 15 : 6;
+      const double point_ms = predict_update_ms(features, 3, 2, reps);
+      const double rigid_ms = predict_update_ms(bodies, 7, 7, reps);
+      if (point_ms <= 0.0 || rigid_ms <= 0.0) {
+        std::fprintf(stderr, "paper-table: the timing filter refused N = %d\n", features);
+        continue;
+      }
+      const double n_point = 13.0 + 3.0 * features, n_rigid = 13.0 + 7.0 * bodies;
+      const double theory = (n_rigid / n_point) * (n_rigid / n_point);
+      std::printf("%9d %9.0f %9.0f %12.3f %12.3f %8.4f %8.4f\n", features, n_point, n_rigid, point_ms, rigid_ms,
+                  rigid_ms / point_ms, theory);
+      series.push_back({{"features", features}, {"n_point", n_point}, {"n_rigid", n_rigid}, {"point_ms", point_ms},
+                        {"rigid_ms", rigid_ms}, {"ratio", rigid_ms / point_ms}, {"theory_ratio", theory}});
+      last_ratio = rigid_ms / point_ms;
+      last_features = features;
+    }
+    std::printf("rigid/point ratio at N = %d features: %.4f (target <= 0.06; Eq. 50 limit 49/900 = 0.0544)\n",
+                last_features, last_ratio);
+    report.metric("fig7_ratio_largest", last_ratio);
+    report.metric("fig7_features_largest", last_features);
+    std::ofstream out(fig7_json);
+    out << nlohmann::json{{"asymptote", 49.0 / 900.0}, {"series", series}}.dump(1) << "\n";
+    if (!out) {
+      std::fprintf(stderr, "paper-table: cannot write %s\n", fig7_json.c_str());
+      return 1;
+    }
+    out.close();
+    // The PNG comes from the plotting script (matplotlib) when the system Python has it.
+    const std::string cmd = std::string("/usr/bin/python3 ") + CAIRN_SOURCE_DIR +
+                            "/tests/bench/paper-table/plot_fig7.py '" + fig7_json + "' '" + fig7_png + "'";
+    if (std::system(cmd.c_str()) == 0) {
+      std::printf("Fig. 7 written to %s\n", fig7_png.c_str());
+    } else {
+      std::fprintf(stderr, "paper-table: no PNG (%s failed); the data is in %s\n", cmd.c_str(), fig7_json.c_str());
     }
   }
   std::printf("\n%d of %d rows at or below the paper's mean error and failure percentage; %d runs in %.0f s on %d threads.\n",

@@ -7,4 +7,8 @@ if(CAIRN_HAVE_ARAVIS)
     SOURCES aravis_fake_gv_test.cpp
     DEPS cairn_aravis cairn_clock ALLOC_GUARD
     LABELS integration heavy)
+  cairn_add_test(cairn_test_recorder_fake_gv
+    SOURCES recorder_fake_gv_test.cpp
+    DEPS cairn_aravis cairn_recorder cairn_clock cairn_test_fakes
+    LABELS integration heavy)
 endif()

@@ -4,3 +4,4 @@ if(NOT TARGET cairn_mrclam)
 endif()
 cairn_add_test(test_mrclam_dead_reckoning SOURCES test_mrclam_dead_reckoning.cpp DEPS cairn_mrclam
   LABELS integration heavy)
+cairn_add_test(test_mrclam_slam SOURCES test_mrclam_slam.cpp DEPS cairn_mrclam ALLOC_GUARD LABELS integration)

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cairn/convert/converters.hpp"
+#include "cairn/convert/real_data.hpp"
 
 namespace cairn::convert {
 namespace {
@@ -12,11 +13,13 @@ constexpr const char* kUsage =
     "usage: cairn-convert euroc|kitti SRC DST [--max-frames N] [--dbc PATH] [--quiet]\n"
     "  euroc  EuRoC ASL folder (mav0/cam0, mav0/imu0, groundtruth_tum.txt or state_groundtruth_estimate0)\n"
     "  kitti  KITTI odometry sequence (image_0/, times.txt, K.txt or calib.txt, poses.txt)\n"
-    "  DST    the recording directory to write (docs/recording-format.md)\n";
+    "  DST    the recording directory to write (docs/recording-format.md)\n"
+    "       cairn-convert mrclam SRC_DIR ROBOT DST | victoria-park SRC_DIR DST  (--help of each)\n";
 
 }  // namespace
 
 int convert_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  if (int status = 0; real_data_main(argc, argv, out, err, &status)) return status;
   std::string positional[3];
   int npos = 0;
   ConvertOptions options;

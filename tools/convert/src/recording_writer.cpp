@@ -7,7 +7,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "cairn/convert/png_reader.hpp"
 #include "cairn/replay/pgm.hpp"
 #include "cairn/replay/recording.hpp"
 
@@ -84,7 +83,7 @@ std::ofstream open_out(const fs::path& path) {
 void write_recording_yaml(const fs::path& path, const RecordingDescription& d) {
   std::ofstream out = open_out(path);
   const CameraCalibration& c = d.camera;
-  out << "# cairn recording (docs/recording-format.md), written by cairn-convert\n"
+  out << "# cairn recording (docs/recording-format.md), written by " << d.writer << "\n"
       << "format: cairn-recording\n"
       << "version: 1\n"
       << "source:\n"
@@ -93,19 +92,22 @@ void write_recording_yaml(const fs::path& path, const RecordingDescription& d) {
       << "  sequence: " << quoted(d.sequence) << "\n"
       << "frames:\n"
       << "  body: " << quoted(d.body_frame) << "\n"
-      << "  world: " << quoted(d.world_frame) << "\n"
-      << "cameras:\n"
-      << "  camera0:\n"
-      << "    directory: " << replay::kCameraDir << "\n"
-      << "    image_size: [" << c.width << ", " << c.height << "]\n"
-      << "    rate_hz: " << format_double(c.rate_hz) << "\n"
-      << "    lens:\n"
-      << "      model: " << c.lens_model << "\n"
-      << "      intrinsics: " << list(c.intrinsics.data(), 4) << "  # fx, fy, cx, cy [px]\n"
-      << "      distortion_model: " << c.distortion_model << "\n"
-      << "      distortion: " << list(c.distortion.data(), c.distortion.size()) << "\n"
-      << "    # maps camera0 coordinates (z forward, x right, y down) into the body frame; row-major 4x4, metres\n"
-      << "    T_body_camera: " << list(c.T_body_camera.data(), 16) << "\n";
+      << "  world: " << quoted(d.world_frame) << "\n";
+  // A recording without a camera (a CAN-only capture) has no cameras block, one without truth no groundtruth.
+  if (c.width > 0) {
+    out << "cameras:\n"
+        << "  camera0:\n"
+        << "    directory: " << replay::kCameraDir << "\n"
+        << "    image_size: [" << c.width << ", " << c.height << "]\n"
+        << "    rate_hz: " << format_double(c.rate_hz) << "\n"
+        << "    lens:\n"
+        << "      model: " << c.lens_model << "\n"
+        << "      intrinsics: " << list(c.intrinsics.data(), 4) << "  # fx, fy, cx, cy [px]\n"
+        << "      distortion_model: " << c.distortion_model << "\n"
+        << "      distortion: " << list(c.distortion.data(), c.distortion.size()) << "\n"
+        << "    # maps camera0 coordinates (z forward, x right, y down) into the body frame; row-major 4x4, metres\n"
+        << "    T_body_camera: " << list(c.T_body_camera.data(), 16) << "\n";
+  }
   if (!d.can_log.empty()) {
     out << "can:\n"
         << "  log: " << d.can_log << "\n"
@@ -114,11 +116,14 @@ void write_recording_yaml(const fs::path& path, const RecordingDescription& d) {
     for (std::size_t i = 0; i < d.can_messages.size(); ++i) out << (i > 0 ? ", " : "") << d.can_messages[i];
     out << "]\n";
   }
-  out << "groundtruth:\n"
-      << "  file: " << replay::kGroundTruth << "\n"
-      << "  pose_of: " << d.groundtruth_of << "\n"
-      << "  format: tum  # t[s] x y z qx qy qz qw: pose of pose_of in the world frame\n";
+  if (!d.groundtruth_of.empty()) {
+    out << "groundtruth:\n"
+        << "  file: " << replay::kGroundTruth << "\n"
+        << "  pose_of: " << d.groundtruth_of << "\n"
+        << "  format: tum  # t[s] x y z qx qy qz qw: pose of pose_of in the world frame\n";
+  }
   if (!d.notes.empty()) out << "notes: " << quoted(d.notes) << "\n";
+  out << d.extra_yaml;
   if (!out) throw std::runtime_error(path.string() + ": write failed");
 }
 
@@ -138,25 +143,35 @@ CameraWriter::CameraWriter(const fs::path& recording, std::ostream* progress, st
   fs::create_directories(dir_);
 }
 
-void CameraWriter::add_png(std::int64_t time_ns, const std::string& png_path) {
+void CameraWriter::add_gray8(std::int64_t time_ns, std::int32_t width, std::int32_t height,
+                             std::span<const std::uint8_t> pixels) {
+  check_next(time_ns, width, height, std::to_string(times_.size()));
+  const std::string out = (dir_ / next_name()).string();
+  if (!ok(replay::write_pgm8(out.c_str(), width, height, pixels))) throw std::runtime_error(out + ": cannot write PGM");
+  added(time_ns);
+}
+
+void CameraWriter::check_next(std::int64_t time_ns, std::int32_t width, std::int32_t height, const std::string& what) {
   if (!times_.empty() && time_ns <= times_.back()) {
-    throw std::runtime_error(png_path + ": timestamp " + std::to_string(time_ns) + " is not after the previous frame");
+    throw std::runtime_error(what + ": timestamp " + std::to_string(time_ns) + " is not after the previous frame");
   }
-  const GrayImage image = read_png_gray(png_path);
   if (width_ == 0) {
-    width_ = image.width;
-    height_ = image.height;
-  } else if (image.width != width_ || image.height != height_) {
-    throw std::runtime_error(png_path + ": size differs from the first frame's");
+    width_ = width;
+    height_ = height;
+  } else if (width != width_ || height != height_) {
+    throw std::runtime_error(what + ": size differs from the first frame's");
   }
+}
+
+std::string CameraWriter::next_name() const {
   char name[32];
   std::snprintf(name, sizeof(name), "%06zu.pgm", times_.size());
-  const std::string out = (dir_ / name).string();
-  const Status s = image.sixteen_bit() ? replay::write_pgm16(out.c_str(), image.width, image.height, image.data16)
-                                       : replay::write_pgm8(out.c_str(), image.width, image.height, image.data8);
-  if (!ok(s)) throw std::runtime_error(out + ": cannot write PGM");
+  return name;
+}
+
+void CameraWriter::added(std::int64_t time_ns) {
+  names_.push_back(next_name());
   times_.push_back(time_ns);
-  names_.emplace_back(name);
   if (progress_ != nullptr) {
     const std::size_t n = times_.size();
     const std::size_t step = total_ >= 20 ? total_ / 20 : 1;

@@ -1,6 +1,8 @@
 // MRCLAM odometry → WHEEL_ENCODERS candump log (see mrclam.hpp and README.md).
 #include <algorithm>
 #include <array>
+#include <cstdio>
+#include <utility>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -111,6 +113,75 @@ bool wrapped(std::uint32_t previous, std::uint32_t current) {
   return step > kTickModulus / 2 || step < -kTickModulus / 2;
 }
 
+struct DetectionCounts {
+  std::size_t written = 0;
+  std::size_t robots = 0;
+};
+
+// RobotN_Measurement.dat (t, barcode, range, bearing) → detections.csv with the landmark's subject number as
+// the association key; Barcodes.dat maps barcodes to subjects. Subjects 1-5 are the other robots: moving, so
+// not map landmarks; they are counted and left out. Landmark_Groundtruth.dat → landmarks_groundtruth.csv.
+DetectionCounts write_detections(const std::filesystem::path& src, const std::string& name,
+                                 const std::filesystem::path& dst) {
+  std::vector<std::pair<int, int>> barcode_to_subject;
+  {
+    const std::filesystem::path path = src / "Barcodes.dat";
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error(path.string() + ": cannot open");
+    std::string line;
+    std::size_t line_no = 0;
+    while (std::getline(in, line)) {
+      ++line_no;
+      const std::vector<std::string> t = tokens(line);
+      if (t.empty()) continue;
+      if (t.size() != 2) throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": expected 2 columns");
+      barcode_to_subject.emplace_back(static_cast<int>(number(t[1], path, line_no)),
+                                      static_cast<int>(number(t[0], path, line_no)));
+    }
+  }
+  DetectionCounts counts;
+  const std::vector<Row> meas = read_rows(src / (name + "_Measurement.dat"), 3);
+  std::ofstream out(dst / "detections.csv");
+  if (!out) throw std::runtime_error((dst / "detections.csv").string() + ": cannot write");
+  out << "# t_ns,landmark,range_m,bearing_rad,size_m\n";
+  char buf[128];
+  for (const Row& r : meas) {
+    const int barcode = static_cast<int>(r.v[0]);
+    int subject = -1;
+    for (const auto& [b, s] : barcode_to_subject) {
+      if (b == barcode) subject = s;
+    }
+    if (subject < 0) continue;  // not a barcode of this dataset
+    if (subject <= 5) {
+      ++counts.robots;
+      continue;
+    }
+    std::snprintf(buf, sizeof buf, "%lld,%d,%.4f,%.5f,0\n", static_cast<long long>(r.t.ns), subject, r.v[1], r.v[2]);
+    out << buf;
+    ++counts.written;
+  }
+  if (!out) throw std::runtime_error((dst / "detections.csv").string() + ": write failed");
+
+  const std::filesystem::path lpath = src / "Landmark_Groundtruth.dat";
+  std::ifstream lin(lpath);
+  if (!lin) throw std::runtime_error(lpath.string() + ": cannot open");
+  std::ofstream lout(dst / "landmarks_groundtruth.csv");
+  lout << "# landmark,x_m,y_m,z_m\n";
+  std::string line;
+  std::size_t line_no = 0;
+  while (std::getline(lin, line)) {
+    ++line_no;
+    const std::vector<std::string> t = tokens(line);
+    if (t.empty()) continue;
+    if (t.size() < 3) throw std::runtime_error(lpath.string() + ":" + std::to_string(line_no) + ": expected x y");
+    std::snprintf(buf, sizeof buf, "%d,%.8f,%.8f,0\n", static_cast<int>(number(t[0], lpath, line_no)),
+                  number(t[1], lpath, line_no), number(t[2], lpath, line_no));
+    lout << buf;
+  }
+  if (!lout) throw std::runtime_error((dst / "landmarks_groundtruth.csv").string() + ": write failed");
+  return counts;
+}
+
 }  // namespace
 
 std::filesystem::path default_dbc() { return std::filesystem::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc"; }
@@ -218,6 +289,14 @@ EncodeResult encode_robot(const std::filesystem::path& src_dir, int robot, const
   }
   result.groundtruth_poses = traj.size();
 
+  // Odometry-only folders (the unit tests' synthetic ones) have no sightings: then no detections.csv.
+  const bool sightings = std::filesystem::exists(src_dir / (name + "_Measurement.dat")) &&
+                         std::filesystem::exists(src_dir / "Barcodes.dat") &&
+                         std::filesystem::exists(src_dir / "Landmark_Groundtruth.dat");
+  const DetectionCounts det = sightings ? write_detections(src_dir, name, dst) : DetectionCounts{};
+  result.detections = det.written;
+  result.robot_sightings = det.robots;
+
   std::ofstream y(dst / "recording.yaml");
   if (!y) throw std::runtime_error((dst / "recording.yaml").string() + ": cannot write");
   y.precision(12);
@@ -232,6 +311,10 @@ EncodeResult encode_robot(const std::filesystem::path& src_dir, int robot, const
     << "wheels:\n  wheel_radius_m: " << options.wheels.wheel_radius_m << "\n  track_m: " << options.wheels.track_m
     << "\n  ticks_per_rev: " << options.wheels.ticks_per_rev << "\n  rate_hz: " << options.rate_hz
     << "\n  initial_left: " << options.initial_left << "\n  initial_right: " << options.initial_right << "\n"
+    << (sightings ? "detections:\n  file: detections.csv\n  association: known\n  planar: true\n"
+                    "  sensor: {x: 0.0, y: 0.0, z: 0.0, yaw: 0.0}\n"
+                    "  landmarks_groundtruth: landmarks_groundtruth.csv\n"
+                  : "")
     << "notes: \"" << name << "_Odometry.dat (t, v, omega; zero-order hold) as left/right wheel ticks of a "
     << "differential drive with the wheels above, integrated exactly per frame and rounded to whole ticks "
     << "(remainder carried), modulo 2^24. No gyro. Ground truth: " << name << "_Groundtruth.dat (Vicon).\"\n";

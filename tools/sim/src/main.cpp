@@ -1,4 +1,7 @@
 // cairn-sim: the ground-side simulators.
+//   cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye] [--route FILE]
+//                   [--width W] [--height H] [--fps F] [--lens pinhole|fisheye] [--threads N] [--no-camera]
+// Writes a synthetic Mars-yard recording (tools/sim/README.md).
 //   cairn-sim paper --path u|s|lost|s+r --test 1..6 [--runs N] [--seed S] [--frames F] [--descriptors SIGMA]
 //                   [--tum FILE] [--json]
 // Runs the paper's simulation study (spec §7.1) with cairn's estimator and prints one line per run and the
@@ -8,10 +11,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iostream>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
 #include "cairn/sim/paper_study.hpp"
+#include "cairn/sim/rover_recording.hpp"
 
 namespace {
 
@@ -19,7 +25,10 @@ int usage(const char* why) {
   if (why != nullptr) std::fprintf(stderr, "cairn-sim: %s\n", why);
   std::fprintf(stderr,
                "usage: cairn-sim paper --path u|s|lost|s+r --test 1..6 [--runs N] [--seed S] [--frames F]\n"
-               "                       [--descriptors SIGMA] [--tum FILE] [--json]\n");
+               "                       [--descriptors SIGMA] [--tum FILE] [--json]\n"
+               "       cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye]\n"
+               "                       [--route FILE] [--width W] [--height H] [--fps F] [--lens pinhole|fisheye]\n"
+               "                       [--threads N] [--no-camera]\n");
   return 2;
 }
 
@@ -114,12 +123,76 @@ int run_paper_command(int argc, char** argv) {
   return 0;
 }
 
+bool parse_double(const char* text, double min, double max, double& out) {
+  char* end = nullptr;
+  const double v = std::strtod(text, &end);
+  if (end == text || *end != '\0' || !(v >= min && v <= max)) return false;
+  out = v;
+  return true;
+}
+
+int run_rover_command(int argc, char** argv) {
+  cairn::sim::RoverOptions o;
+  o.progress = &std::cerr;
+  bool have_out = false;
+  for (int i = 0; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const bool has_value = i + 1 < argc;
+    long n = 0;
+    if (a == "--out" && has_value) {
+      o.out = argv[++i];
+      have_out = true;
+    } else if (a == "--seed" && has_value) {
+      if (!parse_int(argv[++i], 0, 1L << 40, n)) return usage("--seed: expected a non-negative integer");
+      o.seed = static_cast<std::uint64_t>(n);
+    } else if (a == "--duration" && has_value) {
+      if (!parse_double(argv[++i], 0.1, 36000.0, o.duration)) return usage("--duration: expected seconds in (0, 36000]");
+    } else if (a == "--preset" && has_value) {
+      o.preset = argv[++i];
+    } else if (a == "--route" && has_value) {
+      o.route_file = argv[++i];
+    } else if (a == "--width" && has_value) {
+      if (!parse_int(argv[++i], 64, 4096, n)) return usage("--width: expected 64..4096");
+      o.width = static_cast<std::int32_t>(n);
+    } else if (a == "--height" && has_value) {
+      if (!parse_int(argv[++i], 48, 4096, n)) return usage("--height: expected 48..4096");
+      o.height = static_cast<std::int32_t>(n);
+    } else if (a == "--fps" && has_value) {
+      if (!parse_double(argv[++i], 0.1, 120.0, o.fps)) return usage("--fps: expected 0.1..120");
+    } else if (a == "--lens" && has_value) {
+      o.lens = argv[++i];
+    } else if (a == "--threads" && has_value) {
+      if (!parse_int(argv[++i], 1, 64, n)) return usage("--threads: expected 1..64");
+      o.threads = static_cast<int>(n);
+    } else if (a == "--no-camera") {
+      o.camera = false;
+    } else {
+      return usage(("unexpected argument '" + std::string(a) + "'").c_str());
+    }
+  }
+  if (!have_out) return usage("rover: --out DIR is required");
+  try {
+    const auto s = cairn::sim::generate_rover_recording(o);
+    std::printf("cairn-sim rover: %s: %.1f s, %.1f m, %zu frames, %zu CAN frames, %zu rocks; rendered in %.1f s "
+                "(%.1f frames/s), total %.1f s\n",
+                o.out.string().c_str(), s.duration_s, s.distance_m, s.frames, s.can_frames, s.rocks, s.render_seconds,
+                s.render_seconds > 0 ? s.frames / s.render_seconds : 0.0, s.total_seconds);
+  } catch (const std::invalid_argument& e) {
+    return usage(e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cairn-sim rover: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) return usage(nullptr);
   const std::string_view command = argv[1];
   if (command == "paper") return run_paper_command(argc - 2, argv + 2);
+  if (command == "rover") return run_rover_command(argc - 2, argv + 2);
   if (command == "-h" || command == "--help") return usage(nullptr), 0;
   return usage(("unknown command '" + std::string(command) + "'").c_str());
 }

@@ -25,6 +25,10 @@ PaperTest paper_test(int number) {
   return t;
 }
 
+PaperProcessNoise paper_process_noise(PaperPath path) noexcept {
+  return path == PaperPath::kUShaped ? PaperProcessNoise{30.0, 1.0} : PaperProcessNoise{15.0, 0.5};
+}
+
 namespace {
 
 est::Descriptor to_descriptor(const Descriptor& d, int feature) {
@@ -98,16 +102,25 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
     config.p0_diag[static_cast<std::size_t>(est::robot::kVelocity + i)] = 25.0;
     config.p0_diag[static_cast<std::size_t>(est::robot::kAngularVelocity + i)] = 1.0;
   }
+  if (options.initial_omega_from_truth) {
+    // World-frame rate (the model multiplies on the left): q(h) q(0)^-1 = quat(ω h).
+    const double h = 1e-4;
+    const Eigen::Vector4d dq = quat_multiply(scene.spline().pose(h).q, quat_inverse(start.q));
+    const Eigen::Vector3d w0 = 2.0 * (dq[0] < 0 ? -1.0 : 1.0) * dq.tail<3>() / h;
+    for (int i = 0; i < 3; ++i) config.x0[static_cast<std::size_t>(est::robot::kAngularVelocity + i)] = w0[i];
+  }
   for (int i = 0; i < 4; ++i) {
     config.x0[static_cast<std::size_t>(est::robot::kQuaternion + i)] = start.q[i];
     config.p0_diag[static_cast<std::size_t>(est::robot::kQuaternion + i)] = 1e-10;
   }
+  if (!options.descriptor_matching && !options.gate_oracle) config.update.chi2_gate.fill(1e30);
   config.max_landmarks = options.max_landmarks;
   config.rho0 = 1.0 / options.initial_depth;
-  config.sigma_rho = 1.0 / options.initial_depth;
+  config.sigma_rho = options.sigma_rho_ratio / options.initial_depth;
   est::ConstantVelocityConfig cv;
-  cv.sigma_v = options.sigma_v;
-  cv.sigma_omega = options.sigma_omega;
+  const PaperProcessNoise noise = paper_process_noise(path);
+  cv.sigma_v = options.sigma_v > 0.0 ? options.sigma_v : noise.sigma_v;
+  cv.sigma_omega = options.sigma_omega > 0.0 ? options.sigma_omega : noise.sigma_omega;
   const est::ConstantVelocityModel motion(cv);
 
   auto estimator = std::make_unique<est::Estimator>();
@@ -137,6 +150,7 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
   std::vector<est::LandmarkId> missed;
   std::vector<bool> feature_in_map(static_cast<std::size_t>(options.scene.features), false);
   std::vector<int> candidates;
+  std::vector<Eigen::Vector2d> occupied;  // image positions of the landmarks predicted in view this frame
 
   for (int frame = 0; frame < options.scene.frames; ++frame) {
     if (frame > 0 && !ok(estimator->predict(motion, est::MotionInput{}, dt))) break;
@@ -150,6 +164,7 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
     // nearest descriptor inside a 3-sigma window), or counted as missed.
     points.clear();
     missed.clear();
+    occupied.clear();
     std::fill(feature_in_map.begin(), feature_in_map.end(), false);
     extra.clear();
     rigid_ids.clear();
@@ -164,6 +179,7 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
       Eigen::Matrix2d s;
       if (!ok(estimator->predict_point(lm.id, r_pixel, z, s))) continue;
       if (z.x() < 0 || z.y() < 0 || z.x() >= cam.width || z.y() >= cam.height) continue;
+      occupied.push_back(z);
       int match = -1;
       if (!options.descriptor_matching) {
         match = feature >= 0 ? observed_index[static_cast<std::size_t>(feature)] : -1;
@@ -199,7 +215,10 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
         if (feature < 0) continue;
         feature_in_map[static_cast<std::size_t>(feature)] = true;
         const int match = observed_index[static_cast<std::size_t>(feature)];
-        if (match >= 0) body_matches.push_back({i, observations[static_cast<std::size_t>(match)].pixel});
+        if (match >= 0) {
+          body_matches.push_back({i, observations[static_cast<std::size_t>(match)].pixel});
+          occupied.push_back(observations[static_cast<std::size_t>(match)].pixel);
+        }
       }
       if (body_matches.empty()) continue;
       est::RigidBodyMeasurementResult rb_result;
@@ -208,7 +227,11 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
         for (int b = 0; b < rb_result.blocks; ++b) extra.push_back(blocks[static_cast<std::size_t>(b)]);
       }
     }
-    if (!ok(estimator->update(points, extra))) break;
+    est::UpdateResult update_result;
+    if (!ok(estimator->update(points, extra, &update_result))) break;
+    result.mean_matched += update_result.accepted;
+    result.mean_visible += static_cast<double>(observations.size());
+    result.mean_landmarks += estimator->landmarks().size();
     estimator->mark_missed(missed);
 
     // New inverse-depth landmarks from features not yet in the map (undelayed initialisation, spec §6.3).
@@ -222,15 +245,52 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
       }
       std::shuffle(candidates.begin(), candidates.end(), choice_rng);
       int created = 0;
-      for (int c : candidates) {
-        if (created >= options.max_new_per_frame || estimator->landmarks().size() >= options.max_landmarks) break;
+      while (created < options.max_new_per_frame && estimator->landmarks().size() < options.max_landmarks &&
+             !candidates.empty()) {
+        // Spec §6.5 step 7: new landmarks come from features far in the image from every landmark projection.
+        // Greedy farthest point: the candidate whose nearest occupied position is farthest, if far enough.
+        std::size_t best = 0;
+        double best_d2 = -1.0;
+        for (std::size_t k = 0; k < candidates.size(); ++k) {
+          const Eigen::Vector2d& px = observations[static_cast<std::size_t>(candidates[k])].pixel;
+          double d2 = std::numeric_limits<double>::infinity();
+          for (const auto& q : occupied) d2 = std::min(d2, (px - q).squaredNorm());
+          if (d2 > best_d2) { best_d2 = d2; best = k; }
+        }
+        if (best_d2 < options.min_separation_px * options.min_separation_px) break;
+        const int c = candidates[best];
+        candidates[best] = candidates.back();
+        candidates.pop_back();
         const Observation& o = observations[static_cast<std::size_t>(c)];
-        if (estimator->add_inverse_depth_landmark(o.pixel, r_pixel, to_descriptor(o.descriptor, o.feature)).ok()) {
+        occupied.push_back(o.pixel);
+        if (options.known_map_sigma > 0.0) {
+          std::normal_distribution<double> nd(0.0, options.known_map_sigma);
+          const Eigen::Vector3d p = scene.features()[static_cast<std::size_t>(o.feature)].position_world +
+                                    Eigen::Vector3d(nd(choice_rng), nd(choice_rng), nd(choice_rng));
+          if (estimator->add_xyz_landmark(p, Eigen::Matrix3d::Identity() * options.known_map_sigma * options.known_map_sigma,
+                                          to_descriptor(o.descriptor, o.feature)).ok()) {
+            ++created;
+          }
+        } else if (estimator->add_inverse_depth_landmark(o.pixel, r_pixel, to_descriptor(o.descriptor, o.feature)).ok()) {
           ++created;
         }
       }
     }
     if (!ok(estimator->end_frame())) break;
+    if (options.delete_behind_sigma > 0.0) {
+      // An inverse-depth landmark confidently beyond infinity (ρ + kσ_ρ < 0) describes no point in front of its
+      // anchor: the filter has absorbed it into a wrong configuration, and keeping it pulls the map that way.
+      for (int i = estimator->landmarks().size() - 1; i >= 0; --i) {
+        const est::LandmarkEntry& lm = estimator->landmarks().at(i);
+        if (lm.type != est::LandmarkType::kInverseDepth) continue;
+        const int rho = lm.offset + est::inverse_depth::kInverseDistance;
+        const double r = estimator->state().mean_data()[rho];
+        if (r + options.delete_behind_sigma * std::sqrt(estimator->state().cov(rho, rho)) < 0.0) {
+          (void)estimator->remove_landmark(lm.id);
+          ++result.deleted_behind;
+        }
+      }
+    }
     if (test.rigid_bodies && estimator->creation_enabled()) {
       (void)est::create_rigid_body_if_rigid(*estimator, fusion_config, *fusion_workspace);
     }
@@ -249,9 +309,26 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
   result.rigid_bodies_created = static_cast<int>(health.rigid_bodies_created);
   result.updates_gated = health.gated;
   result.faults = health.faults;
+  if (result.frames > 0) {
+    result.mean_matched /= result.frames;
+    result.mean_visible /= result.frames;
+    result.mean_landmarks /= result.frames;
+  }
+  for (const est::LandmarkEntry& lm : estimator->landmarks().entries()) {
+    if (lm.type != est::LandmarkType::kInverseDepth) continue;
+    ++result.final_inverse_depth;
+    if (!(estimator->state().mean_data()[lm.offset + est::inverse_depth::kInverseDistance] > 0.0)) ++result.final_negative_rho;
+  }
+  result.id_to_xyz = health.id_to_xyz;
+  result.deleted = health.deleted;
+  result.nis_mean = health.nis_mean;
   result.mean_error = aligned_mean_error(result.estimate, result.truth, result.scale);
+  // A run that diverged is a failure even when its aligned error is below 60: a far runaway drives the fitted
+  // scale to ~0, which maps the whole estimate onto the truth's centroid and scores the truth's own spread
+  // (55.5 on the U path). A safe-state reset (fault) means the filter lost its map.
   result.failed = result.frames < options.scene.frames || !std::isfinite(result.mean_error) ||
-                  result.mean_error > options.failure_error;
+                  result.mean_error > options.failure_error || !(result.scale > options.min_alignment_scale) ||
+                  result.faults > 0;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return result;
 }

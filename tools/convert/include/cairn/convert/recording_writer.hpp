@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <ostream>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,8 @@ struct RecordingDescription {
   std::string can_dbc;          // the DBC can.log is encoded with
   std::vector<std::string> can_messages;
   std::string notes;
+  std::string writer = "cairn-convert";  // named in the file's header comment
+  std::string extra_yaml;  // top-level blocks appended verbatim (cairn-sim's `rover:` provenance); must end in \n
 };
 
 // One pose of a trajectory: time in ns, position (m), Hamilton quaternion (w, x, y, z).
@@ -57,13 +60,20 @@ void write_tum(const std::filesystem::path& path, const std::vector<Pose>& poses
 class CameraWriter {
  public:
   CameraWriter(const std::filesystem::path& recording, std::ostream* progress, std::size_t total);
+  // add_png is defined in camera_writer_png.cpp (cairn_convert, needs libpng); the rest of the writer is the
+  // cairn_recording_writer library, which has no libpng.
   void add_png(std::int64_t time_ns, const std::string& png_path);
+  void add_gray8(std::int64_t time_ns, std::int32_t width, std::int32_t height, std::span<const std::uint8_t> pixels);
   void finish();
   [[nodiscard]] std::size_t count() const noexcept { return times_.size(); }
   [[nodiscard]] std::int32_t width() const noexcept { return width_; }
   [[nodiscard]] std::int32_t height() const noexcept { return height_; }
 
  private:
+  void check_next(std::int64_t time_ns, std::int32_t width, std::int32_t height, const std::string& what);
+  [[nodiscard]] std::string next_name() const;
+  void added(std::int64_t time_ns);
+
   std::filesystem::path dir_;
   std::ostream* progress_;
   std::size_t total_;

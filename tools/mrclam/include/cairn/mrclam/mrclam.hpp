@@ -107,11 +107,14 @@ struct EncodeResult {
   std::size_t right_rollovers = 0;
   Timestamp first_frame, last_frame;
   double exact_distance_m = 0.0;    // ∫|v| dt of the source over the frames' span
+  std::size_t detections = 0;       // landmark sightings written to detections.csv
+  std::size_t robot_sightings = 0;  // sightings of the other robots (left out)
 };
 
 // One frame per 1/rate_hz from the first to the last odometry time. The odometry is a zero-order hold (each
 // sample holds until the next), integrated exactly over each frame interval. Writes DST/can.log (candump -L,
-// 6 fraction digits), DST/groundtruth.tum (every Vicon pose, z = 0) and DST/recording.yaml. Throws on errors.
+// 6 fraction digits), DST/groundtruth.tum (every Vicon pose, z = 0), DST/detections.csv (landmark sightings by
+// subject; the other robots left out), DST/landmarks_groundtruth.csv and DST/recording.yaml. Throws on errors.
 EncodeResult encode_robot(const std::filesystem::path& src_dir, int robot, const std::filesystem::path& dst,
                           const EncodeOptions& options = {});
 

@@ -27,16 +27,23 @@ struct PaperRunOptions {
   int max_landmarks = 60;           // "starting with a maximum of 60 landmarks"
   int constrain_frame = 1800;
   int max_new_per_frame = 4;        // inverse-depth initialisations per frame
+  double delete_behind_sigma = 0.0; // delete ID landmarks with ρ + kσ_ρ < 0 (0: keep them)
+  double min_separation_px = 20.0;   // a new landmark's feature is at least this far from every landmark in view
   bool descriptor_matching = false; // associate by descriptor distance instead of the true identity
   double descriptor_ratio = 0.8;    // Lowe ratio for descriptor matching
-  // Constant-velocity process noise (σ per √s, scene units): the paths accelerate hard (the U path reaches
-  // ~75 units/s and turns ~1 rad/s), so these are large.
-  double sigma_v = 60.0;
-  double sigma_omega = 3.0;
+  // Constant-velocity process noise (σ per √s, scene units), tuned per path as spec §6.2 suggests; <= 0 takes
+  // paper_process_noise(path). See tools/sim/README.md.
+  double sigma_v = 0.0;
+  double sigma_omega = 0.0;
   double initial_depth = 100.0;     // 1/ρ0 of new inverse-depth landmarks, scene units
+  double sigma_rho_ratio = 1.0;     // σρ = ratio · ρ0
+  bool initial_omega_from_truth = false;
+  bool gate_oracle = true;          // χ² gate on even with true-identity association
+  double known_map_sigma = 0.0;     // diagnostic: > 0 starts every landmark as XYZ at truth + noise of this σ
   double failure_error = 60.0;      // a run with mean error above this is a failure (spec §7.1)
+  double min_alignment_scale = 0.01;  // a fitted scale below this means the estimate ran away: a failure
   // Rigid-body generation: varIndex threshold (normalised, scale-free) and points per body.
-  double fusion_threshold = 0.05;
+  double fusion_threshold = 0.3;
   int fusion_window = 10;
 };
 
@@ -46,16 +53,36 @@ struct PaperRunResult {
   std::uint64_t seed = 0;
   int frames = 0;                   // frames processed (fewer if the filter faulted)
   double mean_error = 0.0;          // after the least-squares similarity alignment
-  bool failed = false;              // mean_error > failure_error or the filter faulted
+  bool failed = false;              // mean_error > failure_error, a collapsed alignment scale, or a fault
   double scale = 1.0;
   int rigid_bodies_created = 0;
   int max_landmarks_seen = 0;
   std::uint64_t updates_gated = 0;
   std::uint64_t faults = 0;
   double seconds = 0.0;             // wall time of the run
+  // Diagnostics (means over frames): observations accepted by the filter, features in view, landmarks.
+  double mean_matched = 0.0;
+  double mean_visible = 0.0;
+  double mean_landmarks = 0.0;
+  std::uint64_t id_to_xyz = 0;
+  std::uint64_t deleted = 0;
+  double nis_mean = 0.0;            // NIS per dof over accepted blocks (1 if consistent)
+  int final_inverse_depth = 0;      // inverse-depth landmarks at the end, and how many of them have ρ ≤ 0
+  int final_negative_rho = 0;
+  int deleted_behind = 0;           // ID landmarks deleted for lying confidently beyond infinity
   std::vector<Eigen::Vector3d> estimate;  // camera position per frame
   std::vector<Eigen::Vector3d> truth;
 };
+
+// The per-path constant-velocity noise (σ_v units/s/√s, σ_ω rad/s/√s): the U path's spline accelerates at up to
+// 200 units/s² (rms 100) and 2.3 rad/s² (rms 0.9): (30, 1). The other three paths share the slow S path for
+// their first 80 s (rms 13 units/s², 0.06 rad/s²): (15, 0.5). Larger noise lets the monocular scale drift
+// freely, and in some seeds the whole map then slides through infinity to ρ < 0 (tools/sim/README.md).
+struct PaperProcessNoise {
+  double sigma_v;
+  double sigma_omega;
+};
+[[nodiscard]] PaperProcessNoise paper_process_noise(PaperPath path) noexcept;
 
 [[nodiscard]] PaperRunResult run_paper(PaperPath path, int test, std::uint64_t seed, const PaperRunOptions& options);
 

@@ -1,0 +1,145 @@
+// cairn-bench-real-data (issue 10): MRCLAM Dataset 6 robots 1-5 and Victoria Park, converted to recordings and
+// replayed through the decoder, the planar motion models and the range-bearing EKF-SLAM. See README.md and
+// docs/real-data.md. Needs ../shared/data; without it, it says so and exits 0 with null metrics.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <unistd.h>
+
+#include "cairn/bench/bench_report.hpp"
+#include "cairn/mrclam/mrclam.hpp"
+#include "cairn/mrclam/slam2d.hpp"
+#include "cairn/test/alloc_guard.hpp"
+
+namespace {
+
+std::filesystem::path shared_dir() {
+  if (const char* s = std::getenv("CAIRN_SHARED_DIR")) return s;
+  return std::filesystem::path(CAIRN_SOURCE_DIR) / ".." / "shared";
+}
+
+void arm() { cairn::test::alloc_guard_arm(); }
+void disarm() { cairn::test::alloc_guard_disarm(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cairn::bench::BenchReport report("real-data", argc, argv);
+  const std::filesystem::path data = shared_dir() / "data";
+  const std::filesystem::path tmp =
+      std::filesystem::temp_directory_path() / ("cairn-bench-real-data-" + std::to_string(::getpid()));
+  const std::filesystem::path out_dir =
+      report.json_path().empty() ? std::filesystem::path(".") : std::filesystem::path(report.json_path()).parent_path();
+
+  // ---- MRCLAM Dataset 6 ----
+  const std::filesystem::path mrclam = data / "mrclam-ds6";
+  if (!std::filesystem::exists(mrclam)) {
+    std::printf("MRCLAM: %s absent, skipped\n", mrclam.c_str());
+  } else {
+    std::printf("MRCLAM Dataset 6: planar EKF-SLAM, known association (barcodes), same settings for all robots\n");
+    std::printf("robot  ATE_se2[m]  ATE_unaligned[m]  DR_ATE_se2[m]  DR_ATE_unaligned[m]  SLAM/DR  landmark_RMS[m]  "
+                "NEES(3)  accepted  gated  heap_calls\n");
+    double lm_sum = 0.0;
+    std::size_t lm_n = 0;
+    for (int robot = 1; robot <= 5; ++robot) {
+      const std::filesystem::path rec = tmp / ("robot" + std::to_string(robot));
+      (void)cairn::mrclam::encode_robot(mrclam, robot, rec);
+      const cairn::mrclam::DeadReckonResult dr = cairn::mrclam::dead_reckon(rec);
+      cairn::mrclam::Slam2dOptions o = cairn::mrclam::mrclam_slam_options();
+      o.heap_arm = arm;
+      o.heap_disarm = disarm;
+      const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, o);
+      const std::uint64_t heap = cairn::test::alloc_guard_counts().total();
+      const std::string k = "mrclam_robot" + std::to_string(robot);
+      report.metric(k + "_ate_m", r.aligned.ate_rmse_m);
+      report.metric(k + "_ate_unaligned_m", r.unaligned.ate_rmse_m);
+      report.metric(k + "_dr_ate_m", dr.aligned.ate_rmse_m);
+      report.metric(k + "_dr_ate_unaligned_m", dr.unaligned.ate_rmse_m);
+      report.metric(k + "_landmark_rms_m", r.landmark_rms_m);
+      report.metric(k + "_nees", r.nees_mean);
+      report.metric(k + "_heap_calls", static_cast<double>(heap));
+      lm_sum += r.landmark_rms_m * r.landmark_rms_m * static_cast<double>(r.landmarks_compared);
+      lm_n += r.landmarks_compared;
+      std::printf("%5d  %10.3f  %16.3f  %13.3f  %19.3f  %7.2f  %15.3f  %7.2f  %8zu  %5zu  %10llu\n", robot,
+                  r.aligned.ate_rmse_m, r.unaligned.ate_rmse_m, dr.aligned.ate_rmse_m, dr.unaligned.ate_rmse_m,
+                  r.aligned.ate_rmse_m / dr.aligned.ate_rmse_m, r.landmark_rms_m, r.nees_mean, r.accepted, r.gated,
+                  static_cast<unsigned long long>(heap));
+    }
+    const double pooled = lm_n > 0 ? std::sqrt(lm_sum / static_cast<double>(lm_n)) : -1.0;
+    report.metric("mrclam_landmark_rms_m", pooled);
+    std::printf("landmark map RMS over all robots' maps (%zu landmarks): %.3f m\n", lm_n, pooled);
+    std::printf("issue 10 targets: ATE <= 0.20 m and <= 50 %% of DR (SLAM/DR <= 0.5); landmark RMS <= 0.20 m; "
+                "textbook EKF-SLAM 0.26-0.6 m\n\n");
+  }
+
+  // ---- Victoria Park ----
+  const std::filesystem::path vp = data / "victoria-park";
+  if (!std::filesystem::exists(vp)) {
+    std::printf("Victoria Park: %s absent, skipped\n", vp.c_str());
+  } else {
+    const std::filesystem::path rec = tmp / "victoria-park";
+    const cairn::mrclam::VictoriaConvertResult c = cairn::mrclam::convert_victoria_park(vp, rec);
+    cairn::mrclam::Slam2dOptions o = cairn::mrclam::victoria_slam_options();
+    o.heap_arm = arm;
+    o.heap_disarm = disarm;
+    const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, o);
+    const std::uint64_t heap = cairn::test::alloc_guard_counts().total();
+    const double span = r.estimate.empty() ? 0.0 : (r.estimate.back().t - r.estimate.front().t).seconds_f();
+    double max_ns = 0.0, sum_ns = 0.0;
+    for (const auto& t : r.timing) {
+      max_ns = std::max(max_ns, static_cast<double>(t.ns));
+      sum_ns += static_cast<double>(t.ns);
+    }
+    std::printf("Victoria Park: %zu ACKERMANN frames, %zu scans, %zu detections (%zu within range), %.1f s run\n",
+                c.frames, r.scans, r.detections, r.detections_used, span);
+    std::printf("  issue 10 target: path within 5 m RMS of GPS where GPS is valid\n");
+    std::printf("  path vs GPS (SE(2)-aligned, %zu poses matched to a fix within 20 ms; %zu glitch left out): RMS %.3f m, mean %.3f, max %.3f\n",
+                r.aligned.matched, c.gps_glitches, r.aligned.ate_rmse_m, r.aligned.ate_mean_m, r.aligned.ate_max_m);
+    std::printf("  landmarks: %d in the map (%zu created, %zu removed in probation), %zu updates accepted, "
+                "%zu gated, %zu ambiguous\n",
+                r.landmarks, r.created, r.removed, r.accepted, r.gated, r.ambiguous);
+    std::printf("  per-scan cost: mean %.1f us, max %.1f us; replay loop %.2f s; heap calls in the loop %llu\n",
+                sum_ns / std::max<std::size_t>(1, r.timing.size()) / 1e3, max_ns / 1e3, r.seconds,
+                static_cast<unsigned long long>(heap));
+    // Cost against map size, binned by 25 landmarks.
+    std::printf("  landmarks  scans  mean_us  p_max_us\n");
+    for (int lo = 0; lo < 1000; lo += 25) {
+      double s = 0.0, m = 0.0;
+      int n = 0;
+      for (const auto& t : r.timing) {
+        if (t.landmarks >= lo && t.landmarks < lo + 25) {
+          s += static_cast<double>(t.ns);
+          m = std::max(m, static_cast<double>(t.ns));
+          ++n;
+        }
+      }
+      if (n > 0) std::printf("  %4d-%-4d  %5d  %7.1f  %8.1f\n", lo, lo + 24, n, s / n / 1e3, m / 1e3);
+    }
+    report.metric("victoria_gps_rms_m", r.aligned.ate_rmse_m);
+    report.metric("victoria_landmarks", r.landmarks);
+    report.metric("victoria_duration_s", span);
+    report.metric("victoria_scan_mean_us", sum_ns / std::max<std::size_t>(1, r.timing.size()) / 1e3);
+    report.metric("victoria_scan_max_us", max_ns / 1e3);
+    report.metric("victoria_heap_calls", static_cast<double>(heap));
+    const std::filesystem::path csv = out_dir / "real-data-victoria-timing.csv";
+    {
+      std::ofstream f(csv);
+      f << "landmarks,detections,ns\n";
+      for (const auto& t : r.timing) f << t.landmarks << "," << t.detections << "," << t.ns << "\n";
+    }
+    const std::filesystem::path png = out_dir / "real-data-victoria-timing.png";
+    const std::string cmd = "/usr/bin/python3 " + (std::filesystem::path(CAIRN_SOURCE_DIR) / "tests/bench/real-data/plot_timing.py").string() +
+                            " " + csv.string() + " " + png.string() + " >/dev/null 2>&1";
+    if (std::filesystem::exists("/usr/bin/python3") && std::system(cmd.c_str()) == 0) {
+      std::printf("  per-step time vs map size: %s (data %s)\n", png.c_str(), csv.c_str());
+    } else {
+      std::printf("  per-step time vs map size: %s (no plot: /usr/bin/python3 with matplotlib missing)\n", csv.c_str());
+    }
+  }
+  std::filesystem::remove_all(tmp);
+  return report.write() ? 0 : 1;
+}

@@ -1,0 +1,1 @@
+cairn_add_test(cairn_recorder_test SOURCES recorder_test.cpp DEPS cairn_recorder cairn_test_fakes)

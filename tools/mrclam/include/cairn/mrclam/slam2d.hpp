@@ -1,0 +1,107 @@
+#pragma once
+// Planar EKF-SLAM on real recordings (issue 10): a recording's CAN log (WHEEL_ENCODERS for MRCLAM, ACKERMANN
+// for Victoria Park) through the rover decoder and a planar motion model, and its detections.csv
+// (docs/recording-format.md) as range-bearing updates of XYZ landmarks in cairn's Estimator, with known
+// association (MRCLAM barcodes) or gated nearest neighbour (Victoria Park trees).
+//
+// Ground-side runner: it reads files and allocates while loading; the replay loop itself (decoder, motion
+// model, association, estimator) runs between `heap_arm` and `heap_disarm` and touches no heap — the
+// outputs are reserved before — so a test with the allocation guard proves the real run allocation-free.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "cairn/core/time.hpp"
+#include "cairn/estimation/planar_motion_model.hpp"
+#include "cairn/eval/metrics.hpp"
+#include "cairn/eval/trajectory.hpp"
+
+namespace cairn::mrclam {
+
+enum class Association { kKnown, kNearestNeighbour };
+
+struct Slam2dOptions {
+  estimation::PlanarNoise motion{};             // unicycle / Ackermann process noise
+  double steering_sigma = 0.0;                  // rad; > 0 overrides the Ackermann geometry's default
+  double range_sigma = 0.05;                    // m
+  double range_sigma_per_m = 0.0;               // σ_r grows with range
+  double bearing_sigma = 0.03;                  // rad
+  double gate_chi2 = 9.21;                      // per-block χ² gate (2 dof, 99 %)
+  // Known association: sightings with NIS above huber_chi2 get R scaled to bring their NIS down to it
+  // (0: off); above huber_reject_chi2 they are dropped.
+  double huber_chi2 = 0.0;
+  double huber_reject_chi2 = 1e9;
+  double min_range = 0.0;                       // detections outside [min, max] are skipped
+  double max_range = 1e9;
+  // Nearest neighbour: a detection farther than `new_landmark_chi2` (Mahalanobis², 2 dof) from every landmark
+  // starts a new one; between the gate and this it is ambiguous and dropped.
+  double new_landmark_chi2 = 30.0;
+  // Nearest neighbour: a landmark seen fewer than `probation_hits` times in the `probation_scans` scans after
+  // its creation is clutter and removed.
+  int probation_scans = 0;
+  int probation_hits = 0;
+  int capacity = 1536;                          // EKF state capacity
+  // Unicycle only: estimate the turn-per-metre bias of the odometry (UnicycleMotionModel, robot_dim 8).
+  bool estimate_yaw_bias = false;
+  double yaw_bias_sigma0 = 0.2;                 // rad/m, its prior σ
+  bool record_timing = true;
+  Duration max_dt = Duration::milliseconds(20); // ground-truth association window
+  std::filesystem::path dbc;                    // empty: recording.yaml's can.dbc, else config/rover.dbc
+  std::size_t max_frames = 0;                   // 0: whole log (tests may cut it short)
+  void (*heap_arm)() = nullptr;                 // called once the replay loop starts (after every allocation)
+  void (*heap_disarm)() = nullptr;              // called when it ends
+};
+
+// The defaults tuned for each dataset (the same for all five MRCLAM robots); docs/real-data.md says how.
+[[nodiscard]] Slam2dOptions mrclam_slam_options();
+[[nodiscard]] Slam2dOptions victoria_slam_options();
+
+// Sets one option from "key=value" (keys: docs/real-data.md); false for an unknown key or a bad value.
+[[nodiscard]] bool set_slam_option(Slam2dOptions& options, const std::string& key_value);
+
+struct MapPoint {
+  std::int64_t source_id = 0;  // the dataset's landmark id (known association), else the estimator's id
+  double x = 0.0, y = 0.0;
+  double var_x = 0.0, var_y = 0.0;
+};
+
+struct StepTiming {
+  int landmarks = 0;        // map size when the scan was processed
+  int detections = 0;
+  std::int64_t ns = 0;      // association + update + landmark creation of one scan
+};
+
+struct Slam2dResult {
+  std::size_t frames = 0, rejected_frames = 0, motion_samples = 0, predictions = 0, prediction_failures = 0;
+  std::size_t detections = 0, detections_used = 0, scans = 0;
+  std::size_t accepted = 0, gated = 0, ambiguous = 0, created = 0, removed = 0, update_failures = 0;
+  std::uint64_t faults = 0;
+  int landmarks = 0;                 // in the map at the end
+  eval::Trajectory estimate;         // after every motion sample
+  std::vector<MapPoint> map;
+  std::vector<StepTiming> timing;
+  double nees_mean = 0.0;            // pose (x, y, ψ) NEES against the ground truth, unaligned
+  std::size_t nees_count = 0;
+  eval::EvalResult aligned;          // ATE after SE(3) alignment (planar data: an SE(2) alignment)
+  eval::EvalResult unaligned;
+  double landmark_rms_m = -1.0;      // after the trajectory's alignment, vs landmarks_groundtruth.csv (< 0: none)
+  std::size_t landmarks_compared = 0;
+  double seconds = 0.0;              // wall time of the replay loop
+};
+
+// Runs one recording (recording.yaml, can.log, detections.csv, optional groundtruth.tum and
+// landmarks_groundtruth.csv). Throws std::runtime_error on missing files or bad configuration.
+Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOptions& options);
+
+// Victoria Park (ACFR) → recording: inputs.dat → ACKERMANN frames, measurements.dat → detections.csv
+// (bearing − π/2: laser 0..π to sensor x forward), gps.dat → groundtruth.tum (positions; identity rotations).
+struct VictoriaConvertResult {
+  std::size_t frames = 0, detections = 0, gps = 0;
+  std::size_t gps_glitches = 0;  // fixes left out: they jump away from both neighbours faster than 20 m/s
+};
+VictoriaConvertResult convert_victoria_park(const std::filesystem::path& src, const std::filesystem::path& dst,
+                                            const std::filesystem::path& dbc = {});
+
+}  // namespace cairn::mrclam

@@ -1,0 +1,632 @@
+// Planar EKF-SLAM replay of a recording (see slam2d.hpp).
+#include "cairn/mrclam/slam2d.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Geometry>
+#include <yaml-cpp/yaml.h>
+
+#include "cairn/estimation/camera_projection.hpp"
+#include "cairn/estimation/estimator.hpp"
+#include "cairn/estimation/range_bearing_measurement.hpp"
+#include "cairn/mrclam/mrclam.hpp"
+#include "cairn/odometry/dbc.hpp"
+#include "cairn/odometry/rover_samples.hpp"
+#include "cairn/replay/candump_reader.hpp"
+
+namespace cairn::mrclam {
+namespace {
+
+namespace est = cairn::estimation;
+
+struct Detection {
+  Timestamp t;
+  std::int64_t id = 0;  // association key; 0 = unknown
+  double range = 0.0, bearing = 0.0, size = 0.0;
+};
+
+struct GtLandmark {
+  std::int64_t id = 0;
+  double x = 0.0, y = 0.0;
+};
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+double to_double(const std::string& s, const std::string& where) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || !std::isfinite(v)) throw std::runtime_error(where + ": expected a number, got '" + s + "'");
+  return v;
+}
+
+// detections.csv: `t_ns,landmark,range_m,bearing_rad[,size_m]`, '#' lines skipped, times non-decreasing.
+std::vector<Detection> read_detections(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  std::vector<Detection> out;
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    const std::string where = path.string() + ":" + std::to_string(n);
+    const std::vector<std::string> c = split_csv(line);
+    if (c.size() < 4) throw std::runtime_error(where + ": expected t_ns,landmark,range_m,bearing_rad[,size_m]");
+    Detection d;
+    d.t = Timestamp::from_ns(std::stoll(c[0]));
+    d.id = std::stoll(c[1]);
+    if (d.id < 0) throw std::runtime_error(where + ": negative landmark id");
+    d.range = to_double(c[2], where);
+    d.bearing = to_double(c[3], where);
+    d.size = c.size() > 4 ? to_double(c[4], where) : 0.0;
+    if (!out.empty() && d.t < out.back().t) throw std::runtime_error(where + ": time goes backwards");
+    out.push_back(d);
+  }
+  return out;
+}
+
+std::vector<GtLandmark> read_gt_landmarks(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  std::vector<GtLandmark> out;
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> c = split_csv(line);
+    const std::string where = path.string() + ":" + std::to_string(n);
+    if (c.size() < 3) throw std::runtime_error(where + ": expected landmark,x_m,y_m[,z_m]");
+    out.push_back({std::stoll(c[0]), to_double(c[1], where), to_double(c[2], where)});
+  }
+  return out;
+}
+
+// The ground-truth pose nearest to t within max_dt, or nullptr. No allocation.
+const eval::StampedPose* nearest_pose(const eval::Trajectory& gt, Timestamp t, Duration max_dt) noexcept {
+  if (gt.empty()) return nullptr;
+  const auto it = std::lower_bound(gt.begin(), gt.end(), t,
+                                   [](const eval::StampedPose& p, Timestamp v) { return p.t < v; });
+  const eval::StampedPose* best = nullptr;
+  std::int64_t best_dt = max_dt.ns + 1;
+  if (it != gt.end()) {
+    best = &*it;
+    best_dt = std::abs((it->t - t).ns);
+  }
+  if (it != gt.begin()) {
+    const eval::StampedPose& p = *(it - 1);
+    if (std::abs((p.t - t).ns) < best_dt) {
+      best = &p;
+      best_dt = std::abs((p.t - t).ns);
+    }
+  }
+  return best_dt <= max_dt.ns ? best : nullptr;
+}
+
+double yaw_of(const Eigen::Matrix3d& r) { return std::atan2(r(1, 0), r(0, 0)); }
+
+}  // namespace
+
+Slam2dOptions mrclam_slam_options() {
+  // Tuned on all five robots together (docs/real-data.md): densities from the odometry's 1 s heading and
+  // distance errors against Vicon, R from the barcode residuals against the surveyed landmarks (bearing MAD
+  // ≈ 0.011 rad, range MAD growing from 0.05 m near to 0.2 m at 5 m), the turn-per-metre bias state for the
+  // robots' systematic veer (0.15-0.3 rad per metre on three of them), and a Huber-like down-weighting of
+  // large innovations for the heavy-tailed ranges.
+  Slam2dOptions o;
+  o.motion.speed_sigma = 0.03;
+  o.motion.speed_sigma_per_mps = 0.0;
+  o.motion.yaw_rate_sigma = 0.02;
+  o.motion.yaw_rate_sigma_per_radps = 0.0;
+  o.motion.yaw_rate_sigma_per_mps = 0.0;
+  o.motion.lateral_sigma = 0.005;
+  o.motion.yaw_per_metre_random_walk = 0.01;
+  o.estimate_yaw_bias = true;
+  o.yaw_bias_sigma0 = 0.2;
+  o.range_sigma = 0.05;
+  o.range_sigma_per_m = 0.08;
+  o.bearing_sigma = 0.02;
+  o.gate_chi2 = 9.21;
+  // Heavy-tailed barcode ranges: down-weight beyond 1σ (Mahalanobis) rather than accept-or-reject, drop
+  // beyond NIS 60 (about 7.7σ).
+  o.huber_chi2 = 1.0;
+  o.huber_reject_chi2 = 60.0;
+  o.capacity = 8 + 3 * 20 + 8;
+  return o;
+}
+
+Slam2dOptions victoria_slam_options() {
+  Slam2dOptions o;
+  o.motion.speed_sigma = 0.05;
+  o.motion.speed_sigma_per_mps = 0.05;
+  o.motion.yaw_rate_sigma = 0.005;
+  o.motion.yaw_rate_sigma_per_radps = 0.0;
+  o.motion.yaw_rate_sigma_per_mps = 0.0;
+  o.motion.lateral_sigma = 0.1;
+  o.steering_sigma = 0.02;
+  o.range_sigma = 0.5;
+  o.bearing_sigma = 0.02;
+  o.gate_chi2 = 9.21;
+  o.new_landmark_chi2 = 40.0;
+  o.max_range = 30.0;
+  o.min_range = 1.0;
+  o.probation_scans = 20;
+  o.probation_hits = 3;
+  o.capacity = 7 + 3 * 512;
+  return o;
+}
+
+bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
+  const std::size_t eq = kv.find('=');
+  if (eq == std::string::npos) return false;
+  const std::string k = kv.substr(0, eq);
+  double v = 0.0;
+  try {
+    v = std::stod(kv.substr(eq + 1));
+  } catch (const std::exception&) {
+    return false;
+  }
+  if (k == "speed_sigma") o.motion.speed_sigma = v;
+  else if (k == "speed_sigma_per_mps") o.motion.speed_sigma_per_mps = v;
+  else if (k == "yaw_rate_sigma") o.motion.yaw_rate_sigma = v;
+  else if (k == "yaw_rate_sigma_per_radps") o.motion.yaw_rate_sigma_per_radps = v;
+  else if (k == "yaw_rate_sigma_per_mps") o.motion.yaw_rate_sigma_per_mps = v;
+  else if (k == "lateral_sigma") o.motion.lateral_sigma = v;
+  else if (k == "steering_sigma") o.steering_sigma = v;
+  else if (k == "range_sigma") o.range_sigma = v;
+  else if (k == "range_sigma_per_m") o.range_sigma_per_m = v;
+  else if (k == "bearing_sigma") o.bearing_sigma = v;
+  else if (k == "gate_chi2") o.gate_chi2 = v;
+  else if (k == "new_landmark_chi2") o.new_landmark_chi2 = v;
+  else if (k == "min_range") o.min_range = v;
+  else if (k == "max_range") o.max_range = v;
+  else if (k == "probation_scans") o.probation_scans = static_cast<int>(v);
+  else if (k == "probation_hits") o.probation_hits = static_cast<int>(v);
+  else if (k == "capacity") o.capacity = static_cast<int>(v);
+  else if (k == "huber_chi2") o.huber_chi2 = v;
+  else if (k == "huber_reject_chi2") o.huber_reject_chi2 = v;
+  else if (k == "estimate_yaw_bias") o.estimate_yaw_bias = v != 0.0;
+  else if (k == "yaw_bias_sigma0") o.yaw_bias_sigma0 = v;
+  else if (k == "yaw_per_metre_random_walk") o.motion.yaw_per_metre_random_walk = v;
+  else return false;
+  return true;
+}
+
+Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOptions& options) {
+  const std::filesystem::path yaml_path = recording / "recording.yaml";
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(yaml_path.string());
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(yaml_path.string() + ": " + e.what());
+  }
+  // ---- configuration ----
+  bool ackermann = false;
+  if (root["can"] && root["can"]["messages"]) {
+    for (const auto& m : root["can"]["messages"]) ackermann = ackermann || m.as<std::string>() == "ACKERMANN";
+  }
+  WheelParameters wheels;
+  if (!ackermann) wheels = read_wheel_parameters(recording);
+  est::AckermannGeometry geometry;
+  if (ackermann) {
+    const YAML::Node a = root["ackermann"];
+    if (!a) throw std::runtime_error(yaml_path.string() + ": ACKERMANN log without an 'ackermann' section");
+    geometry.wheelbase_m = a["wheelbase_m"].as<double>();
+    geometry.encoder_offset_m = a["encoder_offset_m"].as<double>();
+    if (options.steering_sigma > 0.0) geometry.steering_sigma = options.steering_sigma;
+  }
+  const YAML::Node dn = root["detections"];
+  if (!dn || !dn["file"]) throw std::runtime_error(yaml_path.string() + ": no 'detections' section");
+  est::RangeBearingSensor sensor;
+  sensor.planar = dn["planar"] ? dn["planar"].as<bool>() : true;
+  if (const YAML::Node s = dn["sensor"]) {
+    sensor.eta_body_sensor.t = Eigen::Vector3d(s["x"].as<double>(), s["y"].as<double>(), s["z"].as<double>());
+    const double yaw = s["yaw"].as<double>();
+    sensor.eta_body_sensor.q = Eigen::Vector4d(std::cos(0.5 * yaw), 0.0, 0.0, std::sin(0.5 * yaw));
+  }
+  const std::string assoc = dn["association"] ? dn["association"].as<std::string>() : "known";
+  const Association association = assoc == "known" ? Association::kKnown : Association::kNearestNeighbour;
+
+  std::filesystem::path dbc = options.dbc;
+  if (dbc.empty() && root["can"] && root["can"]["dbc"]) dbc = root["can"]["dbc"].as<std::string>();
+  if (dbc.empty() || !std::filesystem::exists(dbc)) dbc = default_dbc();
+  auto tables = std::make_unique<odometry::DbcTables>();
+  odometry::DbcParseError error;
+  if (!ok(odometry::load_dbc(dbc.string().c_str(), *tables, error))) {
+    throw std::runtime_error(dbc.string() + ":" + std::to_string(error.line) + ": " + error.message.data());
+  }
+  auto decoder = std::make_unique<odometry::RoverFrameDecoder>();
+  if (!ok(decoder->init(*tables))) throw std::runtime_error(dbc.string() + ": rover decoder rejects the DBC");
+
+  // ---- inputs, all read before the replay loop ----
+  std::vector<hal::CanFrame> frames;
+  {
+    replay::CandumpReader reader;
+    const std::filesystem::path log = recording / "can.log";
+    if (!ok(reader.open(log.string().c_str()))) throw std::runtime_error(log.string() + ": cannot open");
+    hal::CanFrame f;
+    candump::IfaceName iface;
+    for (;;) {
+      const Status st = reader.next(f, iface, 4096);
+      if (st == Status::kWouldBlock) continue;
+      if (st == Status::kEmpty) break;
+      if (!ok(st)) throw std::runtime_error(log.string() + ": read error");
+      frames.push_back(f);
+      if (options.max_frames != 0 && frames.size() >= options.max_frames) break;
+    }
+  }
+  if (frames.empty()) throw std::runtime_error("no CAN frames");
+  const std::vector<Detection> dets = read_detections(recording / dn["file"].as<std::string>());
+  eval::Trajectory gt;
+  if (std::filesystem::exists(recording / "groundtruth.tum")) {
+    const eval::LoadResult g = eval::read_tum((recording / "groundtruth.tum").string());
+    if (!g.ok()) throw std::runtime_error(g.error);
+    gt = g.trajectory;
+  }
+  const bool gt_has_heading = !(root["groundtruth"] && root["groundtruth"]["pose_of"] &&
+                                root["groundtruth"]["pose_of"].as<std::string>() == "gps");
+  std::vector<GtLandmark> gt_landmarks;
+  if (dn["landmarks_groundtruth"] && std::filesystem::exists(recording / dn["landmarks_groundtruth"].as<std::string>())) {
+    gt_landmarks = read_gt_landmarks(recording / dn["landmarks_groundtruth"].as<std::string>());
+  }
+
+  // ---- estimator ----
+  const Timestamp t_first = frames.front().time;
+  Eigen::Vector3d start(0.0, 0.0, 0.0);  // x, y, yaw
+  if (root["initial_pose"]) {
+    start = Eigen::Vector3d(root["initial_pose"]["x"].as<double>(), root["initial_pose"]["y"].as<double>(),
+                            root["initial_pose"]["yaw"].as<double>());
+  } else if (gt_has_heading && !gt.empty()) {
+    // The start pose is known (as in the dead-reckoning baseline): the ground truth nearest the first frame.
+    const eval::StampedPose* p = nearest_pose(gt, t_first, Duration::milliseconds(200));
+    if (p == nullptr) throw std::runtime_error("no ground truth near the first frame");
+    start = Eigen::Vector3d(p->position.x(), p->position.y(), yaw_of(p->rotation));
+  }
+  est::PinholeProjection projection;  // the estimator's camera rig is unused here
+  est::CameraRig rig;
+  rig.projection = &projection;
+  auto estimator = std::make_unique<est::Estimator>();
+  est::EstimatorConfig config;
+  config.capacity = options.capacity;
+  const bool yaw_bias = options.estimate_yaw_bias && !ackermann;
+  config.robot_dim = est::robot::kPoseDim + (yaw_bias ? 1 : 0);
+  config.x0.fill(0.0);
+  config.x0[0] = start.x();
+  config.x0[1] = start.y();
+  config.x0[3] = std::cos(0.5 * start.z());
+  config.x0[6] = std::sin(0.5 * start.z());
+  config.p0_diag.fill(0.0);
+  for (int k = 0; k < est::robot::kPoseDim; ++k) config.p0_diag[static_cast<std::size_t>(k)] = 1e-8;
+  config.p0_diag[0] = config.p0_diag[1] = 1e-6;
+  if (yaw_bias) config.p0_diag[est::kYawPerMetre] = options.yaw_bias_sigma0 * options.yaw_bias_sigma0;
+  config.update.chi2_gate[2] = options.gate_chi2;
+  config.update.chi2_gate[3] = options.gate_chi2 * 1.23;  // 3 dof at the same tail probability (≈ 11.34/9.21)
+  config.delete_after_misses = 0xFFFFFFFFu;  // map management is this runner's (probation), not end_frame's
+  if (!ok(estimator->init(config, rig))) throw std::runtime_error("estimator rejects its configuration");
+  const est::UnicycleMotionModel unicycle(options.motion, yaw_bias);
+  const est::AckermannMotionModel ackermann_model(geometry, options.motion);
+  const est::MotionModel& model = ackermann ? static_cast<const est::MotionModel&>(ackermann_model)
+                                            : static_cast<const est::MotionModel&>(unicycle);
+
+  // ---- outputs and work space, sized before the loop ----
+  Slam2dResult r;
+  r.estimate.reserve(frames.size() + 1);
+  r.timing.reserve(dets.size() + 1);
+  std::int64_t max_known_id = 0;
+  for (const Detection& d : dets) max_known_id = std::max(max_known_id, d.id);
+  if (max_known_id > 1'000'000) throw std::runtime_error("landmark ids above 10^6 in detections.csv");
+  std::vector<est::LandmarkId> known(static_cast<std::size_t>(max_known_id + 1), est::kInvalidLandmarkId);
+  constexpr int kMaxScan = 64;  // detections used per scan (bounded work)
+  auto blocks = std::make_unique<std::array<est::MeasurementBlock, kMaxScan>>();
+  est::MeasurementBlock probe;
+  struct Candidate {
+    int det = -1;
+    est::LandmarkId id = est::kInvalidLandmarkId;
+    double d2 = 0.0;
+  };
+  std::array<Candidate, kMaxScan> cand{};
+  std::array<int, kMaxScan> to_create{};
+
+  const double sigma_r0 = options.range_sigma, sigma_b = options.bearing_sigma;
+  auto noise_for = [&](double range) {
+    const double sr = sigma_r0 + options.range_sigma_per_m * range;
+    Eigen::Matrix3d rr = Eigen::Matrix3d::Zero();
+    rr(0, 0) = sr * sr;
+    rr(1, 1) = sigma_b * sigma_b;
+    rr(2, 2) = sigma_b * sigma_b;
+    return rr;
+  };
+
+  Timestamp t_state = t_first;
+  est::MotionInput control = est::make_unicycle_input(0.0, 0.0);
+  bool have_control = false;
+  auto predict_to = [&](Timestamp t) {
+    if (t <= t_state) return;
+    if (have_control) {
+      if (ok(estimator->predict(model, control, (t - t_state).seconds_f()))) {
+        ++r.predictions;
+      } else {
+        ++r.prediction_failures;
+      }
+    }
+    t_state = t;
+  };
+  auto push_pose = [&](Timestamp t) {
+    const PointQuaternion pose = estimator->robot_pose();
+    eval::StampedPose p;
+    p.t = t;
+    p.position = Eigen::Vector3d(pose.t.x(), pose.t.y(), 0.0);
+    p.rotation = Eigen::AngleAxisd(est::quat_yaw(pose.q), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (r.estimate.empty() || r.estimate.back().t < t) r.estimate.push_back(p);
+  };
+  double nees_sum = 0.0;
+  auto accumulate_nees = [&](Timestamp t) {
+    if (!gt_has_heading) return;
+    const eval::StampedPose* g = nearest_pose(gt, t, options.max_dt);
+    if (g == nullptr) return;
+    const est::EkfState& s = estimator->state();
+    const PointQuaternion pose = estimator->robot_pose();
+    Eigen::Matrix<double, 3, 7> j = Eigen::Matrix<double, 3, 7>::Zero();
+    j(0, 0) = 1.0;
+    j(1, 1) = 1.0;
+    j.block<1, 4>(2, 3) = est::d_quat_yaw(pose.q);
+    const Eigen::Matrix<double, 7, 7> p = s.cov_block<7, 7>(0, 0);  // the pose block, whatever follows it
+    const Eigen::Matrix3d sig = j * p * j.transpose();
+    const Eigen::Vector3d e(pose.t.x() - g->position.x(), pose.t.y() - g->position.y(),
+                            est::wrap_angle(est::quat_yaw(pose.q) - yaw_of(g->rotation)));
+    const double nees = e.dot(sig.ldlt().solve(e));
+    if (std::isfinite(nees)) {
+      nees_sum += nees;
+      ++r.nees_count;
+    }
+  };
+
+  // One scan (all detections sharing a time stamp): association, one batched update, then new landmarks.
+  auto process_scan = [&](std::size_t first, std::size_t last) {
+    const auto t0 = std::chrono::steady_clock::now();
+    int nb = 0, nc = 0, ncreate = 0;
+    const int landmarks_before = estimator->landmarks().size();
+    for (std::size_t k = first; k < last && (k - first) < static_cast<std::size_t>(kMaxScan); ++k) {
+      const Detection& d = dets[k];
+      if (!(d.range >= options.min_range && d.range <= options.max_range)) continue;
+      ++r.detections_used;
+      est::RangeBearing z;
+      z.range = d.range;
+      z.bearing = d.bearing;
+      const Eigen::Matrix3d rr = noise_for(d.range);
+      if (association == Association::kKnown) {
+        const est::LandmarkId lid = known[static_cast<std::size_t>(d.id)];
+        if (lid == est::kInvalidLandmarkId) {
+          // The first sighting initialises; a second one of the same landmark in this scan waits.
+          bool pending = false;
+          for (int c = 0; c < ncreate; ++c) pending = pending || dets[first + static_cast<std::size_t>(to_create[static_cast<std::size_t>(c)])].id == d.id;
+          if (!pending) to_create[static_cast<std::size_t>(ncreate++)] = static_cast<int>(k - first);
+          continue;
+        }
+        const est::LandmarkEntry* e = estimator->landmark(lid);
+        est::MeasurementBlock& b = (*blocks)[static_cast<std::size_t>(nb)];
+        if (e != nullptr && ok(est::make_range_bearing_block(estimator->state(), *e, sensor, z, rr, b))) {
+          if (options.huber_chi2 > 0.0) {
+            // Huber-like down-weighting: a sighting beyond the inner gate gets its R scaled so that its NIS is
+            // the gate's; the χ² gate of the update then only sees the far outliers (NIS > huber_reject_chi2).
+            Eigen::Matrix3d s3;
+            est::block_innovation(estimator->state(), b, s3);
+            const Eigen::Vector2d y = b.residual.head<2>();
+            const double nis = y.dot(s3.topLeftCorner<2, 2>().inverse() * y);
+            if (nis > options.huber_reject_chi2) {
+              ++r.gated;
+              continue;
+            }
+            if (nis > options.huber_chi2) b.r.topLeftCorner<2, 2>() *= nis / options.huber_chi2 * 1.0001;
+          }
+          ++nb;
+        }
+        continue;
+      }
+      // Gated nearest neighbour over the map (Mahalanobis distance of the innovation).
+      double best = 1e300;
+      est::LandmarkId best_id = est::kInvalidLandmarkId;
+      const PointQuaternion pose = estimator->robot_pose();
+      const Eigen::Vector2d sensor_xy = pose.transop(sensor.eta_body_sensor.t).head<2>();
+      for (const est::LandmarkEntry& e : estimator->landmarks().entries()) {
+        const Eigen::Vector3d l = estimator->state().segment<3>(e.offset);
+        // A cheap pre-gate on the range from the sensor before the Mahalanobis test.
+        const double dist = (l.head<2>() - sensor_xy).norm();
+        if (std::abs(dist - d.range) > 2.0 + d.range * 0.2) continue;
+        if (!ok(est::make_range_bearing_block(estimator->state(), e, sensor, z, rr, probe))) continue;
+        Eigen::Matrix3d s;
+        est::block_innovation(estimator->state(), probe, s);
+        const Eigen::Matrix2d s2 = s.topLeftCorner<2, 2>();
+        const Eigen::Vector2d y = probe.residual.head<2>();
+        const double d2 = y.dot(s2.inverse() * y);
+        if (d2 < best) {
+          best = d2;
+          best_id = e.id;
+        }
+      }
+      if (best <= options.gate_chi2) {
+        cand[static_cast<std::size_t>(nc++)] = Candidate{static_cast<int>(k - first), best_id, best};
+      } else if (best > options.new_landmark_chi2) {
+        to_create[static_cast<std::size_t>(ncreate++)] = static_cast<int>(k - first);
+      } else {
+        ++r.ambiguous;
+      }
+    }
+    if (association == Association::kNearestNeighbour) {
+      // One detection per landmark per scan: the closest keeps it, the others are ambiguous.
+      for (int a = 0; a < nc; ++a) {
+        bool keep = true;
+        for (int b = 0; b < nc; ++b) {
+          if (a != b && cand[static_cast<std::size_t>(b)].id == cand[static_cast<std::size_t>(a)].id &&
+              (cand[static_cast<std::size_t>(b)].d2 < cand[static_cast<std::size_t>(a)].d2 ||
+               (cand[static_cast<std::size_t>(b)].d2 == cand[static_cast<std::size_t>(a)].d2 && b < a))) {
+            keep = false;
+          }
+        }
+        if (!keep) {
+          ++r.ambiguous;
+          continue;
+        }
+        const Detection& d = dets[first + static_cast<std::size_t>(cand[static_cast<std::size_t>(a)].det)];
+        est::RangeBearing z;
+        z.range = d.range;
+        z.bearing = d.bearing;
+        const est::LandmarkEntry* e = estimator->landmark(cand[static_cast<std::size_t>(a)].id);
+        if (e != nullptr && ok(est::make_range_bearing_block(estimator->state(), *e, sensor, z, noise_for(d.range),
+                                                             (*blocks)[static_cast<std::size_t>(nb)]))) {
+          ++nb;
+        }
+      }
+    }
+    est::UpdateResult ur;
+    if (ok(estimator->update({}, std::span<const est::MeasurementBlock>(blocks->data(), static_cast<std::size_t>(nb)),
+                             &ur))) {
+      r.accepted += static_cast<std::size_t>(ur.accepted);
+      r.gated += static_cast<std::size_t>(ur.gated);
+    } else {
+      ++r.update_failures;
+    }
+    for (int c = 0; c < ncreate; ++c) {
+      const Detection& d = dets[first + static_cast<std::size_t>(to_create[static_cast<std::size_t>(c)])];
+      est::RangeBearing z;
+      z.range = d.range;
+      z.bearing = d.bearing;
+      est::Descriptor desc;
+      desc.feature_id = static_cast<std::uint32_t>(d.id);
+      const Result<est::LandmarkId> id = est::add_range_bearing_landmark(*estimator, sensor, z, noise_for(d.range), desc);
+      if (!id.ok()) continue;
+      ++r.created;
+      if (association == Association::kKnown) known[static_cast<std::size_t>(d.id)] = id.value();
+    }
+    if (options.probation_scans > 0) {
+      const std::uint32_t frame = estimator->frame();
+      for (int i = estimator->landmarks().size() - 1; i >= 0; --i) {
+        const est::LandmarkEntry& e = estimator->landmarks().at(i);
+        if (frame - e.created_frame >= static_cast<std::uint32_t>(options.probation_scans) &&
+            e.hits < static_cast<std::uint32_t>(options.probation_hits)) {
+          if (ok(estimator->remove_landmark(e.id))) ++r.removed;
+        }
+      }
+    }
+    ++r.scans;
+    if (options.record_timing) {
+      const auto t1 = std::chrono::steady_clock::now();
+      r.timing.push_back(StepTiming{landmarks_before, static_cast<int>(last - first),
+                                    std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count()});
+    }
+  };
+
+  // ---- the replay loop: CAN frames and scans merged in time order ----
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (options.heap_arm != nullptr) options.heap_arm();
+  push_pose(t_first);
+  std::size_t di = 0;
+  while (di < dets.size() && dets[di].t < t_first) ++di;  // before the first motion sample: no pose yet
+  r.detections = dets.size();
+  bool wheel_started = false;
+  Timestamp prev_wheel;
+  const Timestamp t_last_frame = frames.back().time;
+  for (std::size_t fi = 0; fi <= frames.size(); ++fi) {
+    const Timestamp tf = fi < frames.size() ? frames[fi].time : Timestamp::from_ns(INT64_MAX);
+    // Scans up to this frame's time.
+    while (di < dets.size() && dets[di].t <= tf && dets[di].t <= t_last_frame) {
+      std::size_t dj = di;
+      while (dj < dets.size() && dets[dj].t == dets[di].t) ++dj;
+      predict_to(dets[di].t);
+      process_scan(di, dj);
+      accumulate_nees(dets[di].t);
+      di = dj;
+    }
+    if (fi == frames.size()) break;
+    ++r.frames;
+    odometry::RoverSample sample;
+    const Status st = decoder->decode(frames[fi], sample);
+    if (st == Status::kInvalidInput) {
+      ++r.rejected_frames;
+      continue;
+    }
+    if (!ok(st)) continue;
+    if (sample.kind == odometry::SampleKind::kWheel && !ackermann) {
+      const odometry::WheelSample& w = sample.wheel;
+      if (!wheel_started || w.first) {
+        wheel_started = true;
+        prev_wheel = w.time;
+        continue;
+      }
+      if (w.time <= prev_wheel) continue;
+      const double dt = (w.time - prev_wheel).seconds_f();
+      prev_wheel = w.time;
+      const BodyRates rates = body_rates_from_ticks(w.left_delta, w.right_delta, dt, wheels);
+      control = est::make_unicycle_input(rates.forward_speed, rates.yaw_rate);
+      have_control = !(w.left_fault || w.right_fault);
+      ++r.motion_samples;
+      predict_to(w.time);
+      push_pose(w.time);
+    } else if (sample.kind == odometry::SampleKind::kAckermann && ackermann) {
+      const odometry::AckermannSample& a = sample.ackermann;
+      predict_to(a.time);  // the previous sample holds until this one (zero-order hold)
+      control = est::make_ackermann_input(a.speed, a.steering_angle);
+      have_control = a.valid;
+      ++r.motion_samples;
+      push_pose(a.time);
+    }
+  }
+  if (options.heap_disarm != nullptr) options.heap_disarm();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+
+  // ---- results ----
+  r.faults = estimator->health().faults;
+  r.landmarks = estimator->landmarks().size();
+  r.nees_mean = r.nees_count > 0 ? nees_sum / static_cast<double>(r.nees_count) : 0.0;
+  for (const est::LandmarkEntry& e : estimator->landmarks().entries()) {
+    MapPoint m;
+    m.source_id = association == Association::kKnown ? static_cast<std::int64_t>(e.descriptor.feature_id)
+                                                      : static_cast<std::int64_t>(e.id);
+    m.x = estimator->state().mean()(e.offset);
+    m.y = estimator->state().mean()(e.offset + 1);
+    m.var_x = estimator->state().cov(e.offset, e.offset);
+    m.var_y = estimator->state().cov(e.offset + 1, e.offset + 1);
+    r.map.push_back(m);
+  }
+  if (!gt.empty()) {
+    eval::EvalOptions eo;
+    eo.max_dt = options.max_dt;
+    eo.align = eval::AlignMode::kSe3;
+    r.aligned = eval::evaluate(gt, r.estimate, eo);
+    eo.align = eval::AlignMode::kNone;
+    r.unaligned = eval::evaluate(gt, r.estimate, eo);
+    if (r.aligned.ok() && !gt_landmarks.empty()) {
+      double sum = 0.0;
+      for (const MapPoint& m : r.map) {
+        for (const GtLandmark& g : gt_landmarks) {
+          if (g.id != m.source_id) continue;
+          const Eigen::Vector3d p = r.aligned.alignment.apply(Eigen::Vector3d(m.x, m.y, 0.0));
+          sum += (p.head<2>() - Eigen::Vector2d(g.x, g.y)).squaredNorm();
+          ++r.landmarks_compared;
+        }
+      }
+      if (r.landmarks_compared > 0) r.landmark_rms_m = std::sqrt(sum / static_cast<double>(r.landmarks_compared));
+    }
+  }
+  return r;
+}
+
+}  // namespace cairn::mrclam

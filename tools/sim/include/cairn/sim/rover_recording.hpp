@@ -1,0 +1,111 @@
+#pragma once
+// `cairn-sim rover`: a synthetic Mars-yard drive written as a cairn recording (docs/recording-format.md):
+// can.log (WHEEL_ENCODERS, GYRO_RATES, ACCELERATION of config/rover.dbc, sealed with counter and CRC),
+// camera0/ (rendered mono8 PGM frames), groundtruth.tum (body pose, 100 Hz), recording.yaml with a `rover:`
+// provenance block, and rocks.csv / route.csv / route.yaml for plots. Ground tool: allocates, throws.
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cairn/sim/rover_route.hpp"
+#include "cairn/sim/rover_scene.hpp"
+#include "cairn/vision/lens_model.hpp"
+
+namespace cairn::sim {
+
+// The simulated rover; config/rover.yaml must hold the same values.
+struct RoverGeometry {
+  double wheel_radius = 0.15;       // m
+  double track_width = 0.60;        // m, left/right wheel centres (skid-steer)
+  int ticks_per_revolution = 4096;
+  double body_height = 0.15;        // body origin (axle midpoint) above the ground, m
+  Eigen::Vector3d t_body_camera{0.30, 0.0, 0.85};
+  double camera_pitch_down_deg = 20.0;
+  [[nodiscard]] Eigen::Matrix3d R_body_camera() const;  // camera z forward, x right, y down -> body
+};
+
+struct SensorNoise {
+  double gyro_bias_sigma = 0.002;       // rad/s per axis, initial bias drawn per seed
+  double gyro_bias_walk = 2e-5;         // rad/s^2/sqrt(Hz)
+  double gyro_noise_density = 1.7e-4;   // rad/s/sqrt(Hz)
+  double accel_noise_density = 2e-3;    // m/s^2/sqrt(Hz)
+  double slip_mean = 0.01;              // wheels turn (1 + s) x the true travel
+  double slip_variation = 0.006;        // slow variation of s about its mean (amplitude)
+  double slip_turn = 0.015;             // extra s at full turn rate
+  double differential_slip = 0.05;      // extra left/right difference in turns, as a fraction of the yaw rate's
+  double can_jitter_s = 2e-4;           // receive time jitter, uniform +-
+  double camera_jitter_s = 1e-3;        // exposure timestamp jitter, uniform +-
+};
+
+struct RoverOptions {
+  std::filesystem::path out;
+  std::uint64_t seed = 1;
+  double duration = -1.0;               // s; < 0: the route's full length
+  std::string preset = "mars-yard";     // mars-yard | mars-yard-fisheye
+  std::filesystem::path route_file;     // empty: the preset's route
+  std::int32_t width = 640;
+  std::int32_t height = 480;
+  double fps = 15.0;
+  std::string lens = "";                // pinhole | fisheye; empty: the preset's
+  int threads = 2;
+  bool camera = true;                   // false: CAN and ground truth only
+  std::filesystem::path dbc;            // empty: config/rover.dbc of the source tree
+  std::ostream* progress = nullptr;
+  RoverGeometry rover;
+  SensorNoise noise;
+  SceneConfig scene;
+  RenderConfig render;
+};
+
+struct RoverStats {
+  double duration_s = 0.0;
+  double distance_m = 0.0;
+  std::size_t frames = 0;
+  std::size_t can_frames = 0;
+  std::size_t rocks = 0;
+  double render_seconds = 0.0;
+  double total_seconds = 0.0;
+};
+
+// Recording start on its timeline (ns): every time in the recording is 1000 s + simulation time.
+inline constexpr std::int64_t kRoverTimelineStartNs = 1'000'000'000'000LL;
+
+// The camera lens of the options (preset + overrides): pinhole fx = fy = 400 (scaled with the width), or
+// Kannala-Brandt equidistant.
+[[nodiscard]] vision::LensParams rover_lens(const RoverOptions& options);
+// The route of the options: route_file when given, else the preset's.
+[[nodiscard]] Route rover_route(const RoverOptions& options);
+// Throws std::invalid_argument for an unknown preset or lens.
+void check_rover_options(const RoverOptions& options);
+
+// The simulated world of a set of options: route, terrain, motion and scene, exactly as the generator builds
+// them (tests render and check frames with it).
+class RoverWorld {
+ public:
+  explicit RoverWorld(const RoverOptions& options);
+  RoverWorld(const RoverWorld&) = delete;
+  RoverWorld& operator=(const RoverWorld&) = delete;
+
+  [[nodiscard]] const Route& route() const noexcept { return route_; }
+  [[nodiscard]] const Terrain& terrain() const noexcept { return terrain_; }
+  [[nodiscard]] const Trajectory& trajectory() const noexcept { return trajectory_; }
+  [[nodiscard]] const Scene& scene() const noexcept { return scene_; }
+  // R_world_camera and the camera's position at simulation time t.
+  void camera_pose(double t, Eigen::Matrix3d& R_wc, Eigen::Vector3d& p_wc) const;
+
+ private:
+  static std::vector<Eigen::Vector2d> sample_route(const Trajectory& trajectory);
+  RoverGeometry rover_;
+  Route route_;
+  Terrain terrain_;
+  Trajectory trajectory_;
+  Scene scene_;
+};
+
+RoverStats generate_rover_recording(const RoverOptions& options);
+
+}  // namespace cairn::sim
