@@ -15,6 +15,12 @@ rover:
   fallback_speed_sigma: 0.3     # m/s per sqrt(s): velocity random walk while the wheels are silent
   slip_threshold_radps: 0.15    # |wheel yaw rate - gyro yaw rate| above which the wheels slip
   slip_inflation: 5.0
+  # No wheel and no gyro sample at all (a silent bus): keep the last velocity this long, with a velocity random
+  # walk, then hold the pose with a growing position covariance (rover_motion_model.hpp).
+  silence_propagation_ms: 2000
+  silence_speed_sigma: 0.1      # m/s per sqrt(s): a driving rover keeps its speed over a short silence
+  silence_hold_sigma_m: 0.3     # m per sqrt(s) while the pose is held
+  silence_hold_speed_sigma_mps: 0.5
 
 gyro:
   enabled: true
@@ -34,7 +40,8 @@ can:
   interface: can0               # SocketCAN interface (a replay reads every interface of its can.log)
   dbc: rover.dbc
   bitrate_note: "500 kbit/s classic CAN, set on the interface (ip link set can0 type can bitrate 500000)"
-  max_frames_per_cycle: 32      # frames read per CAN task run (bounded work); 300 frames/s arrive at 3 per 10 ms
+  max_frames_per_cycle: 16      # frames read per CAN task run (bounded work, sized with can_rx's budget below):
+                                # the default drive sends 500 frames/s (5 per 10 ms), so a backlog drains at 11/frame
   fusion_horizon_ms: 60         # the estimator runs this far behind the clock so late samples still land in order
 
 camera:
@@ -100,12 +107,14 @@ executive:
   minor_frames_per_major: 100   # 1 s major frame: the heartbeat and health rate
   # A task runs in minor frame m when m % divisor == offset; within a frame in ascending order. Budgets of the
   # tasks of one frame must fit the minor frame. Measured on the development host (wall-speed replay of the
-  # simulator's default recording, 640x480, 400 features): camera_rx up to 8.3 ms, estimate up to 8.6 ms. The
+  # simulator's default recording, 640x480, 400 features; `toolchain/run bench replay-realtime`): camera_rx p99
+  # 3.2-4.4 ms, max 5.6 ms; estimate p99 1.5-2.4 ms, max 3.1 ms; can_rx p99 0.04 ms, but up to 1.9 ms when it
+  # drains a backlog after a stall of the host (~59 us a frame with cold caches), hence 16 frames and 1 ms. The
   # estimate task has the odd frames to itself (with can_rx); the others share the even ones.
   tasks:
-    can_rx:    {divisor: 1,   offset: 0, budget_us: 500,  order: 0}
-    camera_rx: {divisor: 2,   offset: 0, budget_us: 8500, order: 1}
-    estimate:  {divisor: 2,   offset: 1, budget_us: 9500, order: 2}
+    can_rx:    {divisor: 1,   offset: 0, budget_us: 1000, order: 0}
+    camera_rx: {divisor: 2,   offset: 0, budget_us: 8000, order: 1}
+    estimate:  {divisor: 2,   offset: 1, budget_us: 9000, order: 2}
     telemetry: {divisor: 2,   offset: 0, budget_us: 500,  order: 3}
     health:    {divisor: 100, offset: 2, budget_us: 500,  order: 4}
 
@@ -123,3 +132,14 @@ realtime:                       # used with --realtime only
   prefault_stack_kib: 256
   fifo_priority: 80
   cpu: 1                        # -1: no pinning
+
+integrity:                      # the estimator integrity monitor (fsw/integrity) and the decoded-input limits
+  policy: reinitialise          # report_only | reinitialise | dead_reckoning
+  nis_window: 30                # vision update batches in the sliding NIS window
+  nis_confidence: 0.9999        # chi-square quantile of the bound ...
+  nis_tolerance: 2.5            # ... times this (a linearised EKF-SLAM runs somewhat above an exact chi-square)
+  max_position_m: 10000
+  max_speed_mps: 5.0
+  reset_inflation: 10.0         # variance multiplier of the re-initialised robot block
+  max_gyro_rate_radps: 3.3      # GYRO_RATES carries +-3.2767 rad/s: beyond it (or NaN) a decoded value is refused
+  max_wheel_speed_mps: 5.0

@@ -21,7 +21,11 @@ mkdir -p "$OUT"
 cd "$ROOT" || exit 1
 
 step=0
-section() { step=$((step + 1)); printf '\n\033[1m[demo %d] %s\033[0m\n' "$step" "$*"; }
+demo_start=$(date +%s)
+section() {
+  step=$((step + 1))
+  printf '\n\033[1m[demo %d] %s\033[0m  (%d s)\n' "$step" "$*" "$(( $(date +%s) - demo_start ))"
+}
 die() { printf 'demo: %s\n' "$*" >&2; exit 1; }
 for tool in cairn-sim cairn-fsw cairn-ground cairn-eval; do
   [ -x "$BIN/$tool" ] || die "$BIN/$tool was not built (toolchain/run demo builds it; see the build output above)"
@@ -54,11 +58,12 @@ fi
 run_fsw() {
   local name="$1"; shift
   local port_file="$OUT/$name.ground.err"
-  rm -f "$OUT/$name.tum" "$OUT/$name.health.csv" "$OUT/$name.ground.json" "$OUT/$name.raw"
+  rm -f "$OUT/$name.tum" "$OUT/$name.health.csv" "$OUT/$name.ground.json" "$OUT/$name.raw" "$OUT/$name.ground.out"
+  # Appended, not truncated: when the demo's own output goes to a file, /dev/stdout is that file.
   local ground_out=/dev/stdout
   [ -n "${GROUND_PROGRESS:-}" ] || ground_out="$OUT/$name.ground.out"
   "$BIN/cairn-ground" --listen 127.0.0.1:0 --tum "$OUT/$name.tum" --csv "$OUT/$name.health.csv" \
-    --summary "$OUT/$name.ground.json" --raw "$OUT/$name.raw" ${GROUND_PROGRESS:-} 2>"$port_file" >"$ground_out" &
+    --summary "$OUT/$name.ground.json" --raw "$OUT/$name.raw" ${GROUND_PROGRESS:-} 2>"$port_file" >>"$ground_out" &
   local ground=$! port="" i
   for i in $(seq 1 100); do
     port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$port_file" | head -1)
@@ -83,11 +88,17 @@ run_fsw() {
 
 mode=(--realtime)
 [ "${CAIRN_DEMO_FAST:-0}" = 1 ] && mode=()
+# The dead-reckoning baseline runs after the main run: in fast mode with vision off it takes about a second, so
+# running it beside the real-time run would save nothing and could only disturb the executive's timing.
 section "cairn-fsw: replay through the HAL and the executive ${mode[*]:-(fast mode)}, poses over UDP to cairn-ground"
+run_start=$(date +%s)
 GROUND_PROGRESS=--progress run_fsw slam "${mode[@]}" --map-out "$OUT/map.csv"
+echo "  main run: $(( $(date +%s) - run_start )) s"
 
 section "Baseline: the same drive, dead reckoning only (wheels + gyro, vision off; fast mode)"
+run_start=$(date +%s)
 GROUND_PROGRESS="" run_fsw dr --dead-reckoning
+echo "  baseline run: $(( $(date +%s) - run_start )) s"
 echo "  $(grep -m1 "cairn-fsw: done:" "$OUT/dr.fsw.err")"
 
 # ---- 3. evaluation and report ---------------------------------------------------------------------------------
@@ -103,3 +114,4 @@ gt="$REC/groundtruth.tum"
   || die "the report failed"
 printf '\n[demo] report: %s, %s, %s\n' "${OUT#"$ROOT"/}/report.md" "${OUT#"$ROOT"/}/trajectory.png" \
   "${OUT#"$ROOT"/}/summary.json"
+printf '[demo] done in %d s\n' "$(( $(date +%s) - demo_start ))"

@@ -66,6 +66,8 @@ Status FaultCamera::acquire_latest(hal::CameraFrame& out) noexcept {
 
 hal::CameraCounters FaultCamera::counters() const noexcept {
   hal::CameraCounters c = inner_.counters();
+  // A frame this decorator dropped is lost as a driver's own drop would be: the flight software sees it there.
+  c.drops += counters_.dropped;
   c.pool_exhausted += counters_.pool_exhausted;
   return c;
 }

@@ -81,6 +81,17 @@ bool read(ConfigFile& file, FaultConfig& out, std::string& error) {
     read_windows(c, "down", out.link_down);
     c.finish();
   }
+  if (root.has("decoded")) {
+    ConfigNode c = root.section("decoded");
+    out.decoded_enabled = true;
+    out.decoded.seed = seed + 2;
+    read_windows(c, "windows", out.decoded.windows);
+    out.decoded.gyro_nan = probability(c, "gyro_nan");
+    out.decoded.gyro_inf = probability(c, "gyro_inf");
+    out.decoded.gyro_huge = probability(c, "gyro_huge");
+    out.decoded.wheel_huge = probability(c, "wheel_huge");
+    c.finish();
+  }
   root.finish();
   if (!file.ok()) {
     error = file.error();

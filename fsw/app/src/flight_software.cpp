@@ -59,6 +59,14 @@ Status FlightSoftware::init(const FswConfig& config, const FlightHal& hal, const
     error = config_.file + ": estimator: the estimator rejects its configuration (capacity, landmarks, noise)";
     return Status::kConfig;
   }
+  if (!ok(gate_.init(config_.input_gate, config_.odometry.wheels))) {
+    error = config_.file + ": integrity: the limits of decoded odometry values must be positive";
+    return Status::kConfig;
+  }
+  if (!monitor_.configure(config_.integrity, slam_->config().noise)) {
+    error = config_.file + ": integrity: the monitor rejects its configuration (window, limits, periods)";
+    return Status::kConfig;
+  }
   queue_ = std::make_unique<std::array<QueuedFrame, kFeatureQueueDepth>>();
   can_batch_ = std::make_unique<std::array<hal::CanFrame, kMaxCanBatch>>();
   if (config_.can.max_frames_per_cycle > kMaxCanBatch) {
@@ -97,6 +105,9 @@ Status FlightSoftware::start(std::string& error) {
   start_ = hal_.clock->now();
   tracker_.reset(start_);
   (void)slam_->predict_to(start_, estimation::RoverInput{});
+  monitor_.start(slam_->estimator(), start_);
+  last_odometry_end_ = start_;
+  if (options_.inject_decoded_faults) decoded_faults_.init(options_.decoded_faults, start_);
   return Status::kOk;
 }
 
@@ -114,10 +125,12 @@ void FlightSoftware::CanRxTask::run(const exec::TickContext&) noexcept {
     const Status s = f_.decoder_.decode(batch[i], sample);
     if (s == Status::kInvalidInput) ++f_.decode_rejects_;
     if (!ok(s)) continue;
+    if (f_.options_.inject_decoded_faults) f_.decoded_faults_.apply(sample);
+    // Values no rover can produce (NaN, infinity, beyond the sensor's range) stop here, counted (InputGate).
     if (sample.kind == odometry::SampleKind::kWheel) {
-      (void)f_.tracker_.push(sample.wheel);  // late, duplicate and overflow are counted by the tracker
+      if (ok(f_.gate_.check(sample.wheel))) (void)f_.tracker_.push(sample.wheel);  // late, duplicate: the tracker counts
     } else if (sample.kind == odometry::SampleKind::kGyro) {
-      (void)f_.tracker_.push(sample.gyro);
+      if (ok(f_.gate_.check(sample.gyro))) (void)f_.tracker_.push(sample.gyro);
     }
   }
 }
@@ -129,6 +142,7 @@ void FlightSoftware::CameraRxTask::run(const exec::TickContext&) noexcept {
   hal::CameraFrame frame;
   if (!ok(f_.hal_.camera->acquire_latest(frame))) return;  // empty, or counted by the driver
   ++f_.camera_frames_;
+  f_.last_sequence_ = frame.sequence;
   const bool usable = f_.config_.estimator.vision_enabled && frame.time.valid() &&
                       (!f_.last_frame_time_.valid() || frame.time > f_.last_frame_time_);
   if (usable && f_.queue_count_ == kFeatureQueueDepth) {
@@ -152,8 +166,16 @@ void FlightSoftware::advance_to(Timestamp t) noexcept {
   estimation::RoverInput u;
   Timestamp end;
   for (int i = 0; i < kMaxPiecesPerRun && ok(tracker_.next_input(t, u, end)); ++i) {
-    (void)slam_->predict_to(end, u);  // a rejected input is counted by the estimator
+    // How long the odometry has been silent when this piece starts: the motion model keeps the last velocity
+    // through a short total silence and holds the pose after it (rover_motion_model.hpp).
     input_valid_ = u.wheels_valid || u.gyro_valid;
+    const Timestamp piece_start = slam_->time();
+    u.silence_s = input_valid_ || !piece_start.valid() || !last_odometry_end_.valid()
+                      ? 0.0
+                      : std::max(0.0, (piece_start - last_odometry_end_).seconds_f());
+    (void)slam_->predict_to(end, u);  // a rejected input is counted by the estimator
+    monitor_.observe_input(end, u);
+    if (input_valid_) last_odometry_end_ = end;
   }
 }
 
@@ -171,12 +193,40 @@ void FlightSoftware::EstimateTask::run(const exec::TickContext&) noexcept {
     QueuedFrame& q = (*f_.queue_)[f_.queue_head_];
     if (q.time > fusion) break;
     f_.advance_to(q.time);
-    (void)f_.slam_->process_frame(q.time, q.features);
+    if (f_.monitor_.vision_suspended(q.time)) {
+      ++f_.frames_suspended_;  // dead-reckoning policy after a reset: odometry only for a while
+    } else {
+      (void)f_.slam_->process_frame(q.time, q.features);
+    }
     ++f_.frames_processed_;
     f_.queue_head_ = (f_.queue_head_ + 1) % kFeatureQueueDepth;
     --f_.queue_count_;
   }
   f_.advance_to(fusion);
+  f_.run_integrity(fusion);
+}
+
+estimation::Estimator& FlightSoftware::mutable_estimator() noexcept { return slam_->mutable_estimator(); }
+
+void FlightSoftware::run_integrity(Timestamp now) noexcept {
+  const integrity::Divergence d = monitor_.check(slam_->estimator(), now);
+  if (d == integrity::Divergence::kNone) {
+    divergence_reported_ = false;
+    return;
+  }
+  if (monitor_.reset_due(d, now)) {
+    (void)monitor_.apply_reset(mutable_estimator(), d, now);
+    pending_reason_ = d;
+    pending_reset_applied_ = true;
+    ++pending_reset_events_;
+    divergence_reported_ = false;
+  } else if (!divergence_reported_) {
+    // Report-only, or too soon after the previous reset: one event for the episode.
+    pending_reason_ = d;
+    pending_reset_applied_ = false;
+    ++pending_reset_events_;
+    divergence_reported_ = true;
+  }
 }
 
 bool FlightSoftware::drained() const noexcept {
@@ -187,12 +237,74 @@ bool FlightSoftware::drained() const noexcept {
 // ---- telemetry ---------------------------------------------------------------------------------------------
 
 bool FlightSoftware::send(std::span<const std::uint8_t> packet) noexcept {
-  if (ok(hal_.link->send(packet))) {
+  const Status s = hal_.link->send(packet);
+  if (ok(s)) {
     ++packets_sent_;
+    consecutive_failures_ = 0;
     return true;
   }
   ++send_failures_;  // degraded mode: keep flying, count (docs/configuration.md, "Telemetry")
+  ++consecutive_failures_;
+  last_send_status_ = s;
   return false;
+}
+
+void FlightSoftware::send_episode(telemetry::EventId id, const integrity::EpisodeReport& r, std::int64_t arg0,
+                                  std::int64_t arg1, Timestamp t) noexcept {
+  telemetry::Event e;
+  e.time = t;
+  e.id = id;
+  e.severity = r.phase == integrity::EpisodePhase::kEnded ? telemetry::EventSeverity::kActivity
+                                                           : telemetry::EventSeverity::kWarningLow;
+  e.arg_count = 4;
+  e.args = {arg0, arg1, static_cast<std::int64_t>(r.phase), static_cast<std::int64_t>(r.total)};
+  send_event(e);
+}
+
+// Events 7, 8, 10 and 9 (docs/telemetry-icd.md §6): episodes reported on their start, at most once a second
+// while they last, and at their end.
+void FlightSoftware::report_episodes(Timestamp now) noexcept {
+  const std::uint64_t camera_driver_drops = hal_.camera != nullptr ? hal_.camera->counters().drops : 0;
+  const std::uint64_t drops = camera_driver_drops + frames_dropped_;
+  const integrity::EpisodeReport cam = camera_drop_episode_.update(now, drops - drops_seen_);
+  drops_seen_ = drops;
+  if (cam.due) {
+    send_episode(telemetry::EventId::kCameraFrameDropped, cam, static_cast<std::int64_t>(cam.count),
+                 static_cast<std::int64_t>(last_sequence_), now);
+  }
+  // Failures of the event sends below count in the next run: the episode's own reports may be lost while the
+  // link is down; its end (the first send that succeeded) carries the total.
+  const std::uint64_t failures = send_failures_;
+  const integrity::EpisodeReport udp = udp_episode_.update(now, failures - failures_seen_, consecutive_failures_ == 0);
+  failures_seen_ = failures;
+  if (udp.due) {
+    send_episode(telemetry::EventId::kUdpSendFailing, udp, static_cast<std::int64_t>(last_send_status_),
+                 static_cast<std::int64_t>(udp.phase == integrity::EpisodePhase::kEnded ? udp.total : consecutive_failures_),
+                 now);
+  }
+  const integrity::InputGateCounters& g = gate_.counters();
+  const std::uint64_t gyro = g.gyro_non_finite + g.gyro_out_of_range;
+  const integrity::EpisodeReport gr = gyro_refused_episode_.update(now, gyro - gyro_refused_seen_);
+  gyro_refused_seen_ = gyro;
+  if (gr.due) {
+    send_episode(telemetry::EventId::kMeasurementRejected, gr, 1, static_cast<std::int64_t>(Status::kInvalidInput), now);
+  }
+  const integrity::EpisodeReport wr = wheel_refused_episode_.update(now, g.wheel_out_of_range - wheel_refused_seen_);
+  wheel_refused_seen_ = g.wheel_out_of_range;
+  if (wr.due) {
+    send_episode(telemetry::EventId::kMeasurementRejected, wr, 2, static_cast<std::int64_t>(Status::kInvalidInput), now);
+  }
+  if (pending_reset_events_ > 0) {
+    telemetry::Event e;
+    e.time = now;
+    e.id = telemetry::EventId::kEstimatorReset;
+    e.severity = telemetry::EventSeverity::kWarningHigh;
+    e.arg_count = 4;
+    e.args = {static_cast<std::int64_t>(pending_reason_), static_cast<std::int64_t>(monitor_.config().policy),
+              pending_reset_applied_ ? 1 : 0, static_cast<std::int64_t>(monitor_.counters().resets)};
+    send_event(e);
+    pending_reset_events_ = 0;
+  }
 }
 
 void FlightSoftware::send_event(const telemetry::Event& event) noexcept {
@@ -215,7 +327,7 @@ void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
           static_cast<float>(e.covariance(static_cast<int>(r), static_cast<int>(c)));
     }
   }
-  if (h.fault_latched) {
+  if (h.fault_latched || monitor_.status().diverged) {
     out.mode = telemetry::EstimatorMode::kFault;
   } else if (h.predictions == 0) {
     out.mode = telemetry::EstimatorMode::kInitialising;
@@ -226,6 +338,8 @@ void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
   if (input_valid_) out.flags |= telemetry::pose_flags::kOdometryUsed;
   if (h.updates > updates_at_last_pose_) out.flags |= telemetry::pose_flags::kVisionUpdated;
   if (!e.tracking) out.flags |= telemetry::pose_flags::kStale;
+  if (monitor_.counters().resets > resets_at_last_pose_) out.flags |= telemetry::pose_flags::kReset;
+  resets_at_last_pose_ = monitor_.counters().resets;
   updates_at_last_pose_ = h.updates;
   out.estimate_sequence = estimate_runs_;
 }
@@ -274,6 +388,7 @@ void FlightSoftware::TelemetryTask::run(const exec::TickContext& context) noexce
     f_.send_event(e);
     f_.last_bus_state_ = state;
   }
+  f_.report_episodes(context.frame_start);
   if (f_.telemetry_runs_++ % f_.pose_divisor_ == 0) f_.send_pose();
 }
 
@@ -311,13 +426,16 @@ void FlightSoftware::send_health() noexcept {
   const estimation::RoverSlamHealth& s = slam_->health();
   h.rejected_inputs = telemetry::wrap32(decode_rejects_ + hal_.can->counters().malformed + t.late_dropped +
                                         t.duplicates + t.invalid + t.overflow + s.rejected_inputs +
-                                        e.rejected_inputs + extract_failures_);
+                                        e.rejected_inputs + extract_failures_ + gate_.counters().rejected());
 
   const std::uint64_t heap = options_.heap_allocations != nullptr ? options_.heap_allocations() : 0;
   h.heap_allocs_after_init = telemetry::wrap32(heap);
   auto flag = [&h](std::uint32_t bit, bool on) { h.fault_flags = on ? (h.fault_flags | bit) : (h.fault_flags & ~bit); };
   flag(telemetry::fault_flags::kHeapAfterInit, heap > 0);
-  flag(telemetry::fault_flags::kEstimatorFault, e.fault_latched);
+  // Estimator fault: latched by the estimator, a divergence the monitor sees now, or a reset in this period.
+  flag(telemetry::fault_flags::kEstimatorFault, e.fault_latched || monitor_.status().diverged ||
+                                                    monitor_.counters().resets > resets_at_last_health_);
+  resets_at_last_health_ = monitor_.counters().resets;
   flag(telemetry::fault_flags::kRealtimeDegraded, options_.realtime_degraded);
   const std::uint64_t failures = hal_.link->counters().send_failures;
   flag(telemetry::fault_flags::kUdpFailing, failures > send_failures_at_last_health_);
@@ -351,6 +469,10 @@ FlightSummary FlightSoftware::summary() const noexcept {
   s.overruns = executive_->health().total_overruns;
   s.slips = executive_->health().cycle_slips;
   s.heap_allocations = options_.heap_allocations != nullptr ? options_.heap_allocations() : 0;
+  s.inputs_refused = gate_.counters().rejected();
+  s.divergences = monitor_.counters().divergences;
+  s.resets = monitor_.counters().resets;
+  s.frames_suspended = frames_suspended_;
   return s;
 }
 

@@ -25,6 +25,12 @@ void read_rover(ConfigNode n, FswConfig& c) {
   noise.fallback_speed_sigma = n.number_or("fallback_speed_sigma", noise.fallback_speed_sigma, 1e-6, 100.0);
   noise.slip_threshold = n.number_or("slip_threshold_radps", noise.slip_threshold, 1e-6, 100.0);
   noise.slip_inflation = n.number_or("slip_inflation", noise.slip_inflation, 1.0, 1000.0);
+  noise.silence_propagation_s =
+      n.number_or("silence_propagation_ms", noise.silence_propagation_s * 1e3, 0.0, 600'000.0) * 1e-3;
+  noise.silence_speed_sigma = n.number_or("silence_speed_sigma", noise.silence_speed_sigma, 1e-6, 100.0);
+  noise.silence_hold_sigma = n.number_or("silence_hold_sigma_m", noise.silence_hold_sigma, 1e-6, 100.0);
+  noise.silence_hold_speed_sigma =
+      n.number_or("silence_hold_speed_sigma_mps", noise.silence_hold_speed_sigma, 1e-6, 100.0);
   n.finish();
 }
 
@@ -55,7 +61,7 @@ void read_can(ConfigNode n, FswConfig& c) {
   if (c.can.interface.size() > 15) n.error("interface", "expected an interface name of at most 15 characters");
   c.can.dbc_path = n.path("dbc");
   (void)n.text_or("bitrate_note", "");
-  c.can.max_frames_per_cycle = static_cast<std::uint32_t>(n.integer_or("max_frames_per_cycle", 32, 1, 1024));
+  c.can.max_frames_per_cycle = static_cast<std::uint32_t>(n.integer_or("max_frames_per_cycle", 16, 1, 1024));
   c.odometry.fusion_horizon = ms(n.number_or("fusion_horizon_ms", 60.0, 0.0, 1000.0));
   n.finish();
 }
@@ -250,6 +256,34 @@ void read_realtime(ConfigNode n, FswConfig& c) {
   n.finish();
 }
 
+void read_integrity(ConfigNode n, FswConfig& c) {
+  integrity::IntegrityConfig& i = c.integrity;
+  i.enabled = n.boolean_or("enabled", i.enabled);
+  i.policy = static_cast<integrity::ResetPolicy>(
+      n.choice_or("policy", static_cast<int>(i.policy), {"report_only", "reinitialise", "dead_reckoning"}));
+  i.nis.window = static_cast<int>(n.integer_or("nis_window", i.nis.window, 1, integrity::kMaxNisWindow));
+  i.nis.min_blocks = static_cast<int>(n.integer_or("nis_min_blocks", i.nis.min_blocks, 1, 1'000'000));
+  i.nis.confidence = n.number_or("nis_confidence", i.nis.confidence, 0.5, 1.0 - 1e-12);
+  i.nis.tolerance = n.number_or("nis_tolerance", i.nis.tolerance, 1.0, 1e6);
+  i.nis.gated_nis_per_dof = n.number_or("gated_nis_per_dof", i.nis.gated_nis_per_dof, 0.0, 1e6);
+  i.max_position_m = n.number_or("max_position_m", i.max_position_m, 1e-3, 1e9);
+  i.max_speed_mps = n.number_or("max_speed_mps", i.max_speed_mps, 1e-3, 1e4);
+  i.quaternion_norm_tolerance = n.number_or("quaternion_norm_tolerance", i.quaternion_norm_tolerance, 1e-12, 0.5);
+  i.max_position_sigma_m = n.number_or("max_position_sigma_m", i.max_position_sigma_m, 1e-3, 1e9);
+  i.psd_check_period_s = n.number_or("psd_check_period_s", i.psd_check_period_s, 1e-3, 3600.0);
+  i.snapshot_period_s = n.number_or("snapshot_period_s", i.snapshot_period_s, 1e-3, 3600.0);
+  i.reset_inflation = n.number_or("reset_inflation", i.reset_inflation, 1.0, 1e6);
+  i.reset_min_position_sigma_m = n.number_or("reset_min_position_sigma_m", i.reset_min_position_sigma_m, 0.0, 1e6);
+  i.reset_min_attitude_sigma_rad = n.number_or("reset_min_attitude_sigma_rad", i.reset_min_attitude_sigma_rad, 0.0, 3.2);
+  i.min_reset_interval_s = n.number_or("min_reset_interval_s", i.min_reset_interval_s, 0.0, 3600.0);
+  i.dead_reckoning_s = n.number_or("dead_reckoning_s", i.dead_reckoning_s, 0.0, 3600.0);
+  integrity::InputGateConfig& g = c.input_gate;
+  g.max_gyro_rate_radps = n.number_or("max_gyro_rate_radps", g.max_gyro_rate_radps, 1e-3, 1e4);
+  g.max_wheel_speed_mps = n.number_or("max_wheel_speed_mps", g.max_wheel_speed_mps, 1e-3, 1e4);
+  g.rebase_after = static_cast<std::uint32_t>(n.integer_or("wheel_rebase_after", g.rebase_after, 1, 1000));
+  n.finish();
+}
+
 bool read_all(ConfigFile& file, FswConfig& out, std::string& error) {
   out = FswConfig{};
   out.file = file.filename();
@@ -271,6 +305,7 @@ bool read_all(ConfigFile& file, FswConfig& out, std::string& error) {
     read_telemetry(root.section("telemetry"), out);
     read_heartbeat(root.optional_section("heartbeat"), out);
     read_realtime(root.optional_section("realtime"), out);
+    read_integrity(root.optional_section("integrity"), out);
     root.finish();
   }
   if (!file.ok()) {

@@ -397,6 +397,11 @@ int main(int argc, char** argv) {
       hal.link = fault_link.get();
       what += " link";
     }
+    if (faults.decoded_enabled) {
+      fo.inject_decoded_faults = true;
+      fo.decoded_faults = faults.decoded;
+      what += " decoded";
+    }
     std::fprintf(stderr, "cairn-fsw: warning: injecting faults from %s into:%s\n", options->faults.c_str(),
                  what.empty() ? " nothing" : what.c_str());
   }
@@ -479,6 +484,24 @@ int main(int argc, char** argv) {
                static_cast<unsigned long long>(est.deleted), static_cast<unsigned long long>(sh.associations),
                static_cast<unsigned long long>(est.accepted), static_cast<unsigned long long>(est.gated), est.nis_mean,
                static_cast<unsigned long long>(est.faults));
+  const integrity::IntegrityCounters& ic = g_flight->integrity().counters();
+  const integrity::InputGateCounters& gc = g_flight->input_gate().counters();
+  std::fprintf(stderr,
+               "cairn-fsw: integrity: divergences=%llu resets=%llu nis=%llu psd=%llu not_finite=%llu position=%llu "
+               "speed=%llu quaternion=%llu estimator_fault=%llu frames_suspended=%llu inputs_refused=%llu "
+               "(gyro_non_finite=%llu gyro_out_of_range=%llu wheel_out_of_range=%llu wheel_rebased=%llu) "
+               "decoded_faults_injected=%llu silent_steps=%llu held_steps=%llu\n",
+               static_cast<unsigned long long>(ic.divergences), static_cast<unsigned long long>(ic.resets),
+               static_cast<unsigned long long>(ic.by_reason[1]), static_cast<unsigned long long>(ic.by_reason[2]),
+               static_cast<unsigned long long>(ic.by_reason[3]), static_cast<unsigned long long>(ic.by_reason[4]),
+               static_cast<unsigned long long>(ic.by_reason[5]), static_cast<unsigned long long>(ic.by_reason[6]),
+               static_cast<unsigned long long>(ic.by_reason[7]), static_cast<unsigned long long>(s.frames_suspended),
+               static_cast<unsigned long long>(gc.rejected()), static_cast<unsigned long long>(gc.gyro_non_finite),
+               static_cast<unsigned long long>(gc.gyro_out_of_range),
+               static_cast<unsigned long long>(gc.wheel_out_of_range), static_cast<unsigned long long>(gc.wheel_rebased),
+               static_cast<unsigned long long>(g_flight->decoded_faults().counters().total()),
+               static_cast<unsigned long long>(g_flight->slam().motion_model().counters().dead),
+               static_cast<unsigned long long>(g_flight->slam().motion_model().counters().hold));
   if (!options->map_out.empty() && !app::write_map_csv(g_flight->slam(), options->map_out)) {
     std::fprintf(stderr, "cairn-fsw: cannot write the map to '%s': %s\n", options->map_out.c_str(), std::strerror(errno));
     return 1;

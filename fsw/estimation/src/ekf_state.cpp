@@ -7,6 +7,7 @@
 #include <new>
 
 #include "cairn/estimation/symmetric_rank_update.hpp"
+#include "update_kernels.hpp"
 
 namespace cairn::estimation {
 namespace {
@@ -136,15 +137,12 @@ Status EkfState::transform_block(int offset, int w_old, int w_new, const ConstMa
       col[i] = s;
     }
   }
-  // Rows below the block: P(r, offset..) across the block's columns.
-  for (int r = offset + w_old; r < n; ++r) {
-    for (int k = 0; k < w_old; ++k) v[k] = p_[index(r, offset + k)];
-    for (int i = 0; i < w_new; ++i) {
-      double s = 0.0;
-      for (int k = 0; k < w_old; ++k) s += j(i, k) * v[k];
-      p_[index(r, offset + i)] = s;
-    }
+  // Rows below the block: P(r, offset..) across the block's columns (contiguous in r).
+  double jt[kMaxTransformWidth * kMaxTransformWidth];
+  for (int i = 0; i < w_new; ++i) {
+    for (int k = 0; k < w_old; ++k) jt[i * w_old + k] = j(i, k);
   }
+  kernels::transform_rows_below(p_.get(), capacity_, offset, w_old, w_new, offset + w_old, n, jt);
   // Diagonal block: J B Jᵀ (+ q).
   double b[kMaxTransformWidth * kMaxTransformWidth];
   double jb[kMaxTransformWidth * kMaxTransformWidth];
@@ -171,8 +169,8 @@ Status EkfState::transform_block(int offset, int w_old, int w_new, const ConstMa
   return Status::kOk;
 }
 
-void EkfState::accumulate_p_ht(const StateSegment& seg, const double* h, int h_ld, int d, double* out,
-                               int out_ld) const noexcept {
+void EkfState::accumulate_p_ht(const StateSegment& seg, const double* h, int h_ld, int d, double* out, int out_ld,
+                               bool assign) const noexcept {
   const int n = dim_;
   const int off = seg.offset;
   const int w = seg.width;
@@ -180,21 +178,18 @@ void EkfState::accumulate_p_ht(const StateSegment& seg, const double* h, int h_l
   if (w > MeasurementBlock::kMaxColumns) return;
   // Rows above the segment read the segment's rows (contiguous per column); rows inside use the mirror;
   // rows below read the segment's columns (one stream per column).
-  for (int r = 0; r < n; ++r) {
-    if (r < off) {
-      const double* p = p_.get() + index(off, r);
-      for (int k = 0; k < w; ++k) pv[k] = p[k];
-    } else if (r < off + w) {
-      for (int k = 0; k < w; ++k) pv[k] = cov(r, off + k);
-    } else {
-      for (int k = 0; k < w; ++k) pv[k] = p_[index(r, off + k)];
-    }
+  if (d <= 0 || d > MeasurementBlock::kMaxDim) return;
+  kernels::p_ht_above(p_.get(), capacity_, off, w, h, h_ld, d, out, out_ld, assign);
+  for (int r = off; r < off + w; ++r) {
+    for (int k = 0; k < w; ++k) pv[k] = cov(r, off + k);
     for (int i = 0; i < d; ++i) {
       double s = 0.0;
       for (int k = 0; k < w; ++k) s += pv[k] * h[i + k * h_ld];
-      out[r + static_cast<std::ptrdiff_t>(i) * out_ld] += s;
+      double& o = out[r + static_cast<std::ptrdiff_t>(i) * out_ld];
+      o = (assign ? 0.0 : o) + s;
     }
   }
+  kernels::p_ht_below(p_.get(), capacity_, off, w, off + w, n, h, h_ld, d, out, out_ld, assign);
 }
 
 Status EkfState::normalize_quaternions(std::span<const int> offsets) noexcept {
@@ -221,11 +216,7 @@ Status EkfState::normalize_quaternions(std::span<const int> offsets) noexcept {
       for (int c = 0; c < 4; ++c) jb[r + 4 * c] = ((r == c ? 1.0 : 0.0) - q[r] * q[c] / n2) * inv;
     }
   };
-  // Row transform P(rows of b, column) ← J_b P(rows of b, column) on 4 contiguous entries.
-  auto row_transform = [](const double jb[16], double* p4) {
-    const double v0 = p4[0], v1 = p4[1], v2 = p4[2], v3 = p4[3];
-    for (int r = 0; r < 4; ++r) p4[r] = jb[r] * v0 + jb[r + 4] * v1 + jb[r + 8] * v2 + jb[r + 12] * v3;
-  };
+  // Row transforms P(rows of b, column) ← J_b P(rows of b, column) on 4 contiguous entries: kernels::row_transforms.
   double j_all[(kMaxRigidBodies + 1) * 16];
   for (int b = 0; b < nb; ++b) jacobian(b, j_all + 16 * b);
 
@@ -254,23 +245,17 @@ Status EkfState::normalize_quaternions(std::span<const int> offsets) noexcept {
       double* c1 = p_.get() + index(0, j + 1);
       double* c2 = p_.get() + index(0, j + 2);
       double* c3 = p_.get() + index(0, j + 3);
-      for (int i = j + 4; i < n; ++i) {
-        const double v0 = c0[i], v1 = c1[i], v2 = c2[i], v3 = c3[i];
-        // P'(i, j+c) = Σ_l P(i, j+l) J_b(c, l).
-        c0[i] = v0 * jb[0] + v1 * jb[4] + v2 * jb[8] + v3 * jb[12];
-        c1[i] = v0 * jb[1] + v1 * jb[5] + v2 * jb[9] + v3 * jb[13];
-        c2[i] = v0 * jb[2] + v1 * jb[6] + v2 * jb[10] + v3 * jb[14];
-        c3[i] = v0 * jb[3] + v1 * jb[7] + v2 * jb[11] + v3 * jb[15];
-      }
+      // P'(i, j+c) = Σ_l P(i, j+l) J_b(c, l) for the rows below the block.
+      kernels::combine_four_columns(c0, c1, c2, c3, j + 4, n, jb);
       ++next;
       for (int c = 0; c < 4; ++c) {
         double* col = p_.get() + index(0, j + c);
-        for (int b = next; b < nb; ++b) row_transform(j_all + 16 * b, col + offsets[static_cast<std::size_t>(b)]);
+        kernels::row_transforms(col, offsets.data(), next, nb, j_all);
       }
       j += 4;
     } else {
       double* col = p_.get() + index(0, j);
-      for (int b = next; b < nb; ++b) row_transform(j_all + 16 * b, col + offsets[static_cast<std::size_t>(b)]);
+      kernels::row_transforms(col, offsets.data(), next, nb, j_all);
       ++j;
     }
   }

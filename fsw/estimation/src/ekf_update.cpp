@@ -7,6 +7,7 @@
 
 #include "cairn/core/point_quaternion.hpp"
 #include "cairn/estimation/symmetric_rank_update.hpp"
+#include "update_kernels.hpp"
 
 namespace cairn::estimation {
 namespace {
@@ -56,29 +57,6 @@ void block_innovation_covariance(const EkfState& state, const MeasurementBlock& 
   s.noalias() = hp.topLeftCorner(d, w).lazyProduct(h.transpose());
   s += 0.5 * (b.r.topLeftCorner(d, d) + b.r.topLeftCorner(d, d).transpose());
   s.diagonal().array() += b.s_regularization;
-}
-
-// In-place Cholesky of the leading m×m of a column-major buffer (lower triangle). False if not PD.
-bool cholesky_lower(double* a, int m, int ld) noexcept {
-  for (int j = 0; j < m; ++j) {
-    double* cj = a + static_cast<std::ptrdiff_t>(j) * ld;
-    double d = cj[j];
-    for (int k = 0; k < j; ++k) {
-      const double l = a[j + static_cast<std::ptrdiff_t>(k) * ld];
-      d -= l * l;
-    }
-    if (!(d > 0.0) || !std::isfinite(d)) return false;
-    const double ljj = std::sqrt(d);
-    cj[j] = ljj;
-    for (int i = j + 1; i < m; ++i) {
-      double v = cj[i];
-      for (int k = 0; k < j; ++k) {
-        v -= a[i + static_cast<std::ptrdiff_t>(k) * ld] * a[j + static_cast<std::ptrdiff_t>(k) * ld];
-      }
-      cj[i] = v / ljj;
-    }
-  }
-  return true;
 }
 
 }  // namespace
@@ -145,9 +123,9 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
   result.rows = m;
   if (m == 0) return Status::kOk;
 
-  // 2. P Hᵀ (n × m), one segment at a time (Eq. 61: only the observed columns of P are read).
+  // 2. P Hᵀ (n × m), one segment at a time (Eq. 61: only the observed columns of P are read). The first segment
+  // of each block writes its n × dim columns (every row), so the workspace needs no clearing.
   double* pht = state.workspace_pht();
-  std::memset(pht, 0, sizeof(double) * static_cast<std::size_t>(n) * static_cast<std::size_t>(m));
   for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
     if (!take[bi]) continue;
     const MeasurementBlock& b = blocks[bi];
@@ -155,7 +133,7 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
     for (int s = 0; s < b.segment_count; ++s) {
       const auto& seg = b.segments[static_cast<std::size_t>(s)];
       state.accumulate_p_ht(seg, b.h.data() + static_cast<std::ptrdiff_t>(col) * kMaxDim, kMaxDim, b.dim,
-                            pht + static_cast<std::ptrdiff_t>(row0[bi]) * n, n);
+                            pht + static_cast<std::ptrdiff_t>(row0[bi]) * n, n, s == 0);
       col += seg.width;
     }
   }
@@ -170,14 +148,8 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
     int col = 0;
     for (int sg = 0; sg < b.segment_count; ++sg) {
       const auto& seg = b.segments[static_cast<std::size_t>(sg)];
-      for (int j = 0; j < m; ++j) {
-        const double* pcol = pht + static_cast<std::ptrdiff_t>(j) * n + seg.offset;
-        for (int i = 0; i < b.dim; ++i) {
-          double v = 0.0;
-          for (int k = 0; k < seg.width; ++k) v += b.h(i, col + k) * pcol[k];
-          s[row0[bi] + i + static_cast<std::ptrdiff_t>(j) * lds] += v;
-        }
-      }
+      kernels::add_h_pht(b.h.data() + static_cast<std::ptrdiff_t>(col) * kMaxDim, kMaxDim, b.dim, seg.width,
+                         pht + seg.offset, n, m, s + row0[bi], lds);
       col += seg.width;
     }
     for (int j = 0; j < b.dim; ++j) {
@@ -196,19 +168,10 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
   }
 
   // 4. S = L Lᵀ.
-  if (!cholesky_lower(s, m, lds)) return Status::kNumerical;
+  if (!kernels::cholesky_lower(s, m, lds)) return Status::kNumerical;
 
   // 5. X = P Hᵀ L⁻ᵀ in place (column k depends on the columns before it).
-  for (int k = 0; k < m; ++k) {
-    double* xk = pht + static_cast<std::ptrdiff_t>(k) * n;
-    for (int l = 0; l < k; ++l) {
-      const double lkl = s[k + static_cast<std::ptrdiff_t>(l) * lds];
-      const double* xl = pht + static_cast<std::ptrdiff_t>(l) * n;
-      for (int r = 0; r < n; ++r) xk[r] -= xl[r] * lkl;
-    }
-    const double inv = 1.0 / s[k + static_cast<std::ptrdiff_t>(k) * lds];
-    for (int r = 0; r < n; ++r) xk[r] *= inv;
-  }
+  kernels::right_solve_lower_transpose(pht, n, m, s, lds);
 
   // 6. x += X (L⁻¹ y).
   std::array<double, kMaxMeasurementRows> v{};
@@ -217,22 +180,13 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
     for (int l = 0; l < k; ++l) t -= s[k + static_cast<std::ptrdiff_t>(l) * lds] * v[static_cast<std::size_t>(l)];
     v[static_cast<std::size_t>(k)] = t / s[k + static_cast<std::ptrdiff_t>(k) * lds];
   }
-  double* x = state.mean_data();
-  for (int k = 0; k < m; ++k) {
-    const double vk = v[static_cast<std::size_t>(k)];
-    const double* xk = pht + static_cast<std::ptrdiff_t>(k) * n;
-    for (int r = 0; r < n; ++r) x[r] += xk[r] * vk;
-  }
-
-  // 7. P ← P − X Xᵀ (lower triangle), with the instability check fused.
+  // 7. P ← P − X Xᵀ (lower triangle), with the instability check fused; its new diagonal is computed in the
+  // same pass over X as the mean update of step 6.
   double* diag = state.workspace_diag();
   const double* p = state.cov_data();
   const int ld = state.leading_dimension();
   for (int r = 0; r < n; ++r) diag[r] = p[static_cast<std::ptrdiff_t>(r) * ld + r];
-  for (int k = 0; k < m; ++k) {
-    const double* xk = pht + static_cast<std::ptrdiff_t>(k) * n;
-    for (int r = 0; r < n; ++r) diag[r] -= xk[r] * xk[r];
-  }
+  kernels::mean_and_diagonal(state.mean_data(), diag, pht, n, m, v.data());
   int bad_diag = 0;
   for (int r = 0; r < n; ++r) bad_diag += (diag[r] > 0.0) ? 0 : 1;
   result.instability = bad_diag + syrk_lower_subtract(state.cov_data(), ld, pht, n, n, m, state.workspace_pack(),

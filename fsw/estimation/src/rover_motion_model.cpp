@@ -14,7 +14,30 @@ Eigen::Vector3d body_rate(const RoverInput& u, const Eigen::Vector3d& bias) {
 }
 }  // namespace
 
-RoverVector rover_propagate(const RoverVector& x, const RoverInput& u, double dt, const RoverNoiseVector& n) noexcept {
+bool rover_holds(const RoverInput& u, const RoverNoise& noise) noexcept {
+  return !u.wheels_valid && !u.gyro_valid && u.silence_s >= noise.silence_propagation_s;
+}
+
+namespace {
+// A short total silence: the rover coasts on the state's last map-frame velocity and turn rate,
+//   q' = quat((ω_map + n_ω) Δt) ⊗ q,  ω_map' = ω_map,  t' = t + v_map Δt + n_v Δt,
+//   v_map' = R(quat(ω_map Δt)) v_map + n_v   (the velocity turns with the rover: a constant-turn model).
+bool coasting(const RoverInput& u, const RoverNoise& noise) noexcept {
+  return !u.wheels_valid && !u.gyro_valid && !rover_holds(u, noise);
+}
+}  // namespace
+
+RoverVector rover_propagate(const RoverVector& x, const RoverInput& u, double dt, const RoverNoiseVector& n,
+                            const RoverNoise& noise) noexcept {
+  if (coasting(u, noise)) {
+    RoverVector out = x;
+    const Eigen::Vector3d w = x.segment<3>(kW) + n.segment<3>(3);
+    out.segment<4>(kQ) = quat_multiply(quat_exp(w * dt), x.segment<4>(kQ));
+    out.segment<3>(kT) = x.segment<3>(kT) + x.segment<3>(kV) * dt + n.head<3>() * dt;
+    out.segment<3>(kV) = rotation_matrix(quat_exp(x.segment<3>(kW) * dt)) * x.segment<3>(kV) + n.head<3>();
+    out.segment<3>(kB) = x.segment<3>(kB) + n.tail<3>();
+    return out;
+  }
   const Eigen::Vector4d q = x.segment<4>(kQ);
   const Eigen::Vector3d omega_b = body_rate(u, x.segment<3>(kB)) + n.segment<3>(3);
   const Eigen::Vector4d q_next = quat_multiply(q, quat_exp(omega_b * dt));
@@ -26,6 +49,9 @@ RoverVector rover_propagate(const RoverVector& x, const RoverInput& u, double dt
     const Eigen::Vector4d q_mid = quat_multiply(q, quat_exp(omega_b * (0.5 * dt)));
     out.segment<3>(kT) = x.segment<3>(kT) + rotation_matrix(q_mid) * v_b * dt;
     out.segment<3>(kV) = r_next * v_b;
+  } else if (rover_holds(u, noise)) {
+    out.segment<3>(kT) = x.segment<3>(kT) + n.head<3>() * (noise.silence_hold_sigma * std::sqrt(dt));
+    out.segment<3>(kV) = n.head<3>() * noise.silence_hold_speed_sigma;
   } else {
     out.segment<3>(kT) = x.segment<3>(kT) + x.segment<3>(kV) * dt + n.head<3>() * dt;
     out.segment<3>(kV) = x.segment<3>(kV) + n.head<3>();
@@ -45,6 +71,29 @@ void rover_predict(const RoverVector& x, const RoverInput& u, double dt, const R
   flags.slipping = u.gyro_valid && u.wheels_valid && std::abs(u.wheel_yaw_rate - omega_b.z()) > noise.slip_threshold;
   flags.gyro_only = !u.wheels_valid && u.gyro_valid;
   flags.dead = !u.wheels_valid && !u.gyro_valid;
+  flags.hold = rover_holds(u, noise);
+  if (!flags.hold && flags.dead) {
+    const Eigen::Vector4d q0 = x.segment<4>(kQ);
+    const Eigen::Vector3d w = x.segment<3>(kW);
+    const Eigen::Vector4d dqw = quat_exp(w * dt);
+    const Matrix43d dq_dw = quat_right_matrix(q0) * d_quat_exp(w * dt) * dt;
+    step.x_next = rover_propagate(x, u, dt, RoverNoiseVector::Zero(), noise);
+    step.F.setIdentity();
+    step.G.setZero();
+    step.F.block<4, 4>(kQ, kQ) = quat_left_matrix(dqw);
+    step.F.block<4, 3>(kQ, kW) = dq_dw;
+    step.G.block<4, 3>(kQ, 3) = dq_dw;
+    step.F.block<3, 3>(kT, kV) = Eigen::Matrix3d::Identity() * dt;
+    step.F.block<3, 3>(kV, kV) = rotation_matrix(dqw);
+    step.F.block<3, 3>(kV, kW) = d_rotate_d_quat(dqw, x.segment<3>(kV)) * d_quat_exp(w * dt) * dt;
+    step.G.block<3, 3>(kT, 0) = Eigen::Matrix3d::Identity() * dt;
+    step.G.block<3, 3>(kV, 0) = Eigen::Matrix3d::Identity();
+    step.G.block<3, 3>(kB, 6) = Eigen::Matrix3d::Identity();
+    step.noise_variance.head<3>().setConstant(noise.silence_speed_sigma * noise.silence_speed_sigma * dt);
+    step.noise_variance.segment<3>(3).setConstant(noise.wheel_yaw_rate_sigma * noise.wheel_yaw_rate_sigma);
+    step.noise_variance.tail<3>().setConstant(noise.gyro_bias_random_walk * noise.gyro_bias_random_walk * dt);
+    return;
+  }
 
   const Eigen::Vector4d dq = quat_exp(omega_b * dt);
   const Eigen::Vector4d q_next = quat_multiply(q, dq);
@@ -57,7 +106,7 @@ void rover_predict(const RoverVector& x, const RoverInput& u, double dt, const R
   auto& G = step.G;
   F.setIdentity();
   G.setZero();
-  step.x_next = rover_propagate(x, u, dt, RoverNoiseVector::Zero());
+  step.x_next = rover_propagate(x, u, dt, RoverNoiseVector::Zero(), noise);
   F.block<4, 4>(kQ, kQ) = dqn_dq;
   F.block<4, 3>(kQ, kB) = bias_gain * dqn_domega;
   G.block<4, 3>(kQ, 3) = dqn_domega;
@@ -80,6 +129,11 @@ void rover_predict(const RoverVector& x, const RoverInput& u, double dt, const R
     F.block<3, 3>(kV, kB) = bias_gain * dv_dqn * dqn_domega;
     G.block<3, 3>(kV, 0) = r_next;
     G.block<3, 3>(kV, 3) = dv_dqn * dqn_domega;
+  } else if (flags.hold) {
+    // The pose holds: t' = t, v' = 0 (F_vv = 0); the rank-1 noise keeps both covariances positive.
+    F.block<3, 3>(kV, kV).setZero();
+    G.block<3, 3>(kT, 0) = Eigen::Matrix3d::Identity() * (noise.silence_hold_sigma * std::sqrt(dt));
+    G.block<3, 3>(kV, 0) = Eigen::Matrix3d::Identity() * noise.silence_hold_speed_sigma;
   } else {
     F.block<3, 3>(kT, kV) = Eigen::Matrix3d::Identity() * dt;
     G.block<3, 3>(kT, 0) = Eigen::Matrix3d::Identity() * dt;
@@ -99,9 +153,12 @@ void rover_predict(const RoverVector& x, const RoverInput& u, double dt, const R
     const double s_fwd = noise.speed_sigma * inflate;
     const double s_lat = noise.lateral_sigma * inflate;
     var.head<3>() << s_fwd * s_fwd, s_lat * s_lat, s_lat * s_lat;
+  } else if (flags.hold) {
+    var.head<3>().setOnes();  // unit draws, scaled in G
   } else {
-    // A velocity random walk while the wheels are silent.
-    var.head<3>().setConstant(noise.fallback_speed_sigma * noise.fallback_speed_sigma * dt);
+    // A velocity random walk while the wheels are silent (the gyro-only fallback, or a short total silence).
+    const double s = flags.dead ? noise.silence_speed_sigma : noise.fallback_speed_sigma;
+    var.head<3>().setConstant(s * s * dt);
   }
   // The gyro's white noise averaged over Δt; without a gyro the wheels' yaw-rate noise, on every axis so that a
   // vision update can still correct roll and pitch.
@@ -111,7 +168,7 @@ void rover_predict(const RoverVector& x, const RoverInput& u, double dt, const R
 }
 
 namespace {
-constexpr int kInputDim = 7;  // forward speed, wheel yaw rate, gyro (3), wheels valid, gyro valid
+constexpr int kInputDim = 8;  // forward speed, wheel yaw rate, gyro (3), wheels valid, gyro valid, silence
 }  // namespace
 
 MotionInput make_rover_input(const RoverInput& u) noexcept {
@@ -124,6 +181,7 @@ MotionInput make_rover_input(const RoverInput& u) noexcept {
   in.u[4] = u.gyro.z();
   in.u[5] = u.wheels_valid ? 1.0 : 0.0;
   in.u[6] = u.gyro_valid ? 1.0 : 0.0;
+  in.u[7] = u.silence_s;
   return in;
 }
 
@@ -137,6 +195,7 @@ Status parse_rover_input(const MotionInput& input, RoverInput& u) noexcept {
   u.gyro = Eigen::Vector3d(input.u[2], input.u[3], input.u[4]);
   u.wheels_valid = input.u[5] != 0.0;
   u.gyro_valid = input.u[6] != 0.0;
+  u.silence_s = input.u[7];
   return Status::kOk;
 }
 
@@ -160,6 +219,7 @@ Status RoverMotionModel::predict(const Eigen::Ref<const Eigen::VectorXd>& x_robo
   counters_.slipping += step.flags.slipping ? 1U : 0U;
   counters_.gyro_only += step.flags.gyro_only ? 1U : 0U;
   counters_.dead += step.flags.dead ? 1U : 0U;
+  counters_.hold += step.flags.hold ? 1U : 0U;
   return Status::kOk;
 }
 

@@ -11,14 +11,6 @@
 namespace cairn::estimation {
 namespace {
 
-std::uint64_t splitmix64(std::uint64_t& s) noexcept {
-  s += 0x9e3779b97f4a7c15ULL;
-  std::uint64_t z = s;
-  z = (z ^ (z >> 30U)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27U)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31U);
-}
-
 bool finite_input(const RoverInput& u) noexcept {
   return std::isfinite(u.forward_speed) && std::isfinite(u.wheel_yaw_rate) && u.gyro.allFinite();
 }
@@ -75,9 +67,17 @@ Status RoverSlam::init(const RoverSlamConfig& config, const vision::LensModel& l
                    config.rigid_body.generation.window < 3 || config.rigid_body.generation.window > kMaxBodyPoints ||
                    config.max_point_updates < 0 || lens.params().width <= 0 || lens.params().height <= 0;
   if (bad) return Status::kConfig;
+  const bool cv = config.motion == RoverMotion::kConstantVelocity;
+  if (cv && !(config.constant_velocity.sigma_v > 0.0 && config.constant_velocity.sigma_omega > 0.0)) {
+    return Status::kConfig;
+  }
+  if (config.lost_min_matches < 0 || config.lost_after_frames < 1 || config.lost_reinit_min_features < 0 ||
+      config.tbi_frames < 0 || config.tbi_max_misses < 0 || !(config.tbi_search_radius_px > 0.0)) {
+    return Status::kConfig;
+  }
   config_ = config;
-  config_.estimator.robot_dim = kRoverDim;
-  for (int i = 0; i < kRoverDim; ++i) {
+  config_.estimator.robot_dim = cv ? static_cast<int>(robot::kCameraDim) : kRoverDim;
+  for (int i = 0; i < config_.estimator.robot_dim; ++i) {
     double& p = config_.estimator.p0_diag[static_cast<std::size_t>(i)];
     if (!(p > 0.0)) p = kDefaultP0[static_cast<std::size_t>(i)];
   }
@@ -90,6 +90,7 @@ Status RoverSlam::init(const RoverSlamConfig& config, const vision::LensModel& l
   lens_ = &lens;
   projection_.set_lens(&lens);
   model_ = RoverMotionModel(config_.noise);
+  cv_model_ = ConstantVelocityModel(config_.constant_velocity);
   CameraRig rig;
   rig.projection = &projection_;
   rig.eta_robot_cam = eta_body_camera;
@@ -100,16 +101,21 @@ Status RoverSlam::init(const RoverSlamConfig& config, const vision::LensModel& l
   last_time_ = Timestamp::invalid();
   last_vision_time_ = Timestamp::invalid();
   last_input_ = RoverInput{};
-  rng_state_ = 0x9e3779b97f4a7c15ULL;
+  rng_ = core::SplitMix64{0x9e3779b97f4a7c15ULL};
   cluster_cursor_ = 0;
   point_descriptor_count_ = 0;
   for (BodyDescriptors& b : body_descriptors_) b.id = kInvalidLandmarkId;
+  for (Candidate& c : candidates_) c = Candidate{};
   initialised_ = true;
   return Status::kOk;
 }
 
 const Estimator& RoverSlam::estimator() const noexcept { return estimator_; }
 const RoverMotionModel& RoverSlam::motion_model() const noexcept { return model_; }
+const MotionModel& RoverSlam::active_model() const noexcept {
+  if (config_.motion == RoverMotion::kConstantVelocity) return cv_model_;
+  return model_;
+}
 const RoverSlamHealth& RoverSlam::health() const noexcept { return health_; }
 
 Status RoverSlam::propagate(Timestamp t, const RoverInput& u) noexcept {
@@ -126,7 +132,7 @@ Status RoverSlam::propagate(Timestamp t, const RoverInput& u) noexcept {
   const MotionInput in = make_rover_input(u);
   last_time_ = t;
   for (int i = 0; i < n; ++i) {
-    if (const Status s = estimator_.predict(model_, in, step); !ok(s)) return s;
+    if (const Status s = estimator_.predict(active_model(), in, step); !ok(s)) return s;
   }
   return Status::kOk;
 }
@@ -298,7 +304,7 @@ void RoverSlam::run_ransac() noexcept {
   int needed = config_.ransac_max_hypotheses;
   const vision::FeatureFrame* f = current_features_;
   for (int h = 0; h < needed && h < config_.ransac_max_hypotheses; ++h) {
-    const int k = static_cast<int>(splitmix64(rng_state_) % static_cast<std::uint64_t>(m));
+    const int k = static_cast<int>(rng_.next() % static_cast<std::uint64_t>(m));
     const Match& mk = matches_[static_cast<std::size_t>(k)];
     const Prediction& pk = predictions_[static_cast<std::size_t>(mk.prediction)];
     // The pose the single match alone would give (EKF update restricted to the robot pose): Civera's hypothesis.
@@ -472,8 +478,80 @@ void RoverSlam::make_room(int states_needed) noexcept {
   }
 }
 
+void RoverSlam::track_candidates(const vision::FeatureFrame& features) noexcept {
+  // Each active candidate takes the nearest-in-descriptor unused feature around its last pixel (no EKF prediction
+  // exists for it); first come first served, in table order (bounded: candidates x features).
+  const double r2 = config_.tbi_search_radius_px * config_.tbi_search_radius_px;
+  const std::int32_t max_d = config_.association.max_distance;
+  int active = 0;
+  for (Candidate& c : candidates_) {
+    if (!c.active) continue;
+    int best = -1;
+    std::int32_t d1 = 257;
+    std::int32_t d2 = 257;
+    for (int f = 0; f < features.count; ++f) {
+      if (feature_used_[static_cast<std::size_t>(f)]) continue;
+      if ((feature_z(features, f) - c.z).squaredNorm() > r2) continue;
+      const std::int32_t d = vision::hamming(c.descriptor, features.descriptors[static_cast<std::size_t>(f)]);
+      if (d < d1) {
+        d2 = d1;
+        d1 = d;
+        best = f;
+      } else if (d < d2) {
+        d2 = d;
+      }
+    }
+    const bool found = best >= 0 && d1 <= max_d && static_cast<float>(d1) < config_.association.ratio * static_cast<float>(d2);
+    if (!found) {
+      c.feature = -1;
+      if (++c.misses > config_.tbi_max_misses) {
+        c.active = false;
+        ++health_.candidates_dropped;
+      } else {
+        ++active;
+      }
+      continue;
+    }
+    feature_used_[static_cast<std::size_t>(best)] = true;
+    c.misses = 0;
+    c.feature = best;
+    c.z = feature_z(features, best);
+    c.descriptor = features.descriptors[static_cast<std::size_t>(best)];
+    ++c.hits;
+    ++active;
+  }
+  health_.last_candidates = static_cast<std::uint32_t>(active);
+}
+
+int RoverSlam::promote_candidates(const vision::FeatureFrame& features, int budget) noexcept {
+  int created = 0;
+  const double min_d2 = config_.min_new_distance_px * config_.min_new_distance_px;
+  const double margin = config_.image_margin_px;
+  for (Candidate& c : candidates_) {
+    if (created >= budget || created >= static_cast<int>(created_z_.size())) break;
+    if (!c.active || c.feature < 0 || c.hits <= config_.tbi_frames) continue;
+    if (!lens_->in_image(c.z, margin) || point_descriptor_count_ >= kMaxLandmarks) continue;
+    bool clear = true;
+    for (int i = 0; i < prediction_count_ && clear; ++i) {
+      clear = (predictions_[static_cast<std::size_t>(i)].z - c.z).squaredNorm() >= min_d2;
+    }
+    for (int i = 0; i < created && clear; ++i) clear = (created_z_[static_cast<std::size_t>(i)] - c.z).squaredNorm() >= min_d2;
+    if (!clear) continue;  // a landmark already covers it: stays a candidate, dropped when it fades
+    const Result<LandmarkId> id = estimator_.add_inverse_depth_landmark(c.z, r_pixel_, Descriptor{});
+    if (!id.ok()) continue;
+    PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(point_descriptor_count_++)];
+    d.id = id.value();
+    d.descriptor = features.descriptors[static_cast<std::size_t>(c.feature)];
+    created_z_[static_cast<std::size_t>(created++)] = c.z;
+    c.active = false;
+    ++health_.candidates_promoted;
+  }
+  return created;
+}
+
 void RoverSlam::create_landmarks(const vision::FeatureFrame& features) noexcept {
   if (!estimator_.creation_enabled() || config_.max_new_per_frame <= 0) return;
+  const bool tbi = config_.tbi_frames > 0;
   const int budget = std::min({config_.max_new_per_frame, config_.target_in_view - prediction_count_,
                                static_cast<int>(created_z_.size())});
   if (budget <= 0) return;
@@ -509,6 +587,10 @@ void RoverSlam::create_landmarks(const vision::FeatureFrame& features) noexcept 
     for (int i = 0; i < prediction_count_ && clear; ++i) {
       clear = (predictions_[static_cast<std::size_t>(i)].z - z).squaredNorm() >= min_d2;
     }
+    for (int i = 0; tbi && i < kMaxCandidates && clear; ++i) {
+      const Candidate& cd = candidates_[static_cast<std::size_t>(i)];
+      clear = !cd.active || (cd.z - z).squaredNorm() >= min_d2;
+    }
     if (!clear) continue;
     int j = per_cell - 1;  // insertion into the cell's sorted short list
     while (j > 0 && (slot[j - 1] < 0 || response(f) > response(slot[j - 1]))) {
@@ -519,20 +601,41 @@ void RoverSlam::create_landmarks(const vision::FeatureFrame& features) noexcept 
   }
   make_room(6 * budget);
   prune_descriptor_tables();
-  int created = 0;
+  int created = tbi ? promote_candidates(features, budget) : 0;
+  int started = 0;
+  int free_slot = 0;
+  // With track-before-integrate the frame may start max_new_per_frame candidates besides its promotions:
+  // candidates cost no state, and most of those that fail are clutter that must not starve real features.
+  const int limit = tbi ? std::min(created + config_.max_new_per_frame, static_cast<int>(created_z_.size())) : budget;
   // Rank by rank over the cells (every cell's best first), from a rotating cell so that a small budget does not
   // always favour the top of the image.
   const int start = static_cast<int>(health_.frames % static_cast<std::uint64_t>(cells));
-  for (int rank = 0; rank < per_cell && created < budget; ++rank) {
-    for (int ci = 0; ci < cells && created < budget; ++ci) {
+  for (int rank = 0; rank < per_cell && created + started < limit; ++rank) {
+    for (int ci = 0; ci < cells && created + started < limit; ++ci) {
       const int c = (start + ci) % cells;
       if (cell_count_[static_cast<std::size_t>(c)] + rank >= per_cell) continue;
       const int f = cell_best_[static_cast<std::size_t>(c * kMaxPerCell + rank)];
       if (f < 0) continue;
       const Eigen::Vector2d z = feature_z(features, f);
       bool clear = true;
-      for (int i = 0; i < created && clear; ++i) clear = (created_z_[static_cast<std::size_t>(i)] - z).squaredNorm() >= min_d2;
+      for (int i = 0; i < created + started && clear; ++i) clear = (created_z_[static_cast<std::size_t>(i)] - z).squaredNorm() >= min_d2;
       if (!clear || point_descriptor_count_ >= kMaxLandmarks) continue;
+      if (tbi) {
+        // A candidate, not yet a landmark: it counts against this frame's budget like one.
+        while (free_slot < kMaxCandidates && candidates_[static_cast<std::size_t>(free_slot)].active) ++free_slot;
+        if (free_slot >= kMaxCandidates) continue;
+        Candidate& cd = candidates_[static_cast<std::size_t>(free_slot)];
+        cd.active = true;
+        cd.hits = 1;
+        cd.misses = 0;
+        cd.feature = f;
+        cd.z = z;
+        cd.descriptor = features.descriptors[static_cast<std::size_t>(f)];
+        created_z_[static_cast<std::size_t>(created + started)] = z;
+        ++started;
+        ++health_.candidates_started;
+        continue;
+      }
       const Result<LandmarkId> id = estimator_.add_inverse_depth_landmark(z, r_pixel_, Descriptor{});
       if (!id.ok()) continue;
       PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(point_descriptor_count_++)];
@@ -714,6 +817,7 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
   const Status s1 = update_matches(true, features, accepted_inliers);
   const Status s2 = ok(s1) ? update_matches(false, features, accepted_rescued) : s1;
   if (accepted_inliers + accepted_rescued > 0) last_vision_time_ = t;
+  const bool reinitialise = update_lost_state(accepted_inliers + accepted_rescued, features.count);
 
   // Expected in view but not seen (or not accepted) this frame: a miss (spec §6.5 step 8).
   int nm = 0;
@@ -724,7 +828,14 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
     if (e.last_hit_frame <= frame_before) missed_[static_cast<std::size_t>(nm++)] = e.id;
   }
   estimator_.mark_missed(std::span<const LandmarkId>(missed_.data(), static_cast<std::size_t>(nm)));
+  if (reinitialise) {
+    // The frame's features all become candidates of the new map (none of the old predictions stays in the way).
+    clear_map();
+    prediction_count_ = 0;
+    in_view_.fill(false);
+  }
 
+  if (config_.tbi_frames > 0) track_candidates(features);
   create_landmarks(features);
   const Status s3 = estimator_.end_frame();
   prune_descriptor_tables();
@@ -732,6 +843,35 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
   current_features_ = nullptr;
   if (!ok(s2)) return s2;
   return s3;
+}
+
+bool RoverSlam::update_lost_state(int accepted, int feature_count) noexcept {
+  health_.last_accepted = static_cast<std::uint32_t>(accepted > 0 ? accepted : 0);
+  const bool poor = accepted < config_.lost_min_matches;
+  if (!poor) {
+    health_.poor_frames = 0;
+  } else if (health_.poor_frames < std::numeric_limits<std::uint32_t>::max()) {
+    ++health_.poor_frames;
+  }
+  if (!health_.lost && health_.poor_frames >= static_cast<std::uint32_t>(config_.lost_after_frames)) {
+    health_.lost = true;
+    ++health_.lost_events;
+  } else if (health_.lost && !poor) {
+    health_.lost = false;
+    ++health_.recoveries;
+  }
+  if (health_.lost) ++health_.frames_lost;
+  return health_.lost && poor && config_.lost_reinitialise && feature_count >= config_.lost_reinit_min_features;
+}
+
+void RoverSlam::clear_map() noexcept {
+  // From the back: removing the last landmark moves no other block of the state.
+  for (int guard = 0; guard < kMaxLandmarks && estimator_.landmarks().size() > 0; ++guard) {
+    const LandmarkTable& table = estimator_.landmarks();
+    if (!ok(estimator_.remove_landmark(table.at(table.size() - 1).id))) break;
+  }
+  prune_descriptor_tables();
+  ++health_.map_reinitialisations;
 }
 
 RoverPoseEstimate RoverSlam::estimate() const noexcept {

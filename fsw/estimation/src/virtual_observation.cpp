@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "cairn/core/splitmix64.hpp"
 #include "cairn/estimation/p3p.hpp"
 
 namespace cairn::estimation {
@@ -13,17 +14,8 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// SplitMix64 (Steele, Lea, Flood 2014): tiny, fixed-seed, good enough to pick quadruples.
-struct SplitMix64 {
-  std::uint64_t state;
-  std::uint64_t next() noexcept {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  int below(int n) noexcept { return static_cast<int>(next() % static_cast<std::uint64_t>(n)); }
-};
+// Quadruples are picked with cairn's fixed-seed SplitMix64 (fsw/core).
+using core::SplitMix64;
 
 // ∂proj/∂p of Eq. 37 (spec §1.8).
 Eigen::Matrix<double, 2, 3> projection_jacobian(const Eigen::Vector3d& p) noexcept {
@@ -250,7 +242,7 @@ Status compute_virtual_observation(std::span<const BodyPointObservation> points,
   }
   for (int quad = 0; quad < config.quadruples; ++quad) {
     for (int k = 0; k < 4; ++k) {
-      const int pick = k + rng.below(n - k);
+      const int pick = k + static_cast<int>(rng.below(static_cast<std::uint64_t>(n - k)));
       std::swap(index[static_cast<std::size_t>(k)], index[static_cast<std::size_t>(pick)]);
     }
     const std::array<Eigen::Vector3d, 3> body{points[static_cast<std::size_t>(index[0])].body_point,

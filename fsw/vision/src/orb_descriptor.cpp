@@ -3,6 +3,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "cairn/core/splitmix64.hpp"
+
 namespace cairn::vision {
 namespace {
 
@@ -10,16 +12,8 @@ struct PointPair {
   std::int8_t x1, y1, x2, y2;
 };
 
-// splitmix64 (Steele, Lea & Flood 2014): a small constexpr PRNG, so the pattern is fixed by its seed alone.
-struct SplitMix64 {
-  std::uint64_t state;
-  constexpr std::uint64_t next() noexcept {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
-};
+// The pattern comes from cairn's SplitMix64 (fsw/core), so it is fixed by its seed alone.
+using core::SplitMix64;
 
 constexpr double round_half_away(double v) noexcept {
   const auto t = static_cast<std::int64_t>(v < 0.0 ? v - 0.5 : v + 0.5);

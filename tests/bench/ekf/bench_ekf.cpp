@@ -188,8 +188,12 @@ int main(int argc, char** argv) {
   //    (13 + 30D), the same 56 measurement rows (8 virtual observations of 7 rows / 28 points of 2 rows).
   std::printf("%6s %10s %10s %12s %12s %8s %8s\n", "D", "n_rigid", "n_point", "rigid ms", "point ms", "ratio", "theory");
   double ratio_big = 0.0;
-  for (int d : {10, 25, 50, 100}) {
-    const int reps = d < 100 ? 10 : 5;
+  int d_big = 0;
+  // Up to the build's rigid-body capacity: normalize_quaternions refuses more than kMaxRigidBodies + 1
+  // quaternions, so D = 100 aborted the benchmark in the default build (64 bodies).
+  for (int d : {10, 25, 50, 64, 100}) {
+    if (d > kMaxRigidBodies) continue;
+    const int reps = d < 50 ? 10 : 5;
     const double t_rigid = predict_update_ms(d, 7, 7, 56, reps);
     const double t_point = predict_update_ms(10 * d, 3, 2, 56, reps);
     const double theory = std::pow((13.0 + 7 * d) / (13.0 + 30 * d), 2.0);
@@ -198,10 +202,13 @@ int main(int argc, char** argv) {
     report.row({{"bodies", d}, {"n_rigid", 13 + 7 * d}, {"n_point", 13 + 30 * d}, {"rigid_ms", t_rigid},
                 {"point_ms", t_point}, {"ratio", t_rigid / t_point}, {"theory_ratio", theory}});
     ratio_big = t_rigid / t_point;
+    d_big = d;
   }
-  std::printf("rigid/point time ratio at D = 100: %.4f (target <= 0.06; Eq. 50 limit 49/900 = 0.0544)\n", ratio_big);
+  std::printf("rigid/point time ratio at D = %d: %.4f (target <= 0.06; Eq. 50 limit 49/900 = 0.0544)\n", d_big,
+              ratio_big);
 
   report.metric("rigid_point_ratio", ratio_big);
+  report.metric("rigid_point_ratio_bodies", d_big);
   report.metric("cov_update_gflops", cov_gflops_big);
   report.metric("dgemm_gflops", dgemm_big);
   report.metric("dgemm_square_1000_gflops", square);

@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
       report.metric(k + "_landmark_rms_m", r.landmark_rms_m);
       report.metric(k + "_nees", r.nees_mean);
       report.metric(k + "_heap_calls", static_cast<double>(heap));
+      report.metric(k + "_executive_frames", static_cast<double>(r.ticks));
       lm_sum += r.landmark_rms_m * r.landmark_rms_m * static_cast<double>(r.landmarks_compared);
       lm_n += r.landmarks_compared;
       std::printf("%5d  %10.3f  %16.3f  %13.3f  %19.3f  %7.2f  %15.3f  %7.2f  %8zu  %5zu  %10llu\n", robot,
@@ -119,6 +120,18 @@ int main(int argc, char** argv) {
       }
       if (n > 0) std::printf("  %4d-%-4d  %5d  %7.1f  %8.1f\n", lo, lo + 24, n, s / n / 1e3, m / 1e3);
     }
+    std::printf("  executive (fsw/exec, logical time, 10 ms minor frames can_rx -> detections -> estimate): "
+                "%llu frames, %llu slips\n",
+                static_cast<unsigned long long>(r.ticks), static_cast<unsigned long long>(r.executive_slips));
+    // Issue 10 asks for the cost with rigid-body fusion on "if it applies to 2-D landmarks": it does not.
+    std::printf(
+        "  rigid-body fusion: not applicable, so no cost with it is reported. A rigid body (spec section 2) is\n"
+        "    a 6-DoF pose fused from >= 3 confirmed XYZ points, observed by a virtual 6-DoF pose measurement\n"
+        "    from the points matched in one camera frame; the trees are 2-D points (height never observed) seen\n"
+        "    one range-bearing pair at a time by a planar laser, so a body's roll, pitch and height are\n"
+        "    unobservable and no 6-DoF virtual observation can be formed (docs/real-data.md).\n");
+    report.metric("victoria_rigid_body_applicable", 0.0);
+    report.metric("victoria_executive_frames", static_cast<double>(r.ticks));
     report.metric("victoria_gps_rms_m", r.aligned.ate_rmse_m);
     report.metric("victoria_landmarks", r.landmarks);
     report.metric("victoria_duration_s", span);

@@ -23,7 +23,8 @@ if(TARGET cairn-ground AND nlohmann_json_FOUND AND NOT CMAKE_CROSSCOMPILING_EMUL
   target_include_directories(cairn_fsw_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration/telemetry)
   add_dependencies(cairn_fsw_test cairn-fsw cairn-ground)
   target_compile_definitions(cairn_fsw_test PRIVATE
-    CAIRN_FSW_EXE="$<TARGET_FILE:cairn-fsw>" CAIRN_GROUND_EXE="$<TARGET_FILE:cairn-ground>")
+    CAIRN_FSW_EXE="$<TARGET_FILE:cairn-fsw>" CAIRN_GROUND_EXE="$<TARGET_FILE:cairn-ground>"
+    CAIRN_FSW_SANITIZED=$<BOOL:${CAIRN_SANITIZE}>)
 else()
   message(STATUS "cairn_fsw_test: needs cairn-ground, nlohmann-json and a host build (fork under qemu hangs)")
 endif()

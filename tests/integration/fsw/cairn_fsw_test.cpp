@@ -368,16 +368,186 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   EXPECT_GT(summary[1]["sequence_gaps"].get<int>(), 0);
   EXPECT_EQ(summary[1]["crc_errors"], 0);
   EXPECT_EQ(summary[0]["sequence_gaps"], 0);
-  // Recovery. Refused frames, camera faults and the lost link cost centimetres of the 6 m drive. A total silence
-  // of the odometry (no wheel and no gyro sample) holds the pose with a growing covariance (rover_motion_model.hpp,
-  // "dead"), so that run ends behind by at most the 0.75 m driven during the 1.5 s silence.
+  // Recovery. Refused frames, camera faults and the lost link cost centimetres of the 6 m drive. Through a total
+  // silence of the odometry (no wheel and no gyro sample) the model coasts on the last velocity and turn rate
+  // (rover_motion_model.hpp); this recording's scrolled texture is no real scene, and its vision updates pull the
+  // coasting speed down: measured 0.66 m behind (0.78 m when the model did not turn and had σ 0.3 m/s/√s).
   const auto distance = [&](int a, int b) {
     return std::hypot(last[a].position[0] - last[b].position[0], last[a].position[1] - last[b].position[1]);
   };
   EXPECT_LT(distance(0, 2), 0.15) << "clean (" << last[0].position[0] << ", " << last[0].position[1]
                                   << ") faulty without silence (" << last[2].position[0] << ", "
                                   << last[2].position[1] << ")";
-  EXPECT_LT(distance(0, 1), 0.75 + 0.15);
+  EXPECT_LT(distance(0, 1), 0.75);
+}
+
+// Issue 8: "camera frame dropped" (7) and "UDP send failing" (8) are events, rate-limited: one when the episode
+// begins, at most one a second while it lasts, one when it ends with the episode's total.
+TEST_F(CairnFsw, CameraDropsAndAFailingLinkAreReportedAsRateLimitedEvents) {
+  const fs::path c = config();
+  TestRecordingOptions o;
+  o.duration_s = 12.0;
+  o.camera_rate_hz = 5.0;
+  const fs::path r = recording(o);
+  const fs::path faults = dir_ / "faults.yaml";
+  // Drops in [1, 5) s, the link down in [7, 9) s: the drop events all reach the ground.
+  std::ofstream(faults) << "format: cairn-faults\nversion: 1\nseed: 5\n"
+                           "camera:\n  dropped: [1, 4]\n"
+                           "link:\n  down: [7, 2]\n";
+  const fs::path raw_path = dir_ / "events.bin";
+  const std::uint16_t port = start_ground("events", raw_path.string());
+  ASSERT_NE(port, 0);
+  std::string err;
+  ASSERT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:" + std::to_string(port),
+                     "--faults", faults.string()},
+                    err),
+            0)
+      << err;
+  (void)stop_ground("events");
+  const auto packets = decode_capture(read_text(raw_path));
+  std::uint32_t drops = 0, failures = 0;
+  std::int64_t drop_events = 0, drop_count = 0, drop_ended_total = -1, udp_ended = 0, udp_total = -1;
+  for (const auto& p : packets) {
+    if (p.apid == telemetry::Apid::kHealth) {
+      drops = p.health.camera_drops;
+      failures = p.health.udp_send_failures;
+    }
+    if (p.apid != telemetry::Apid::kEvents) continue;
+    if (p.event.id == telemetry::EventId::kCameraFrameDropped) {
+      ++drop_events;
+      ASSERT_EQ(p.event.arg_count, 4);
+      drop_count += p.event.args[0];
+      if (p.event.args[2] == 2) drop_ended_total = p.event.args[3];
+      const double t = p.event.time.seconds_f() - 1.0;
+      EXPECT_GT(t, 0.9);
+      EXPECT_LT(t, 6.3) << "the episode ends one quiet second after the last drop";
+    }
+    if (p.event.id == telemetry::EventId::kUdpSendFailing) {
+      EXPECT_EQ(p.event.args[2], 2) << "while the link is down the episode's own events are lost";
+      ++udp_ended;
+      udp_total = p.event.args[1];
+      EXPECT_EQ(p.event.args[0], static_cast<std::int64_t>(Status::kIoError));
+    }
+  }
+  // 4 s without frames at 5 Hz: 20 drops, reported in 2..7 events (began, one a second, ended) that add up.
+  EXPECT_EQ(drops, 20u);
+  EXPECT_EQ(drop_count, 20);
+  EXPECT_EQ(drop_ended_total, 20);
+  EXPECT_GE(drop_events, 2);
+  EXPECT_LE(drop_events, 7);
+  // 2 s down: every send failed (about 2 s x (50 Hz poses/5 + ...) packets); one event after it, with the total.
+  EXPECT_GT(failures, 20u);
+  EXPECT_EQ(udp_ended, 1);
+  EXPECT_EQ(udp_total, static_cast<std::int64_t>(failures));
+}
+
+// Issue 11: NaN, infinity and huge values put into DECODED wheel and gyro values are refused by the plausibility
+// gate, counted (health, summary), reported (event 10), and never reach the state: the run ends where the clean
+// run ends.
+TEST_F(CairnFsw, NanInfAndHugeDecodedValuesAreRefusedCountedAndNeverReachTheState) {
+  const fs::path c = config();
+  TestRecordingOptions o;
+  o.duration_s = 8.0;
+  o.camera_rate_hz = 5.0;
+  const fs::path r = recording(o);
+  const fs::path faults = dir_ / "faults.yaml";
+  std::ofstream(faults) << "format: cairn-faults\nversion: 1\nseed: 9\n"
+                           "decoded:\n  gyro_nan: 0.05\n  gyro_inf: 0.02\n  gyro_huge: 0.02\n  wheel_huge: 0.03\n"
+                           "  windows: [1, 5]\n";
+  telemetry::PoseTelemetry last[2];
+  std::string err[2];
+  std::vector<telemetry::DecodedPacket> packets[2];
+  for (int run = 0; run < 2; ++run) {
+    const std::string tag = run == 0 ? "clean" : "decoded";
+    const fs::path raw_path = dir_ / (tag + ".bin");
+    const std::uint16_t port = start_ground(tag, raw_path.string());
+    ASSERT_NE(port, 0);
+    std::vector<std::string> args{"--config", c.string(), "--replay", r.string(), "--telemetry",
+                                  "127.0.0.1:" + std::to_string(port)};
+    if (run == 1) {
+      args.push_back("--faults");
+      args.push_back(faults.string());
+    }
+    ASSERT_EQ(run_fsw(args, err[run]), 0) << err[run];
+    (void)stop_ground(tag);
+    packets[run] = decode_capture(read_text(raw_path));
+    for (const auto& p : packets[run]) {
+      if (p.apid != telemetry::Apid::kPose) continue;
+      for (double v : p.pose.position) ASSERT_TRUE(std::isfinite(v));
+      for (double v : p.pose.quaternion) ASSERT_TRUE(std::isfinite(v));
+      for (float v : p.pose.covariance) ASSERT_TRUE(std::isfinite(v));
+      last[run] = p.pose;
+    }
+  }
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(err[1], m, std::regex(R"(inputs_refused=(\d+) \(gyro_non_finite=(\d+) gyro_out_of_range=(\d+) wheel_out_of_range=(\d+) wheel_rebased=(\d+)\) decoded_faults_injected=(\d+))")))
+      << err[1];
+  const int refused = std::stoi(m[1]), injected = std::stoi(m[6]);
+  // ~5 s of 200 Hz gyro at 9 % and 100 Hz wheels at 3 %: about 90 + 15 faults, every one refused.
+  EXPECT_GT(injected, 60);
+  EXPECT_EQ(refused, injected);
+  EXPECT_GT(std::stoi(m[2]), 0);
+  EXPECT_GT(std::stoi(m[3]), 0);
+  EXPECT_GT(std::stoi(m[4]), 0);
+  EXPECT_EQ(m[5], "0");
+  EXPECT_NE(err[0].find("inputs_refused=0 "), std::string::npos) << err[0];
+  std::uint32_t rejected = 0;
+  std::int64_t gyro_events = 0, wheel_events = 0, event_count = 0;
+  for (const auto& p : packets[1]) {
+    if (p.apid == telemetry::Apid::kHealth) rejected = p.health.rejected_inputs;
+    if (p.apid == telemetry::Apid::kEvents && p.event.id == telemetry::EventId::kMeasurementRejected) {
+      (p.event.args[0] == 1 ? gyro_events : wheel_events) += 1;
+      event_count += p.event.args[3] * (p.event.args[2] == 2 ? 1 : 0);  // the totals of the ended episodes
+    }
+  }
+  EXPECT_GE(rejected, static_cast<std::uint32_t>(refused));
+  // Rate-limited: began, about one a second for 5 s, ended, per source.
+  EXPECT_GE(gyro_events, 2);
+  EXPECT_LE(gyro_events, 8);
+  EXPECT_GE(wheel_events, 2);
+  EXPECT_LE(wheel_events, 8);
+  EXPECT_GT(event_count, 0);
+  EXPECT_LE(event_count, refused);
+  // Nothing of it reached the state: the estimate ends where the clean one does (a refused gyro sample only
+  // shortens the interval the next one covers).
+  const double d = std::hypot(last[0].position[0] - last[1].position[0], last[0].position[1] - last[1].position[1]);
+  EXPECT_LT(d, 0.05) << "clean (" << last[0].position[0] << ", " << last[0].position[1] << ") decoded faults ("
+                     << last[1].position[0] << ", " << last[1].position[1] << ")";
+}
+
+// Issue 11: valgrind's memcheck finds no error (invalid read or write, uninitialised value used in a branch,
+// definite leak) in a short replay. Skips, saying so, where valgrind is not installed or cairn-fsw carries the
+// sanitizers (ASan's shadow memory and valgrind exclude each other).
+TEST_F(CairnFsw, ValgrindMemcheckIsCleanOnAShortReplay) {
+#if CAIRN_FSW_SANITIZED
+  GTEST_SKIP() << "cairn-fsw is built with the sanitizers: valgrind cannot run it (the host build runs this test)";
+#endif
+  std::string valgrind;
+  if (const char* path = std::getenv("PATH")) {
+    std::istringstream dirs(path);
+    for (std::string d; std::getline(dirs, d, ':');) {
+      if (!d.empty() && access((fs::path(d) / "valgrind").c_str(), X_OK) == 0) {
+        valgrind = (fs::path(d) / "valgrind").string();
+        break;
+      }
+    }
+  }
+  if (valgrind.empty()) GTEST_SKIP() << "valgrind is not installed (toolchain/run setup installs it): memcheck not run";
+  const fs::path c = config();
+  TestRecordingOptions o;
+  o.duration_s = 2.0;
+  o.camera_rate_hz = 2.5;
+  const fs::path r = recording(o);
+  std::vector<std::string> argv{valgrind, "--tool=memcheck", "--error-exitcode=97", "--leak-check=full",
+                                "--errors-for-leak-kinds=definite", "--track-origins=no", CAIRN_FSW_EXE, "--config",
+                                c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9"};
+  Subprocess run(argv, (dir_ / "valgrind_stdout.txt").string());
+  ASSERT_TRUE(run.ok());
+  const int code = run.wait(kWaitMs);
+  const std::string err = run.stderr_text();
+  EXPECT_EQ(code, 0) << err;
+  EXPECT_NE(err.find("ERROR SUMMARY: 0 errors"), std::string::npos) << err;
+  EXPECT_NE(err.find("cairn-fsw: done:"), std::string::npos) << err;
 }
 
 TEST_F(CairnFsw, ABadFaultPlanStopsTheStartWithItsLine) {

@@ -147,3 +147,126 @@ TEST(FlightSoftware, TheHeartbeatTogglesOncePerHealthyMajorFrame) {
 
 }  // namespace
 }  // namespace cairn::app
+
+namespace cairn::app {
+namespace {
+
+// Issue 11: a divergence injected into the running flight software (an upset of the estimator's state: the
+// quaternion's norm 1.05, and 4 m off) is caught by the integrity monitor at its next check, reset to the last good pose moved on by the
+// odometry, reported (event 9 queued, pose flag, health fault bit), and the estimate ends where the clean run
+// ends. The whole faulty run, reset included, touches no heap.
+struct ReplayRig {
+  explicit ReplayRig(const fs::path& dir)
+      : clock(replay::ReplayClockMode::kFast, replay::recording_start(dir.string()).value()), can(clock),
+        camera(clock) {
+    replay::ReplayCanConfig rc;
+    rc.log_path = (dir / "can.log").string();
+    ok_ = can.open(rc) == Status::kOk;
+    replay::ReplayCameraConfig cc;
+    cc.directory = (dir / "camera0").string();
+    ok_ = ok_ && camera.open(cc) == Status::kOk;
+    udp::UdpConfig uc;
+    uc.destination = "127.0.0.1:9";
+    ok_ = ok_ && link.open(uc) == Status::kOk;
+  }
+  replay::ReplayClock clock;
+  replay::ReplayCanBus can;
+  replay::ReplayCamera camera;
+  udp::UdpLink link;
+  bool ok_ = false;
+};
+
+TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
+  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_divergence_" + std::to_string(getpid()));
+  test::TestRecordingOptions o;
+  o.duration_s = 16.0;
+  o.camera_rate_hz = 2.5;
+  ASSERT_EQ(test::write_test_recording(dir, o), "");
+  FswConfig config;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
+
+  // Runs: clean; upset with the default policy (re-initialise); upset with the dead-reckoning policy (vision off
+  // for 3 s after the reset).
+  estimation::RoverPoseEstimate final_pose[3];
+  FlightSummary summary[3];
+  std::uint64_t flight_updates_after_suspension = 0;
+  std::uint64_t updates_at_reset = 0;
+  for (int run = 0; run < 3; ++run) {
+    if (run == 2) {
+      config.integrity.policy = integrity::ResetPolicy::kDeadReckoning;
+      config.integrity.dead_reckoning_s = 3.0;
+    }
+    ReplayRig rig(dir);
+    ASSERT_TRUE(rig.ok_);
+    auto flight = std::make_unique<FlightSoftware>();
+    FlightHal hal{&rig.clock, &rig.can, &rig.camera, &rig.link, nullptr};
+    ASSERT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kOk) << error;
+    ASSERT_EQ(flight->start(error), Status::kOk) << error;
+    bool upset = false, reset_seen = false, reset_flag = false;
+    std::uint32_t health_seq = 0;
+    double x_at_upset = 0.0, x_after_reset = 0.0;
+    EXPECT_NO_HEAP({
+      for (int i = 0; i < 100'000 && !(rig.can.finished() && rig.camera.finished()); ++i) {
+        if (!ok(flight->step())) break;
+        const double t = (rig.clock.now() - flight->start_time()).seconds_f();
+        if (run > 0 && !upset && t >= 9.0) {
+          estimation::EkfState& s = flight->mutable_estimator().mutable_state();
+          x_at_upset = s.mean_data()[0];
+          // The prediction recomputes the velocity from the wheels; a scaled quaternion it carries on.
+          s.mean_data()[0] += 4.0;
+          for (int k = 0; k < 4; ++k) s.mean_data()[estimation::robot::kQuaternion + k] *= 1.05;
+          upset = true;
+        }
+        // The first health packet after the reset says so (fault bit 4: a reset in its period).
+        if (reset_seen && !reset_flag && flight->last_health().time > rig.clock.now() - Duration::milliseconds(20) &&
+            flight->last_health().time.valid() && health_seq++ == 0) {
+          reset_flag = (flight->last_health().fault_flags & telemetry::fault_flags::kEstimatorFault) != 0;
+        }
+        if (upset && !reset_seen && flight->integrity().counters().resets > 0) {
+          reset_seen = true;
+          updates_at_reset = flight->slam().estimator().health().updates;
+          x_after_reset = flight->slam().estimator().state().mean_data()[0];
+        }
+      }
+      flight->end_of_input();
+      for (int i = 0; i < 1000 && !flight->drained(); ++i) (void)flight->step();
+      flight->send_final_telemetry();
+    });
+    final_pose[run] = flight->slam().estimate();
+    if (run == 2) flight_updates_after_suspension = flight->slam().estimator().health().updates - updates_at_reset;
+    summary[run] = flight->summary();
+    if (run > 0) {
+      ASSERT_TRUE(reset_seen);
+      EXPECT_TRUE(reset_flag);
+      // Back within centimetres of where it was before the upset (the odometry moved it on by one check period).
+      EXPECT_NEAR(x_after_reset, x_at_upset, 0.1);
+      EXPECT_EQ(flight->integrity().counters().by_reason[static_cast<std::size_t>(integrity::Divergence::kQuaternionNorm)], 1u);
+      // The health packet of the period of the reset carries the estimator-fault bit; the last one no longer does.
+      EXPECT_EQ(flight->last_health().fault_flags & telemetry::fault_flags::kEstimatorFault, 0u);
+    }
+  }
+  fs::remove_all(dir);
+  EXPECT_EQ(summary[0].resets, 0u) << "the clean run must not reset";
+  EXPECT_EQ(summary[0].divergences, 0u);
+  EXPECT_EQ(summary[1].resets, 1u);
+  EXPECT_EQ(summary[1].divergences, 1u);
+  const double d = (final_pose[0].eta_map_body.t - final_pose[1].eta_map_body.t).head<2>().norm();
+  EXPECT_LT(d, 0.1) << "clean " << final_pose[0].eta_map_body.t.transpose() << ", reset "
+                    << final_pose[1].eta_map_body.t.transpose();
+  EXPECT_EQ(summary[1].heap_allocations, 0u);
+  EXPECT_EQ(summary[1].frames_suspended, 0u);
+  // Dead-reckoning policy: the frames of the 3 s after the reset (2.5 Hz) are not given to vision, later ones are.
+  EXPECT_EQ(summary[2].resets, 1u);
+  EXPECT_GE(summary[2].frames_suspended, 7u);
+  EXPECT_LE(summary[2].frames_suspended, 8u);
+  EXPECT_GT(flight_updates_after_suspension, 0u);
+  const double d2 = (final_pose[0].eta_map_body.t - final_pose[2].eta_map_body.t).head<2>().norm();
+  // This recording's images are a scrolled texture, no real scene: its vision updates pull the estimate about
+  // (the clean run itself ends 0.5 m from the drive's truth), so 3 s without them end a little elsewhere (0.23 m).
+  EXPECT_LT(d2, 0.3) << "clean " << final_pose[0].eta_map_body.t.transpose() << ", dead-reckoning reset "
+                     << final_pose[2].eta_map_body.t.transpose();
+}
+
+}  // namespace
+}  // namespace cairn::app

@@ -5,3 +5,11 @@ endif()
 cairn_add_test(test_mrclam_dead_reckoning SOURCES test_mrclam_dead_reckoning.cpp DEPS cairn_mrclam
   LABELS integration heavy)
 cairn_add_test(test_mrclam_slam SOURCES test_mrclam_slam.cpp DEPS cairn_mrclam ALLOC_GUARD LABELS integration)
+# cairn-slam's mode choice: a recording with detections runs the range-bearing mode, anything else the camera
+# mode, which names what is missing (here: recording.yaml) and exits 1.
+if(TARGET cairn-slam)
+  add_test(NAME CairnSlam.ChoosesItsModeByWhatTheRecordingHolds
+    COMMAND sh -c "d=$(mktemp -d) && mkdir \"$d/camera0\" && cam=$(\"$0\" \"$d\" --out \"$d/o.tum\" 2>&1); crc=$?; printf 'format: cairn-recording\\n' > \"$d/recording.yaml\" && : > \"$d/detections.csv\" && rb=$(\"$0\" \"$d\" 2>&1); rrc=$?; rm -rf \"$d\"; echo \"$cam\"; echo \"$rb\"; test $crc -eq 1 && echo \"$cam\" | grep -q 'recording.yaml: missing' && test $rrc -ne 0 && ! echo \"$rb\" | grep -q 'recording.yaml: missing'"
+      $<TARGET_FILE:cairn-slam>)
+  set_tests_properties(CairnSlam.ChoosesItsModeByWhatTheRecordingHolds PROPERTIES LABELS "unit")
+endif()

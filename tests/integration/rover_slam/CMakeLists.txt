@@ -7,3 +7,12 @@ add_executable(rover_slam_replay rover_slam_replay.cpp)
 target_link_libraries(rover_slam_replay PRIVATE cairn_flags cairn_source_dir cairn_estimation cairn_vision
   cairn_replay cairn_odometry cairn_odometry_tracker cairn_eval yaml-cpp)
 set_target_properties(rover_slam_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# cairn-convert + cairn-slam + cairn-eval on KITTI 07 and EuRoC V1_01 (../shared/data; skips without it).
+if(TARGET cairn-slam AND TARGET cairn-convert)
+  cairn_add_test(test_visual_slam_real SOURCES test_visual_slam_real.cpp DEPS cairn_eval LABELS integration)
+  target_compile_definitions(test_visual_slam_real PRIVATE
+    CAIRN_CONVERT="$<TARGET_FILE:cairn-convert>" CAIRN_SLAM="$<TARGET_FILE:cairn-slam>"
+    CAIRN_EVAL="$<TARGET_FILE:cairn-eval>" CAIRN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/visual_slam_real")
+  add_dependencies(test_visual_slam_real cairn-convert cairn-slam cairn-eval)
+endif()

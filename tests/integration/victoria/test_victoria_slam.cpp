@@ -1,6 +1,6 @@
 // Issue 10: Victoria Park, the full run, through cairn-convert's recording (ACKERMANN frames + detections.csv)
 // and the planar EKF-SLAM with unknown association: the run completes, the path stays within 5 m RMS of GPS,
-// the map holds a few hundred trees, and the replay loop touches no heap.
+// the map holds a few hundred trees, and the replay loop (fsw/exec's executive on logical time) touches no heap.
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -35,7 +35,15 @@ TEST(VictoriaParkSlam, FullRunStaysWithinFiveMetresOfGpsWithoutHeap) {
   std::printf("Victoria Park: %.1f s, GPS RMS %.3f m (max %.3f), %d landmarks, %zu scans, heap calls %llu\n", span,
               r.aligned.ate_rmse_m, r.aligned.ate_max_m, r.landmarks, r.scans,
               static_cast<unsigned long long>(heap.total()));
+  EXPECT_TRUE(cairn::test::alloc_guard_active());  // the 0 below is measured, not a guard left out
   EXPECT_EQ(heap.total(), 0u);
+  // fsw/exec's executive ran the replay on logical time: one 10 ms minor frame per 10 ms of the log, no slips,
+  // and every ACKERMANN frame reached the estimator.
+  EXPECT_NEAR(static_cast<double>(r.ticks), span * 100.0, 2.0);
+  EXPECT_EQ(r.executive_slips, 0u);
+  EXPECT_EQ(r.executive_failures, 0u);
+  EXPECT_EQ(r.queue_overflows, 0u);
+  EXPECT_EQ(r.motion_samples, r.frames);
   EXPECT_GT(span, 1545.0);  // the full 1550 s
   EXPECT_EQ(r.rejected_frames, 0u);
   EXPECT_EQ(r.prediction_failures, 0u);

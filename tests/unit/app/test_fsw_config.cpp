@@ -156,3 +156,29 @@ TEST(FswConfig, AMissingSectionOrFileIsReported) {
 
 }  // namespace
 }  // namespace cairn::app
+
+namespace cairn::app {
+namespace {
+
+TEST(FswConfig, TheIntegrityAndSilenceKeysAreReadAndCheckedAtTheirLines) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((test::source_dir() / "config" / "rover.yaml").string(), c, error)) << error;
+  EXPECT_EQ(c.integrity.policy, integrity::ResetPolicy::kReinitialise);
+  EXPECT_EQ(c.integrity.nis.window, 30);
+  EXPECT_EQ(c.integrity.nis.tolerance, 2.5);
+  EXPECT_EQ(c.input_gate.max_gyro_rate_radps, 3.3);
+  EXPECT_EQ(c.estimator.noise.silence_propagation_s, 2.0);
+  EXPECT_EQ(c.estimator.noise.silence_speed_sigma, 0.1);
+  const std::string policy = error_of(edited("  policy: reinitialise", "  policy: panic"));
+  EXPECT_NE(policy.find("integrity.policy: expected one of {report_only, reinitialise, dead_reckoning}, got 'panic'"),
+            std::string::npos)
+      << policy;
+  const std::string window = error_of(edited("  nis_window: 30", "  nis_window: 500"));
+  EXPECT_NE(window.find("integrity.nis_window: expected an integer in [1, 128], got 500"), std::string::npos) << window;
+  const std::string silence = error_of(edited("  silence_propagation_ms: 2000", "  silence_propagation_ms: -1"));
+  EXPECT_NE(silence.find("rover.silence_propagation_ms"), std::string::npos) << silence;
+}
+
+}  // namespace
+}  // namespace cairn::app

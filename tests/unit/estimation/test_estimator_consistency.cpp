@@ -1,16 +1,20 @@
 // Consistency (issue 3 "Verify"): over 50 Monte-Carlo runs of a small simulated scene (constant-velocity camera,
 // 20 XYZ points with a consistent prior, optionally up to 20 undelayed inverse-depth points converted to XYZ by
 // the linearity index, known association), the average NEES of the camera position and velocity stays inside the
-// two-sided 95% χ² band. The XYZ-only scene passes; the scene with inverse-depth landmarks does not yet (see the
-// disabled instantiation below).
+// two-sided 95% χ² band. The XYZ-only scene passes; the scene with inverse-depth landmarks does not with the plain
+// EKF (disabled instantiation below), and does with the Jacobians evaluated at the truth (the diagnostic test at
+// the end), which locates the cause in the linearisation points rather than in the models.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "cairn/estimation/constant_velocity_model.hpp"
 #include "cairn/estimation/estimator.hpp"
+#include "cairn/estimation/point_measurement.hpp"
 #include "estimator_sim_loop.hpp"
 
 namespace cairn::estimation {
@@ -95,13 +99,136 @@ TEST_P(EstimatorConsistency, AverageCameraNeesStaysInsideThe95PercentBand) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, EstimatorConsistency, ::testing::Values(Variant{"xyz_only", 0, 0.03, 8.0, 12.0}),
                          [](const auto& info) { return std::string(info.param.name); });
-// KNOWN FAILURE, disabled so the suite stays green (run with --gtest_also_run_disabled_tests): with undelayed
-// inverse-depth landmarks the camera NEES is above the band, measured 8.64 at frame 20 and 7.86 at frame 40
-// (band 5.08–7.00), also without ID → XYZ conversion (8.61). Open: find whether this is EKF-ID linearisation
-// overconfidence or a defect in the ID initialisation/update path (the Jacobians match finite differences).
+// KNOWN FAILURE of the plain EKF, disabled so the suite stays green (run with --gtest_also_run_disabled_tests):
+// with undelayed inverse-depth landmarks the camera NEES is above the band, measured 8.64 at frame 20 and 7.86
+// at frame 40 (band 5.08–7.00), also without ID → XYZ conversion (8.64). It is EKF linearisation error, not a
+// defect of the models (README "Inverse-depth consistency"): the same filter with its Jacobians taken at the true
+// state is inside the band (InverseDepthSceneIsConsistentWithJacobiansAtTheTruth below).
 INSTANTIATE_TEST_SUITE_P(DISABLED_InverseDepth, EstimatorConsistency,
                          ::testing::Values(Variant{"xyz_and_inverse_depth", 3, 0.03, 8.0, 12.0}),
                          [](const auto& info) { return std::string(info.param.name); });
+
+// The "ideal EKF" diagnostic (Huang, Mourikis and Roumeliotis): the same inverse-depth scene, the same residuals
+// z − h(x̂) at the estimate, the same R, initialisation and lifecycle, but every measurement Jacobian evaluated at
+// the true camera and landmark (true anchor, bearing and inverse distance of each ID landmark). If the models, the
+// ID initialisation (its covariance and its correlation with the pose) or the test's truth frames were wrong,
+// this filter would be inconsistent too; it is inside the band, so the plain filter's overconfidence comes from
+// where its Jacobians are evaluated (the bilinear ρ·(anchor − t) term of the ID projection linearised at two
+// uncertain estimates). Measured: 5.56 at frame 20, 5.99 at frame 40.
+TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansAtTheTruth) {
+  constexpr int kRuns = 50;
+  constexpr int kFrames = 40;
+  constexpr int kDof = 6;
+  constexpr int kNewPerFrame = 3;
+  const double sigma_v = 0.1, sigma_w = 0.02, dt = 1.0 / 30, sigma_p = 0.1;
+  std::array<double, 2> nees_sum{};
+  int id_created = 0;
+  auto est = std::make_unique<Estimator>();
+  auto truth = std::make_unique<EkfState>();
+  ASSERT_EQ(truth->init(256), Status::kOk);
+  std::vector<MeasurementBlock> blocks(test::SimScene::kMaxPoints);
+  for (int run = 0; run < kRuns; ++run) {
+    test::SimScene scene;
+    scene.reset(1000 + static_cast<unsigned>(run), 40, 8.0, 12.0);
+    EstimatorConfig cfg;
+    cfg.capacity = 256;
+    std::normal_distribution<double> nd;
+    std::mt19937 rng(77 + static_cast<unsigned>(run));
+    for (int i = 0; i < 13; ++i) {
+      const double var = i < 7 ? 1e-10 : (i < 10 ? 0.01 : 1e-4);
+      cfg.p0_diag[static_cast<std::size_t>(i)] = var;
+      cfg.x0[static_cast<std::size_t>(i)] = scene.x_true[i] + (i >= 7 ? nd(rng) * std::sqrt(var) : 0.0);
+    }
+    cfg.rho0 = 0.1;
+    cfg.sigma_rho = 0.03;
+    const CameraRig rig{&scene.projection, {}};
+    ASSERT_EQ(est->init(cfg, rig), Status::kOk);
+    std::array<Vector6d, test::SimScene::kMaxPoints> id_truth{};
+    for (int i = 0; i < 20; ++i) {
+      Descriptor d;
+      d.feature_id = static_cast<std::uint32_t>(i + 1);
+      const Eigen::Vector3d p = scene.points[static_cast<std::size_t>(i)] + Eigen::Vector3d(nd(rng), nd(rng), nd(rng)) * sigma_p;
+      ASSERT_TRUE(est->add_xyz_landmark(p, Eigen::Matrix3d::Identity() * sigma_p * sigma_p, d).ok());
+    }
+    const ConstantVelocityModel model(ConstantVelocityConfig{sigma_v, sigma_w});
+    for (int k = 1; k <= kFrames; ++k) {
+      scene.step(dt, sigma_v, sigma_w);
+      ASSERT_EQ(est->predict(model, MotionInput{}, dt), Status::kOk);
+      // The true state in the estimator's layout (its covariance is unused).
+      const int n = est->state().dim();
+      Eigen::VectorXd xt = Eigen::Map<const Eigen::VectorXd>(est->state().mean_data(), n);
+      xt.head<13>() = scene.x_true;
+      for (const LandmarkEntry& e : est->landmarks().entries()) {
+        const auto pi = static_cast<std::size_t>(e.descriptor.feature_id - 1);
+        if (e.type == LandmarkType::kXyz) xt.segment<3>(e.offset) = scene.points[pi];
+        if (e.type == LandmarkType::kInverseDepth) xt.segment<6>(e.offset) = id_truth[pi];
+      }
+      const Eigen::MatrixXd unit = Eigen::MatrixXd::Identity(n, n);
+      ASSERT_EQ(truth->reset(xt.data(), view(unit)), Status::kOk);
+      std::array<bool, test::SimScene::kMaxPoints> in_map{};
+      std::array<LandmarkId, test::SimScene::kMaxPoints> missed{};
+      int nb = 0, nm = 0;
+      for (const LandmarkEntry& e : est->landmarks().entries()) {
+        const int pi = static_cast<int>(e.descriptor.feature_id) - 1;
+        in_map[static_cast<std::size_t>(pi)] = true;
+        Eigen::Vector2d z;
+        if (!scene.observe(pi, z)) {
+          missed[static_cast<std::size_t>(nm++)] = e.id;
+          continue;
+        }
+        MeasurementBlock& b = blocks[static_cast<std::size_t>(nb)];
+        MeasurementBlock at_truth;
+        if (!ok(make_point_block(est->state(), e, rig, z, scene.pixel_r(), b)) ||
+            !ok(make_point_block(*truth, e, rig, z, scene.pixel_r(), at_truth))) {
+          continue;
+        }
+        b.h = at_truth.h;
+        ++nb;
+      }
+      ASSERT_EQ(est->update({}, std::span<const MeasurementBlock>(blocks.data(), static_cast<std::size_t>(nb))), Status::kOk);
+      est->mark_missed(std::span<const LandmarkId>(missed.data(), static_cast<std::size_t>(nm)));
+      ASSERT_EQ(est->end_frame(), Status::kOk);
+      int created = 0;
+      for (int i = 0; i < scene.count && created < kNewPerFrame; ++i) {
+        if (in_map[static_cast<std::size_t>(i)]) continue;
+        Eigen::Vector2d z;
+        if (!scene.observe(i, z)) continue;
+        Descriptor d;
+        d.feature_id = static_cast<std::uint32_t>(i + 1);
+        if (!est->add_inverse_depth_landmark(z, scene.pixel_r(), d).ok()) continue;
+        ++created;
+        // Truth of the new ID landmark: anchored at the true camera centre, the true ray and inverse distance.
+        const Eigen::Vector3d anchor = scene.x_true.segment<3>(robot::kPosition);
+        const Eigen::Vector3d ray = scene.points[static_cast<std::size_t>(i)] - anchor;
+        const Eigen::Vector3d h = inverse_depth_frame().transpose() * ray;
+        Vector6d id;
+        id << anchor, std::atan2(h.x(), h.z()), std::atan2(-h.y(), std::hypot(h.x(), h.z())), 1.0 / ray.norm();
+        id_truth[static_cast<std::size_t>(i)] = id;
+      }
+      id_created += created;
+      if (k == 20 || k == 40) {
+        Eigen::Matrix<double, 6, 1> e;
+        e << est->state().segment<3>(robot::kPosition) - scene.x_true.segment<3>(robot::kPosition),
+            est->state().segment<3>(robot::kVelocity) - scene.x_true.segment<3>(robot::kVelocity);
+        Eigen::Matrix<double, 6, 6> p;
+        p << est->state().cov_block<3, 3>(0, 0), est->state().cov_block<3, 3>(0, 7),
+            est->state().cov_block<3, 3>(7, 0), est->state().cov_block<3, 3>(7, 7);
+        nees_sum[k == 20 ? 0 : 1] += e.dot(p.ldlt().solve(e));
+      }
+    }
+    ASSERT_EQ(est->health().faults, 0u);
+  }
+  EXPECT_GT(id_created, 10 * kRuns);  // the scene really is an inverse-depth scene
+  const double lo = chi2_quantile(kRuns * kDof, -1.959964) / kRuns;
+  const double hi = chi2_quantile(kRuns * kDof, 1.959964) / kRuns;
+  for (int c = 0; c < 2; ++c) {
+    const double anees = nees_sum[static_cast<std::size_t>(c)] / kRuns;
+    EXPECT_GT(anees, lo) << "frame " << (c == 0 ? 20 : 40);
+    EXPECT_LT(anees, hi) << "frame " << (c == 0 ? 20 : 40);
+    std::printf("[ NEES ] inverse depth, Jacobians at the truth, frame %d: average NEES %.3f, 95%% band [%.3f, %.3f]\n",
+                c == 0 ? 20 : 40, anees, lo, hi);
+  }
+}
 
 }  // namespace
 }  // namespace cairn::estimation

@@ -1,1 +1,2 @@
 cairn_add_test(cairn_rover_motion_tests SOURCES test_rover_motion_model.cpp DEPS cairn_estimation LABELS unit heavy)
+cairn_add_test(cairn_rover_silence_tests SOURCES test_rover_silence.cpp DEPS cairn_estimation)

@@ -51,7 +51,7 @@ TEST_F(RoverCan, EveryFrameDecodesAndPassesTheValidatorAndOdometryAndGyroTrackGr
   ASSERT_TRUE(ok(decoder.init(*tables)));
 
   const auto gt = test::read_tum(*dir_ / "groundtruth.tum");
-  ASSERT_GT(gt.size(), 14000u);
+  ASSERT_GT(gt.size(), 11000u);  // the 112.7-s default drive at 100 Hz
   EXPECT_NEAR(gt.front().t, 1000.0, 1e-9);  // the recording's timeline starts at 1000 s
 
   // Wheel odometry, zero slip assumed, true wheel radius and track.

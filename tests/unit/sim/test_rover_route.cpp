@@ -17,16 +17,16 @@ TEST(RoverRoute, DefaultLoopIsLongEnoughAndEndsOnItsOwnOutboundTrack) {
   const Route r = mars_yard_route();
   const Terrain flat(1, 0.0);
   const Trajectory traj(r, flat, 0.15);
-  EXPECT_GE(r.length(), 110.0);
+  EXPECT_GE(r.length(), 100.0);  // issue 9: a drive of at least 100 m
   EXPECT_NEAR(traj.distance(traj.duration()), r.length(), 1e-9);  // smoothing keeps each segment's distance
-  EXPECT_GT(traj.duration(), 140.0);
-  EXPECT_LT(traj.duration(), 165.0);
+  EXPECT_GT(traj.duration(), 95.0);
+  EXPECT_LT(traj.duration(), 120.0);  // the demo's real-time replay lasts this long
   int arcs = 0, turns = 0, stops = 0;
   for (const RouteSegment& s : r.segments) {
     arcs += s.kind == RouteSegment::Kind::kArc;
     turns += s.kind == RouteSegment::Kind::kPointTurn;
     stops += s.kind == RouteSegment::Kind::kStop;
-    EXPECT_LE(s.command_speed(), 0.9 + 1e-12);
+    EXPECT_LE(s.command_speed(), 1.1 + 1e-12);
   }
   EXPECT_GE(arcs, 2);
   EXPECT_GE(turns, 1);
@@ -53,7 +53,7 @@ TEST(RoverRoute, MotionIsSmoothWithBoundedAcceleration) {
     max_jump = std::max(max_jump, std::abs(a - a_prev));  // acceleration is continuous too
     max_yaw_acc = std::max(max_yaw_acc, std::abs((traj.yaw_rate(t) - traj.yaw_rate(t - dt)) / dt));
   }
-  EXPECT_LT(max_acc, 0.7);       // 0.9 m/s over a 3 s raised cosine: 0.6 m/s^2 peak
+  EXPECT_LT(max_acc, 0.7);       // 1.1 m/s over a 3.5 s raised cosine: 0.63 m/s^2 peak
   EXPECT_LT(max_jump, 0.01);     // per 10 ms step
   EXPECT_LT(max_yaw_acc, 0.25);  // rad/s^2
   EXPECT_EQ(traj.speed(0.0), 0.0);

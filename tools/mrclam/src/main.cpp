@@ -12,6 +12,7 @@
 
 #include "cairn/mrclam/mrclam.hpp"
 #include "cairn/mrclam/slam2d.hpp"
+#include "cairn/mrclam/slam_cli.hpp"
 
 namespace {
 
@@ -103,73 +104,6 @@ int dead_reckon(const std::vector<std::string>& a) {
   return clean ? 0 : 1;
 }
 
-int slam(const std::vector<std::string>& a) {
-  if (a.empty()) return usage();
-  std::string tum, map, timing;
-  std::vector<std::string> sets;
-  bool json = false;
-  for (std::size_t i = 1; i < a.size(); ++i) {
-    if (a[i] == "--tum" && i + 1 < a.size()) {
-      tum = a[++i];
-    } else if (a[i] == "--map" && i + 1 < a.size()) {
-      map = a[++i];
-    } else if (a[i] == "--set" && i + 1 < a.size()) {
-      sets.push_back(a[++i]);
-    } else if (a[i] == "--timing" && i + 1 < a.size()) {
-      timing = a[++i];
-    } else if (a[i] == "--json") {
-      json = true;
-    } else {
-      return usage();
-    }
-  }
-  std::ifstream in(a[0] + "/recording.yaml");
-  const std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const bool victoria = yaml.find("dataset: victoria-park") != std::string::npos;
-  cairn::mrclam::Slam2dOptions o =
-      victoria ? cairn::mrclam::victoria_slam_options() : cairn::mrclam::mrclam_slam_options();
-  for (const std::string& kv : sets) {
-    if (!cairn::mrclam::set_slam_option(o, kv)) {
-      std::cerr << "cairn-mrclam slam: unknown option '" << kv << "'\n";
-      return 2;
-    }
-  }
-  const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(a[0], o);
-  if (!tum.empty() && !cairn::eval::write_tum(tum, r.estimate)) {
-    std::cerr << tum << ": cannot write\n";
-    return 1;
-  }
-  if (!map.empty()) {
-    std::ofstream out(map);
-    out << "# landmark,x_m,y_m,var_x,var_y\n";
-    for (const auto& m : r.map) out << m.source_id << "," << m.x << "," << m.y << "," << m.var_x << "," << m.var_y << "\n";
-  }
-  if (!timing.empty()) {
-    std::ofstream out(timing);
-    out << "# landmarks,detections,ns\n";
-    for (const auto& t : r.timing) out << t.landmarks << "," << t.detections << "," << t.ns << "\n";
-  }
-  if (json) {
-    std::printf("{\"recording\":\"%s\",\"ate_m\":%.6f,\"landmark_rms_m\":%.6f,\"nees\":%.4f,\"landmarks\":%d,"
-                "\"aligned\":%s,\"unaligned\":%s}\n",
-                a[0].c_str(), r.aligned.ok() ? r.aligned.ate_rmse_m : -1.0, r.landmark_rms_m, r.nees_mean, r.landmarks,
-                r.aligned.ok() ? cairn::eval::to_json(r.aligned).c_str() : "null",
-                r.unaligned.ok() ? cairn::eval::to_json(r.unaligned).c_str() : "null");
-  } else {
-    std::printf("%s: %zu frames (%zu rejected), %zu motion samples, %zu scans, %zu detections (%zu used), "
-                "%zu accepted, %zu gated, %zu ambiguous, %zu landmarks created, %zu removed, %d in the map, "
-                "%llu faults, %.1f s\n",
-                a[0].c_str(), r.frames, r.rejected_frames, r.motion_samples, r.scans, r.detections,
-                r.detections_used, r.accepted, r.gated, r.ambiguous, r.created, r.removed, r.landmarks,
-                static_cast<unsigned long long>(r.faults), r.seconds);
-    print_eval("SE(3)", r.aligned);
-    print_eval("unaligned", r.unaligned);
-    std::printf("  landmark RMS %.3f m over %zu, pose NEES %.2f (3 dof) over %zu\n", r.landmark_rms_m,
-                r.landmarks_compared, r.nees_mean, r.nees_count);
-  }
-  return r.faults == 0 && r.prediction_failures == 0 ? 0 : 1;
-}
-
 int victoria(const std::vector<std::string>& a) {
   if (a.size() < 2) return usage();
   std::string dbc;
@@ -189,7 +123,7 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "encode") return encode(args);
     if (cmd == "dead-reckon") return dead_reckon(args);
-    if (cmd == "slam") return slam(args);
+    if (cmd == "slam") return cairn::mrclam::slam_command("cairn-mrclam slam", args);
     if (cmd == "victoria-park") return victoria(args);
   } catch (const std::exception& e) {
     std::cerr << "cairn-mrclam " << cmd << ": " << e.what() << "\n";

@@ -16,10 +16,12 @@
 #include "cairn/estimation/camera_projection.hpp"
 #include "cairn/estimation/estimator.hpp"
 #include "cairn/estimation/range_bearing_measurement.hpp"
+#include "cairn/exec/executive.hpp"
 #include "cairn/mrclam/mrclam.hpp"
 #include "cairn/odometry/dbc.hpp"
 #include "cairn/odometry/rover_samples.hpp"
 #include "cairn/replay/candump_reader.hpp"
+#include "cairn/replay/replay_clock.hpp"
 
 namespace cairn::mrclam {
 namespace {
@@ -123,6 +125,17 @@ const eval::StampedPose* nearest_pose(const eval::Trajectory& gt, Timestamp t, D
 
 double yaw_of(const Eigen::Matrix3d& r) { return std::atan2(r(1, 0), r(0, 0)); }
 
+// An executive task that calls a callable (a lambda of the runner): no std::function, no heap.
+template <class F>
+class FunctionTask final : public exec::Task {
+ public:
+  explicit FunctionTask(F& f) noexcept : f_(f) {}
+  void run(const exec::TickContext& context) noexcept override { f_(context); }
+
+ private:
+  F& f_;
+};
+
 }  // namespace
 
 Slam2dOptions mrclam_slam_options() {
@@ -141,9 +154,20 @@ Slam2dOptions mrclam_slam_options() {
   o.motion.yaw_per_metre_random_walk = 0.01;
   o.estimate_yaw_bias = true;
   o.yaw_bias_sigma0 = 0.2;
+  // σ_r after the depth correction below: 0.05 + 0.05 r, 1.5-3x the robust spread of the corrected ranges
+  // (1.48 MAD 0.05-0.12 m at 1-7 m), so that their heavy tail does not pull (0.03-0.08 per metre measured).
   o.range_sigma = 0.05;
-  o.range_sigma_per_m = 0.08;
+  o.range_sigma_per_m = 0.05;
   o.bearing_sigma = 0.02;
+  // The barcode ranges are depths along the camera axis (r cos b, from the barcode's apparent size): against
+  // Vicon and the surveyed landmarks, all five robots pooled, r_meas = 0.118 + 1.005 r cos b (residual MAD
+  // 0.046 m, against 0.067-0.134 m for r_meas = r). One calibration for every robot.
+  o.range_is_depth = true;
+  o.range_offset = 0.118;
+  o.range_scale = 1.005;
+  // The odometry over-reports turns: a least-squares fit of the 1 s heading changes against Vicon gives
+  // ω_true ≈ (0.87-0.94) ω_odometry on all five robots; 0.95 is the common value used.
+  o.yaw_rate_scale = 0.95;
   o.gate_chi2 = 9.21;
   // Heavy-tailed barcode ranges: down-weight beyond 1σ (Mahalanobis) rather than accept-or-reject, drop
   // beyond NIS 60 (about 7.7σ).
@@ -201,6 +225,10 @@ bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
   else if (k == "probation_scans") o.probation_scans = static_cast<int>(v);
   else if (k == "probation_hits") o.probation_hits = static_cast<int>(v);
   else if (k == "capacity") o.capacity = static_cast<int>(v);
+  else if (k == "yaw_rate_scale") o.yaw_rate_scale = v;
+  else if (k == "range_is_depth") o.range_is_depth = v != 0.0;
+  else if (k == "range_offset") o.range_offset = v;
+  else if (k == "range_scale") o.range_scale = v;
   else if (k == "huber_chi2") o.huber_chi2 = v;
   else if (k == "huber_reject_chi2") o.huber_reject_chi2 = v;
   else if (k == "estimate_yaw_bias") o.estimate_yaw_bias = v != 0.0;
@@ -274,7 +302,15 @@ Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOpti
     }
   }
   if (frames.empty()) throw std::runtime_error("no CAN frames");
-  const std::vector<Detection> dets = read_detections(recording / dn["file"].as<std::string>());
+  std::vector<Detection> dets = read_detections(recording / dn["file"].as<std::string>());
+  if (options.range_is_depth) {
+    // The barcode detector reports the distance along the camera axis (from the barcode's apparent size), not
+    // the Euclidean range: r_meas = offset + scale · r cos(b) (docs/real-data.md). Undone once, before the loop.
+    for (Detection& d : dets) {
+      const double c = std::cos(d.bearing);
+      if (c > 0.1) d.range = (d.range - options.range_offset) / (options.range_scale * c);
+    }
+  }
   eval::Trajectory gt;
   if (std::filesystem::exists(recording / "groundtruth.tum")) {
     const eval::LoadResult g = eval::read_tum((recording / "groundtruth.tum").string());
@@ -534,61 +570,142 @@ Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOpti
     }
   };
 
-  // ---- the replay loop: CAN frames and scans merged in time order ----
-  const auto wall0 = std::chrono::steady_clock::now();
-  if (options.heap_arm != nullptr) options.heap_arm();
-  push_pose(t_first);
-  std::size_t di = 0;
+  // ---- the replay: fsw/exec's executive on the recording's logical time ----
+  // Schedule (docs/real-data.md): minor frame 10 ms, 100 per major frame; every minor frame, in this order,
+  //   can_rx      the CAN frames stamped up to the frame's deadline: RoverFrameDecoder (validator, unwrapping),
+  //               then odometry (ticks -> v, ω; or speed + steering) into the motion queue;
+  //   detections  the sightings stamped up to the deadline into the scan queue;
+  //   estimate    both queues merged in time order (a scan before a motion sample of the same time): a motion
+  //               sample predicts to its time and sets the zero-order-hold input, a scan predicts to its time,
+  //               associates and updates.
+  // The clock is a ReplayClock in fast (logical) mode, so the executive never waits and two runs are
+  // identical; the merge keeps the order of the samples exactly, so the results are those of a plain time-ordered
+  // loop over the same data.
+  struct MotionEvent {
+    Timestamp t;
+    est::MotionInput input;
+    bool valid = false;
+    bool covers_interval = false;  // wheel ticks: the input is the motion over (previous, t]; else it holds from t
+  };
+  constexpr std::size_t kMotionQueue = 256;  // ≫ the frames of one 10 ms minor frame (1 at 100 Hz, 0.4 at 40 Hz)
+  auto motion_queue = std::make_unique<std::array<MotionEvent, kMotionQueue>>();
+  std::size_t mq_head = 0, mq_size = 0;
+  std::size_t fi = 0;                 // next CAN frame on the "bus"
+  std::size_t di = 0, det_ready = 0;  // next scan to process / end of the sightings received so far
   while (di < dets.size() && dets[di].t < t_first) ++di;  // before the first motion sample: no pose yet
+  det_ready = di;
   r.detections = dets.size();
   bool wheel_started = false;
   Timestamp prev_wheel;
   const Timestamp t_last_frame = frames.back().time;
-  for (std::size_t fi = 0; fi <= frames.size(); ++fi) {
-    const Timestamp tf = fi < frames.size() ? frames[fi].time : Timestamp::from_ns(INT64_MAX);
-    // Scans up to this frame's time.
-    while (di < dets.size() && dets[di].t <= tf && dets[di].t <= t_last_frame) {
-      std::size_t dj = di;
-      while (dj < dets.size() && dets[dj].t == dets[di].t) ++dj;
-      predict_to(dets[di].t);
-      process_scan(di, dj);
-      accumulate_nees(dets[di].t);
-      di = dj;
-    }
-    if (fi == frames.size()) break;
-    ++r.frames;
-    odometry::RoverSample sample;
-    const Status st = decoder->decode(frames[fi], sample);
-    if (st == Status::kInvalidInput) {
-      ++r.rejected_frames;
-      continue;
-    }
-    if (!ok(st)) continue;
-    if (sample.kind == odometry::SampleKind::kWheel && !ackermann) {
-      const odometry::WheelSample& w = sample.wheel;
-      if (!wheel_started || w.first) {
-        wheel_started = true;
-        prev_wheel = w.time;
+  std::size_t det_end = di;  // sightings after the last CAN frame are not used (no motion to put them on)
+  while (det_end < dets.size() && dets[det_end].t <= t_last_frame) ++det_end;
+
+  auto can_rx = [&](const exec::TickContext& c) {
+    while (fi < frames.size() && frames[fi].time <= c.deadline) {
+      if (mq_size == kMotionQueue) {
+        ++r.queue_overflows;  // left on the bus for the next frame
+        return;
+      }
+      const hal::CanFrame& frame = frames[fi++];
+      ++r.frames;
+      odometry::RoverSample sample;
+      const Status st = decoder->decode(frame, sample);
+      if (st == Status::kInvalidInput) {
+        ++r.rejected_frames;
         continue;
       }
-      if (w.time <= prev_wheel) continue;
-      const double dt = (w.time - prev_wheel).seconds_f();
-      prev_wheel = w.time;
-      const BodyRates rates = body_rates_from_ticks(w.left_delta, w.right_delta, dt, wheels);
-      control = est::make_unicycle_input(rates.forward_speed, rates.yaw_rate);
-      have_control = !(w.left_fault || w.right_fault);
+      if (!ok(st)) continue;
+      MotionEvent ev;
+      if (sample.kind == odometry::SampleKind::kWheel && !ackermann) {
+        const odometry::WheelSample& w = sample.wheel;
+        if (!wheel_started || w.first) {
+          wheel_started = true;
+          prev_wheel = w.time;
+          continue;
+        }
+        if (w.time <= prev_wheel) continue;
+        const double dt = (w.time - prev_wheel).seconds_f();
+        prev_wheel = w.time;
+        const BodyRates rates = body_rates_from_ticks(w.left_delta, w.right_delta, dt, wheels);
+        ev = MotionEvent{w.time, est::make_unicycle_input(rates.forward_speed, options.yaw_rate_scale * rates.yaw_rate),
+                         !(w.left_fault || w.right_fault), true};
+      } else if (sample.kind == odometry::SampleKind::kAckermann && ackermann) {
+        const odometry::AckermannSample& a = sample.ackermann;
+        ev = MotionEvent{a.time, est::make_ackermann_input(a.speed, a.steering_angle), a.valid, false};
+      } else {
+        continue;
+      }
+      (*motion_queue)[(mq_head + mq_size) % kMotionQueue] = ev;
+      ++mq_size;
+    }
+  };
+  auto detections_rx = [&](const exec::TickContext& c) {
+    while (det_ready < det_end && dets[det_ready].t <= c.deadline) ++det_ready;
+  };
+  auto estimate = [&](const exec::TickContext&) {
+    for (;;) {
+      const bool have_scan = di < det_ready;
+      const bool have_motion = mq_size > 0;
+      if (!have_scan && !have_motion) return;
+      if (have_scan && (!have_motion || dets[di].t <= (*motion_queue)[mq_head].t)) {
+        std::size_t dj = di;
+        while (dj < det_ready && dets[dj].t == dets[di].t) ++dj;
+        predict_to(dets[di].t);
+        process_scan(di, dj);
+        accumulate_nees(dets[di].t);
+        di = dj;
+        continue;
+      }
+      const MotionEvent& ev = (*motion_queue)[mq_head];
+      if (ev.covers_interval) {
+        control = ev.input;
+        have_control = ev.valid;
+        predict_to(ev.t);
+      } else {
+        predict_to(ev.t);  // the previous sample holds until this one (zero-order hold)
+        control = ev.input;
+        have_control = ev.valid;
+      }
       ++r.motion_samples;
-      predict_to(w.time);
-      push_pose(w.time);
-    } else if (sample.kind == odometry::SampleKind::kAckermann && ackermann) {
-      const odometry::AckermannSample& a = sample.ackermann;
-      predict_to(a.time);  // the previous sample holds until this one (zero-order hold)
-      control = est::make_ackermann_input(a.speed, a.steering_angle);
-      have_control = a.valid;
-      ++r.motion_samples;
-      push_pose(a.time);
+      push_pose(ev.t);
+      mq_head = (mq_head + 1) % kMotionQueue;
+      --mq_size;
+    }
+  };
+  FunctionTask<decltype(can_rx)> can_task(can_rx);
+  FunctionTask<decltype(detections_rx)> detection_task(detections_rx);
+  FunctionTask<decltype(estimate)> estimate_task(estimate);
+  auto clock = std::make_unique<replay::ReplayClock>(replay::ReplayClockMode::kFast, t_first);
+  auto executive = std::make_unique<exec::Executive>(*clock);
+  exec::ExecutiveConfig ec;
+  ec.minor_frame = Duration::milliseconds(10);
+  ec.minor_frames_per_major = 100;
+  if (!ok(executive->configure(ec))) throw std::runtime_error(std::string("executive: ") + executive->last_error());
+  const exec::TaskSpec specs[3] = {{"can_rx", 1, 0, Duration::milliseconds(2), 0},
+                                   {"detections", 1, 0, Duration::milliseconds(1), 1},
+                                   {"estimate", 1, 0, Duration::milliseconds(6), 2}};
+  exec::Task* const tasks[3] = {&can_task, &detection_task, &estimate_task};
+  for (int k = 0; k < 3; ++k) {
+    if (!ok(executive->add_task(specs[k], *tasks[k]))) {
+      throw std::runtime_error(std::string("executive: ") + executive->last_error());
     }
   }
+  if (!ok(executive->start())) throw std::runtime_error(std::string("executive: ") + executive->last_error());
+
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (options.heap_arm != nullptr) options.heap_arm();
+  push_pose(t_first);
+  // Frame 0's deadline is t_first; the run ends after the frame that took the last CAN frame and emptied the
+  // queues (bounded: one minor frame per 10 ms of the recording).
+  while (fi < frames.size() || mq_size > 0 || di < det_ready || det_ready < det_end) {
+    if (!ok(executive->step())) {
+      ++r.executive_failures;
+      break;
+    }
+  }
+  r.ticks = executive->health().frames;
+  r.executive_slips = executive->health().cycle_slips;
   if (options.heap_disarm != nullptr) options.heap_disarm();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 

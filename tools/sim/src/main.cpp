@@ -28,7 +28,7 @@ int usage(const char* why) {
                "                       [--descriptors SIGMA] [--tum FILE] [--json]\n"
                "       cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye]\n"
                "                       [--route FILE] [--width W] [--height H] [--fps F] [--lens pinhole|fisheye]\n"
-               "                       [--threads N] [--no-camera]\n");
+               "                       [--threads N] [--no-camera] [--rock-max-radius M] [--rock-density D]\n");
   return 2;
 }
 
@@ -166,6 +166,12 @@ int run_rover_command(int argc, char** argv) {
       o.threads = static_cast<int>(n);
     } else if (a == "--no-camera") {
       o.camera = false;
+    } else if (a == "--rock-max-radius" && has_value) {
+      if (!parse_double(argv[++i], 0.06, 2.0, o.scene.rock_max_radius)) {
+        return usage("--rock-max-radius: expected metres in 0.06..2");
+      }
+    } else if (a == "--rock-density" && has_value) {
+      if (!parse_double(argv[++i], 0.0, 5.0, o.scene.rock_density)) return usage("--rock-density: expected 0..5 per m^2");
     } else {
       return usage(("unexpected argument '" + std::string(a) + "'").c_str());
     }

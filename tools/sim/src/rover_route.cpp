@@ -76,15 +76,16 @@ Route mars_yard_route() {
   const double deg = kPi / 180.0;
   Route r;
   r.name = "mars-yard";
-  r.ramp_time = 3.0;
+  r.ramp_time = 3.5;
   auto straight = [](double length, double speed) { RouteSegment s; s.kind = K::kStraight; s.length = length; s.speed = speed; return s; };
   auto arc = [](double radius, double angle, double speed) { RouteSegment s; s.kind = K::kArc; s.radius = radius; s.angle = angle; s.speed = speed; return s; };
   RouteSegment turn; turn.kind = K::kPointTurn; turn.angle = 90 * deg; turn.rate = 20 * deg;
-  RouteSegment stop; stop.kind = K::kStop; stop.duration = 4.0;
-  // A loop of 119 m: out along +x, a 180-degree arc back, a stop and a point turn, a quarter arc onto the
-  // outbound track, which the last straight re-drives (the early landmarks come back into view).
-  r.segments = {straight(35, 0.9), arc(9, 180 * deg, 0.8), straight(25, 0.9), stop, turn,
-                straight(9, 0.9),  arc(9, 90 * deg, 0.8),  straight(8, 0.9)};
+  RouteSegment stop; stop.kind = K::kStop; stop.duration = 3.0;
+  // A loop of 105 m: out along +x, a 180-degree arc back, a stop and a point turn, a quarter arc onto the
+  // outbound track, which the last straight re-drives (the early landmarks come back into view). 1.1 m/s on the
+  // straights keeps the drive near 110 s: the demo's real-time replay is the longest step of a first run.
+  r.segments = {straight(28, 1.1), arc(9, 180 * deg, 1.0), straight(18, 1.1), stop, turn,
+                straight(9, 1.1),  arc(9, 90 * deg, 1.0),  straight(8, 1.1)};
   return r;
 }
 

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 
+#include "cairn/core/splitmix64.hpp"
 #include "cairn/core/time.hpp"
 
 namespace cairn::fault {
@@ -41,24 +42,16 @@ struct TimeJump {
   return Duration{static_cast<std::int64_t>(offset * 1e9)};
 }
 
-// SplitMix64 (Steele, Lea and Flood 2014): tiny, seedable, and the same on every platform and compiler.
+// Seeded draws for the fault plans: cairn's SplitMix64 (fsw/core), the same on every platform and compiler.
 class FaultRandom {
  public:
-  explicit constexpr FaultRandom(std::uint64_t seed = 1) noexcept : state_(seed) {}
-  constexpr std::uint64_t next() noexcept {
-    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
+  explicit constexpr FaultRandom(std::uint64_t seed = 1) noexcept : rng_{seed} {}
+  constexpr std::uint64_t next() noexcept { return rng_.next(); }
   // True with probability p (p <= 0: never, without drawing, so an unused fault leaves the sequence alone).
-  constexpr bool chance(double p) noexcept {
-    if (!(p > 0.0)) return false;
-    return static_cast<double>(next() >> 11) * 0x1.0p-53 < p;
-  }
+  constexpr bool chance(double p) noexcept { return p > 0.0 && rng_.uniform() < p; }
 
  private:
-  std::uint64_t state_;
+  core::SplitMix64 rng_;
 };
 
 // Seconds from an origin that is either set or taken from the first sample seen.

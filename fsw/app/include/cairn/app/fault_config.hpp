@@ -13,8 +13,10 @@
 //   can: {silence: [20, 3], corrupt_checksum: 0.01, duplicate: 0.01}
 //   camera: {black: [40, 1], frozen: [50, 2]}
 //   link: {down: [60, 5]}
+//   decoded: {gyro_nan: 0.05, wheel_huge: 0.02, windows: [30, 10]}
 #include <string>
 
+#include "cairn/app/decoded_faults.hpp"
 #include "cairn/fault/fault_camera.hpp"
 #include "cairn/fault/fault_can_bus.hpp"
 #include "cairn/fault/fault_plan.hpp"
@@ -30,6 +32,8 @@ struct FaultConfig {
   std::array<fault::TimeJump, fault::kMaxWindows> clock_jumps{};
   bool link_enabled = false;
   std::array<fault::Window, fault::kMaxWindows> link_down{};
+  bool decoded_enabled = false;
+  DecodedFaultPlan decoded{};  // NaN/inf/huge decoded odometry values (decoded_faults.hpp)
 };
 
 // Reads `path` into `out`; false with `error` = "file:line: key: what is wrong (expected ...)".

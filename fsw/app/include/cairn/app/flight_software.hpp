@@ -20,6 +20,7 @@
 #include <span>
 #include <string>
 
+#include "cairn/app/decoded_faults.hpp"
 #include "cairn/app/fsw_config.hpp"
 #include "cairn/core/status.hpp"
 #include "cairn/estimation/rover_slam.hpp"
@@ -30,6 +31,9 @@
 #include "cairn/hal/clock.hpp"
 #include "cairn/hal/datagram_link.hpp"
 #include "cairn/hal/gpio.hpp"
+#include "cairn/integrity/episode_limiter.hpp"
+#include "cairn/integrity/input_gate.hpp"
+#include "cairn/integrity/integrity_monitor.hpp"
 #include "cairn/odometry/dbc.hpp"
 #include "cairn/odometry/odometry_tracker.hpp"
 #include "cairn/odometry/rover_samples.hpp"
@@ -54,6 +58,9 @@ struct FlightOptions {
   exec::RealtimeReport realtime{};      // each failed step is sent once as a "real-time setup degraded" event
   // The process's heap allocations since it armed its counter (cairn-fsw: heap_counter.hpp); null: report 0.
   std::uint64_t (*heap_allocations)() noexcept = nullptr;
+  // cairn-fsw --faults, section `decoded`: NaN/inf/huge values put into decoded odometry samples (tests only).
+  bool inject_decoded_faults = false;
+  DecodedFaultPlan decoded_faults{};
 };
 
 // Figures for the one-line summary at exit.
@@ -68,6 +75,10 @@ struct FlightSummary {
   std::uint64_t overruns = 0;
   std::uint64_t slips = 0;
   std::uint64_t heap_allocations = 0;
+  std::uint64_t inputs_refused = 0;     // decoded samples the plausibility gate refused
+  std::uint64_t divergences = 0;        // integrity monitor
+  std::uint64_t resets = 0;
+  std::uint64_t frames_suspended = 0;   // frames not given to vision after a reset (dead-reckoning policy)
 };
 
 inline constexpr std::size_t kFeatureQueueDepth = 4;   // frames awaiting the fusion time (~0.27 s at 15 Hz)
@@ -110,6 +121,11 @@ class FlightSoftware {
   [[nodiscard]] const odometry::RoverFrameDecoder& decoder() const noexcept { return decoder_; }
   [[nodiscard]] const telemetry::HealthTelemetry& last_health() const noexcept { return health_packet_; }
   [[nodiscard]] Timestamp start_time() const noexcept { return start_; }
+  [[nodiscard]] const integrity::IntegrityMonitor& integrity() const noexcept { return monitor_; }
+  [[nodiscard]] const integrity::InputGate& input_gate() const noexcept { return gate_; }
+  [[nodiscard]] const DecodedFaultInjector& decoded_faults() const noexcept { return decoded_faults_; }
+  // The estimator, writable: the integrity reset uses it, and tests inject a divergence (an upset) through it.
+  [[nodiscard]] estimation::Estimator& mutable_estimator() noexcept;
 
  private:
   class CanRxTask final : public exec::Task {
@@ -161,6 +177,10 @@ class FlightSoftware {
   void send_health() noexcept;
   void send_event(const telemetry::Event& event) noexcept;
   void fill_pose(telemetry::PoseTelemetry& out) noexcept;
+  void run_integrity(Timestamp now) noexcept;
+  void send_episode(telemetry::EventId id, const integrity::EpisodeReport& r, std::int64_t arg0, std::int64_t arg1,
+                    Timestamp t) noexcept;
+  void report_episodes(Timestamp now) noexcept;
 
   FswConfig config_{};
   FlightHal hal_{};
@@ -213,6 +233,31 @@ class FlightSoftware {
   std::uint64_t send_failures_ = 0;
   std::uint64_t extract_failures_ = 0;
   std::uint64_t decode_rejects_ = 0;
+
+  // Integrity (issue 11): decoded-value faults (tests), the plausibility gate, the divergence monitor.
+  DecodedFaultInjector decoded_faults_{};
+  integrity::InputGate gate_{};
+  integrity::IntegrityMonitor monitor_{};
+  Timestamp last_odometry_end_ = Timestamp::invalid();  // the end of the last input with wheels or gyro
+  std::uint64_t resets_at_last_pose_ = 0;
+  std::uint64_t resets_at_last_health_ = 0;
+  std::uint64_t frames_suspended_ = 0;
+  std::uint64_t pending_reset_events_ = 0;              // divergences still to be reported as event 9
+  integrity::Divergence pending_reason_ = integrity::Divergence::kNone;
+  bool pending_reset_applied_ = false;
+  bool divergence_reported_ = false;                    // this episode's (report-only) event 9 is queued or sent
+  // Rate-limited episodes: camera drops (event 7), failing sends (8), refused gyro and wheel samples (10).
+  integrity::EpisodeLimiter camera_drop_episode_{};
+  integrity::EpisodeLimiter udp_episode_{};
+  integrity::EpisodeLimiter gyro_refused_episode_{};
+  integrity::EpisodeLimiter wheel_refused_episode_{};
+  std::uint64_t drops_seen_ = 0;
+  std::uint64_t last_sequence_ = 0;
+  std::uint64_t failures_seen_ = 0;
+  std::uint64_t consecutive_failures_ = 0;
+  Status last_send_status_ = Status::kOk;
+  std::uint64_t gyro_refused_seen_ = 0;
+  std::uint64_t wheel_refused_seen_ = 0;
 };
 
 // The map at the end of a run, as CSV for plotting: one line per landmark

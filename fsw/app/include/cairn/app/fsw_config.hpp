@@ -12,6 +12,8 @@
 #include "cairn/exec/realtime.hpp"
 #include "cairn/exec/schedule.hpp"
 #include "cairn/hal/camera.hpp"
+#include "cairn/integrity/input_gate.hpp"
+#include "cairn/integrity/integrity_monitor.hpp"
 #include "cairn/odometry/odometry_tracker.hpp"
 #include "cairn/vision/feature_extractor.hpp"
 #include "cairn/vision/lens_model.hpp"
@@ -68,6 +70,8 @@ struct FswConfig {
   TelemetrySettings telemetry{};
   HeartbeatSettings heartbeat{};
   exec::RealtimeConfig realtime{};
+  integrity::IntegrityConfig integrity{};  // section `integrity` (optional): divergence checks and reset policy
+  integrity::InputGateConfig input_gate{}; // the same section: limits of decoded odometry values
 };
 
 // Reads and checks `filename`. On failure returns false with `error` = "file:line: key: what (expected ...)".

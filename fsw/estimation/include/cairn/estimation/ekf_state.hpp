@@ -91,8 +91,10 @@ class EkfState {
 
   // ---- update helpers ----
   // out(r, i) += Σ_k P(r, seg.offset + k) h(i, k) for all r < n, i < d: P Hᵀ for one segment (n × d).
-  void accumulate_p_ht(const StateSegment& seg, const double* h, int h_ld, int d, double* out,
-                       int out_ld) const noexcept;
+  // With `assign` the n × d output is written as if it had been zero before (+0.0 + Σ, bit for bit), which saves
+  // clearing it for the first segment of a block.
+  void accumulate_p_ht(const StateSegment& seg, const double* h, int h_ld, int d, double* out, int out_ld,
+                       bool assign = false) const noexcept;
 
   // Workspace owned by the state for the batched update (sized at init).
   [[nodiscard]] double* workspace_pht() noexcept { return pht_.get(); }  // capacity × kMaxMeasurementRows

@@ -8,6 +8,11 @@
 //   v_b = (v_wheels, 0, 0) + n_v            non-holonomic: lateral and vertical speeds are noise, not states
 //   t' = t + R(q ⊗ quat(ω_b Δt/2)) v_b Δt   (wheels present; the mid-step attitude, second order on arcs)
 //   t' = t + v_map Δt, v_map' = v_map       (wheels timed out: gyro-only propagation, inflated noise)
+//   no wheel and no gyro sample (a silent bus), for the first silence_propagation_s of the silence: the rover
+//   coasts on the state's last velocity and turn rate, q' = quat(ω_map Δt) ⊗ q, ω_map' = ω_map,
+//   t' = t + v_map Δt, with the velocity random walk silence_speed_sigma; beyond it the pose holds
+//   (v_map' = 0, t' = t) while the position covariance grows by silence_hold_sigma² per second: a rover whose
+//   bus has been silent that long is more likely stopped than still driving, and nobody knows where it went.
 //   v_map' = R(q') v_b,  ω_map' = R(q') ω_b    (kept in the state for telemetry and the camera extrinsic)
 //   b_g' = b_g + n_b                        (random walk)
 // Process noise comes from the sensor noise: encoder speed noise σ_v per axis, gyro white noise density
@@ -36,6 +41,12 @@ struct RoverNoise {
   double fallback_speed_sigma = 0.3;    // m/s per √s, velocity random walk while the wheels are silent
   double slip_threshold = 0.15;         // rad/s, |yaw rate wheels − gyro| above which the wheels are slipping
   double slip_inflation = 5.0;          // speed and lateral σ are multiplied by this while slipping
+  // Total silence (neither wheels nor gyro). The defaults keep the constant-velocity propagation of the gyro-only
+  // fallback for callers that do not report the silence (RoverInput::silence_s = 0).
+  double silence_propagation_s = 2.0;   // s: keep the last velocity this long into a silence, then hold the pose
+  double silence_speed_sigma = 0.3;     // m/s per √s, velocity random walk while propagating through a silence
+  double silence_hold_sigma = 0.3;      // m per √s, position random walk while the pose is held
+  double silence_hold_speed_sigma = 0.5;  // m/s, the (zero-mean) velocity's σ while the pose is held
 };
 
 struct RoverInput {
@@ -44,12 +55,16 @@ struct RoverInput {
   Eigen::Vector3d gyro = Eigen::Vector3d::Zero();  // rad/s, body frame, already scaled and aligned
   bool wheels_valid = false;
   bool gyro_valid = false;
+  // Seconds without any wheel or gyro input at the start of this interval (0 while either is valid). The caller
+  // tracks it (cairn-fsw: FlightSoftware::advance_to); it selects propagation or hold in a total silence.
+  double silence_s = 0.0;
 };
 
 struct RoverPropagation {
   bool slipping = false;       // wheel and gyro yaw rates disagree
   bool gyro_only = false;      // no wheel speed: constant map velocity
-  bool dead = false;           // neither wheels nor gyro: nothing but a random walk
+  bool dead = false;           // neither wheels nor gyro: constant velocity, then (hold) a held pose
+  bool hold = false;           // dead for longer than silence_propagation_s: the pose is held
 };
 
 // Noise inputs of one step: body-frame speed noise (3), body-rate noise (3), gyro-bias random walk (3).
@@ -65,9 +80,13 @@ struct RoverStep {
   [[nodiscard]] RoverMatrix process_noise() const { return G * noise_variance.asDiagonal() * G.transpose(); }
 };
 
-// The propagation with explicit noise inputs `n` (zero for the prediction; drawn for a simulation).
+// The propagation with explicit noise inputs `n` (zero for the prediction; drawn for a simulation). While the pose
+// is held (`hold`), n.head<3>() is one unit-variance draw that moves the position by silence_hold_sigma·√Δt and sets
+// the velocity to silence_hold_speed_sigma times it (a rank-1 noise: the 9 noise inputs stay as they are).
 [[nodiscard]] RoverVector rover_propagate(const RoverVector& x, const RoverInput& u, double dt,
-                                          const RoverNoiseVector& n) noexcept;
+                                          const RoverNoiseVector& n, const RoverNoise& noise = {}) noexcept;
+// True when the model holds the pose for this input (no wheels, no gyro, silence beyond the limit).
+[[nodiscard]] bool rover_holds(const RoverInput& u, const RoverNoise& noise) noexcept;
 
 // Propagates x over dt (> 0) with analytic Jacobians and this step's noise variances.
 void rover_predict(const RoverVector& x, const RoverInput& u, double dt, const RoverNoise& noise,
@@ -82,6 +101,7 @@ class RoverMotionModel final : public MotionModel {
     std::uint64_t slipping = 0;   // steps with wheel and gyro yaw rates in disagreement (noise inflated)
     std::uint64_t gyro_only = 0;  // steps without a wheel speed (encoder timeout)
     std::uint64_t dead = 0;       // steps with neither
+    std::uint64_t hold = 0;       // of those, steps with the pose held (silence beyond silence_propagation_s)
   };
 
   explicit RoverMotionModel(const RoverNoise& noise = {}) noexcept : noise_(noise) {}

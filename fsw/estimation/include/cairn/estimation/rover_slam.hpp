@@ -30,8 +30,10 @@
 #include <Eigen/Core>
 
 #include "cairn/core/point_quaternion.hpp"
+#include "cairn/core/splitmix64.hpp"
 #include "cairn/core/status.hpp"
 #include "cairn/core/time.hpp"
+#include "cairn/estimation/constant_velocity_model.hpp"
 #include "cairn/estimation/estimator.hpp"
 #include "cairn/estimation/lens_projection.hpp"
 #include "cairn/estimation/rigid_body_lifecycle.hpp"
@@ -55,8 +57,15 @@ namespace cairn::estimation {
   return c;
 }
 
+// Which motion model predicts the robot block. kOdometry is the rover's (wheels + gyro, 16 states, the flight
+// default). kConstantVelocity is the paper's camera model (§6.2, 13 states, predict_to's input is ignored): for
+// recordings without wheels or gyro (a camera alone, KITTI), where the rover model would only random-walk.
+enum class RoverMotion : std::uint8_t { kOdometry, kConstantVelocity };
+
 struct RoverSlamConfig {
-  EstimatorConfig estimator{};        // robot_dim is forced to kRoverDim; x0/p0_diag give the start pose
+  EstimatorConfig estimator{};        // robot_dim is forced by `motion`; x0/p0_diag give the start pose
+  RoverMotion motion = RoverMotion::kOdometry;
+  ConstantVelocityConfig constant_velocity{};  // kConstantVelocity only
   RoverNoise noise{};
   vision::AssociationConfig association{};
   double pixel_sigma = 1.0;           // px, measurement noise of a feature
@@ -96,6 +105,27 @@ struct RoverSlamConfig {
   int max_rigid_bodies = kMaxRigidBodies;
 
   double tracking_timeout_s = 1.0;    // `tracking` drops when no vision update was accepted for this long
+
+  // Lost mode (issue 6). A frame is poor when fewer than lost_min_matches measurements were accepted; after
+  // lost_after_frames poor frames in a row the health says `lost` (always reported: it changes nothing). With
+  // lost_reinitialise (opt-in, off by default) a lost SLAM that sees a textured frame again (≥
+  // lost_reinit_min_features features) and still cannot match it drops the whole map, keeps the predicted pose
+  // and builds a new map from that frame: the old landmarks (and rigid bodies, which are never deleted by misses)
+  // would otherwise attract wrong matches once the prediction has drifted.
+  int lost_min_matches = 4;
+  int lost_after_frames = 5;
+  bool lost_reinitialise = false;
+  int lost_reinit_min_features = 40;
+
+  // Track before integrate (issue 6, seed 004's idea; opt-in, 0 = off): a feature chosen for a new landmark is
+  // first a candidate outside the state, followed from frame to frame by descriptor (nearest unused feature within
+  // tbi_search_radius_px, Hamming ≤ association.max_distance, ratio test), and becomes an inverse-depth landmark at
+  // its current pixel once it has been followed through tbi_frames more frames. Features that do not repeat (clutter,
+  // reflections, moving things) never cost a state. A candidate missed more than tbi_max_misses frames in a row is
+  // dropped (the radius search starts from its last pixel, so a longer gap would lose it anyway).
+  int tbi_frames = 0;
+  double tbi_search_radius_px = 40.0;
+  int tbi_max_misses = 2;
 };
 
 // What the telemetry task sends (PoseTelemetry is filled from it).
@@ -135,6 +165,19 @@ struct RoverSlamHealth {
   std::uint32_t last_associations = 0;    // this frame
   std::uint32_t last_inliers = 0;
   std::uint32_t last_in_view = 0;
+  std::uint32_t last_accepted = 0;        // measurement blocks accepted this frame (both updates)
+  // Lost mode (RoverSlamConfig::lost_*).
+  bool lost = false;                      // lost_after_frames poor frames in a row, and not tracking again yet
+  std::uint32_t poor_frames = 0;          // consecutive poor frames
+  std::uint64_t frames_lost = 0;          // frames processed while lost
+  std::uint64_t lost_events = 0;          // transitions to lost
+  std::uint64_t recoveries = 0;           // transitions back to tracking
+  std::uint64_t map_reinitialisations = 0;  // maps dropped and rebuilt (lost_reinitialise)
+  // Track before integrate (RoverSlamConfig::tbi_*).
+  std::uint64_t candidates_started = 0;
+  std::uint64_t candidates_promoted = 0;  // became landmarks
+  std::uint64_t candidates_dropped = 0;   // lost before they were promoted
+  std::uint32_t last_candidates = 0;      // active after this frame
 };
 
 class RoverSlam {
@@ -148,6 +191,10 @@ class RoverSlam {
 
   [[nodiscard]] RoverPoseEstimate estimate() const noexcept;
   [[nodiscard]] const Estimator& estimator() const noexcept;
+  // For a supervisor that restarts the estimate (fsw/integrity's reset). Safe to write through: RoverSlam's side
+  // tables are keyed by landmark ids, which the estimator never reuses, and are pruned against its landmark table
+  // on every frame, so a reset map leaves nothing stale behind.
+  [[nodiscard]] Estimator& mutable_estimator() noexcept { return estimator_; }
   // A new health period: the estimator's largest NIS starts again (the health task calls it after each report).
   void restart_health_period() noexcept { estimator_.restart_nis_period(); }
   [[nodiscard]] const RoverMotionModel& motion_model() const noexcept;
@@ -174,6 +221,15 @@ class RoverSlam {
     Eigen::Matrix<double, 2, 7> h_pose = Eigen::Matrix<double, 2, 7>::Zero();  // ∂z/∂eta_map_robot
     Eigen::Matrix<double, 7, 2> k_pose = Eigen::Matrix<double, 7, 2>::Zero();  // P_pose,· Hᵀ S⁻¹
   };
+  struct Candidate {
+    bool active = false;
+    int hits = 0;            // frames seen, the first included
+    int misses = 0;          // consecutive frames not seen
+    int feature = -1;        // this frame's feature, -1 when not seen this frame
+    Eigen::Vector2d z = Eigen::Vector2d::Zero();
+    vision::Descriptor256 descriptor{};
+  };
+  static constexpr int kMaxCandidates = 256;
   struct Match {
     int prediction = 0;
     int feature = 0;
@@ -189,6 +245,11 @@ class RoverSlam {
   void make_room(int states_needed) noexcept;
   void create_rigid_body() noexcept;
   void prune_descriptor_tables() noexcept;
+  [[nodiscard]] bool update_lost_state(int accepted, int feature_count) noexcept;
+  void track_candidates(const vision::FeatureFrame& features) noexcept;
+  [[nodiscard]] int promote_candidates(const vision::FeatureFrame& features, int budget) noexcept;
+  void clear_map() noexcept;
+  [[nodiscard]] const MotionModel& active_model() const noexcept;
   [[nodiscard]] const vision::Descriptor256* point_descriptor(LandmarkId id) const noexcept;
   [[nodiscard]] BodyDescriptors* body_descriptors(LandmarkId id) noexcept;
 
@@ -196,6 +257,7 @@ class RoverSlam {
   const vision::LensModel* lens_ = nullptr;
   LensProjection projection_{};
   RoverMotionModel model_{};
+  ConstantVelocityModel cv_model_{};
   Estimator estimator_;
   RoverSlamHealth health_{};
   Timestamp last_time_ = Timestamp::invalid();
@@ -203,7 +265,7 @@ class RoverSlam {
   RoverInput last_input_{};
   bool initialised_ = false;
   Eigen::Matrix2d r_pixel_ = Eigen::Matrix2d::Identity();
-  std::uint64_t rng_state_ = 0x9e3779b97f4a7c15ULL;
+  core::SplitMix64 rng_{0x9e3779b97f4a7c15ULL};  // RANSAC hypotheses: fixed seed, restarted by reset()
   int cluster_cursor_ = 0;
   const vision::FeatureFrame* current_features_ = nullptr;  // during process_frame only
 
@@ -232,6 +294,7 @@ class RoverSlam {
   std::array<Eigen::Vector2d, 64> created_z_{};
   std::array<int, kMaxCells> cell_count_{};
   RigidBodyLifecycleWorkspace rb_workspace_{};
+  std::array<Candidate, kMaxCandidates> candidates_{};
   std::array<LandmarkId, kMaxLandmarks> cluster_ids_{};
   std::array<Eigen::Vector3d, kMaxLandmarks> cluster_positions_{};
   std::array<int, kMaxLandmarks> cluster_offsets_{};

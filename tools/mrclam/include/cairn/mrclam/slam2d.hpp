@@ -28,6 +28,10 @@ struct Slam2dOptions {
   double range_sigma = 0.05;                    // m
   double range_sigma_per_m = 0.0;               // σ_r grows with range
   double bearing_sigma = 0.03;                  // rad
+  // The detections' range is a depth along the sensor axis with an affine error: r_meas = offset + scale·r·cos b.
+  bool range_is_depth = false;
+  double range_offset = 0.0;                    // m
+  double range_scale = 1.0;
   double gate_chi2 = 9.21;                      // per-block χ² gate (2 dof, 99 %)
   // Known association: sightings with NIS above huber_chi2 get R scaled to bring their NIS down to it
   // (0: off); above huber_reject_chi2 they are dropped.
@@ -46,6 +50,8 @@ struct Slam2dOptions {
   // Unicycle only: estimate the turn-per-metre bias of the odometry (UnicycleMotionModel, robot_dim 8).
   bool estimate_yaw_bias = false;
   double yaw_bias_sigma0 = 0.2;                 // rad/m, its prior σ
+  // Unicycle: the wheel odometry's yaw rate is scaled by this before use (a track width off by 1/scale).
+  double yaw_rate_scale = 1.0;
   bool record_timing = true;
   Duration max_dt = Duration::milliseconds(20); // ground-truth association window
   std::filesystem::path dbc;                    // empty: recording.yaml's can.dbc, else config/rover.dbc
@@ -89,6 +95,10 @@ struct Slam2dResult {
   double landmark_rms_m = -1.0;      // after the trajectory's alignment, vs landmarks_groundtruth.csv (< 0: none)
   std::size_t landmarks_compared = 0;
   double seconds = 0.0;              // wall time of the replay loop
+  // The executive (fsw/exec, logical time): minor frames run, cycle slips (0 on a logical clock), failed steps,
+  // and CAN frames left on the bus because the motion queue was full (0: the queue never filled).
+  std::uint64_t ticks = 0, executive_slips = 0;
+  std::size_t executive_failures = 0, queue_overflows = 0;
 };
 
 // Runs one recording (recording.yaml, can.log, detections.csv, optional groundtruth.tum and

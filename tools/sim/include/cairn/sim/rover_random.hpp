@@ -6,13 +6,13 @@
 #include <cmath>
 #include <cstdint>
 
+#include "cairn/core/splitmix64.hpp"
+
 namespace cairn::sim {
 
+// One SplitMix64 step from x (fsw/core's generator, as a pure function of its state).
 [[nodiscard]] constexpr std::uint64_t splitmix64(std::uint64_t x) noexcept {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
+  return core::splitmix64_mix(x + core::kSplitMix64Gamma);
 }
 
 // A hash of several integers (cell coordinates, seed, layer).

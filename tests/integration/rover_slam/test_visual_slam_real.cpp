@@ -1,0 +1,225 @@
+// Real images through the whole ground chain: cairn-convert (dataset → recording), cairn-slam (front end +
+// RoverSlam), cairn-eval (alignment, ATE). KITTI 07 frames 0-159 camera only (constant velocity, Sim3 alignment:
+// monocular scale), EuRoC V1_01's first 95 frames with its gyro, and KITTI 07 with a second of black frames from
+// drivers/fault's FaultCamera (lost mode). Skips visibly without ../shared/data. The bounds are measured values
+// with a margin (tools/slam/README.md); each fails when tracking is lost (ATE then reaches 5-20 %).
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include "cairn/eval/trajectory.hpp"
+#include "cairn/test/shared_data.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kWork = fs::path(CAIRN_TEST_WORK_DIR);
+
+std::string run(const std::string& command) {
+  std::string out;
+  FILE* p = ::popen(command.c_str(), "r");
+  if (p == nullptr) return out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  const int rc = ::pclose(p);
+  EXPECT_EQ(rc, 0) << command << "\n" << out;
+  return out;
+}
+
+// Exit status and combined output.
+std::pair<int, std::string> run_status(const std::string& command) {
+  std::string out;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (p == nullptr) return {-1, out};
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  const int rc = ::pclose(p);
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, out};
+}
+
+void write_pgm(const fs::path& file, int w, int h, unsigned seed) {
+  std::ofstream o(file, std::ios::binary);
+  o << "P5\n" << w << " " << h << "\n255\n";
+  for (int i = 0; i < w * h; ++i) {
+    seed = seed * 1103515245U + 12345U;
+    o.put(static_cast<char>((seed >> 16) & 0xFF));
+  }
+}
+
+// A number of a flat one-line JSON object (the tools print one).
+double json_number(const std::string& json, const std::string& key) {
+  const std::regex re("\"" + key + "\": *(-?[0-9.eE+-]+|true|false)");
+  std::smatch m;
+  if (!std::regex_search(json, m, re)) {
+    ADD_FAILURE() << "no key " << key << " in " << json;
+    return std::nan("");
+  }
+  if (m[1] == "true") return 1.0;
+  if (m[1] == "false") return 0.0;
+  return std::stod(m[1]);
+}
+
+fs::path convert(const std::string& kind, const fs::path& src, const std::string& name) {
+  const fs::path dst = kWork / name;
+  if (!fs::exists(dst / "camera0" / "frames.csv")) {
+    fs::remove_all(dst);
+    run(std::string(CAIRN_CONVERT) + " " + kind + " " + src.string() + " " + dst.string() + " --quiet 2>&1");
+  }
+  return dst;
+}
+
+struct ToolRun {
+  std::string slam;
+  std::string eval;
+};
+
+ToolRun slam_and_eval(const fs::path& rec, const std::string& name, const std::string& extra, const std::string& align) {
+  const fs::path out = kWork / (name + ".tum");
+  ToolRun r;
+  r.slam = run(std::string(CAIRN_SLAM) + " --recording " + rec.string() + " --out " + out.string() + " --json --quiet " +
+               extra);
+  r.eval = run(std::string(CAIRN_EVAL) + " --gt " + (rec / "groundtruth.tum").string() + " --est " + out.string() +
+               " --align " + align + " --max-dt 0.05 --json");
+  std::printf("%s: %s\n%s: %s", name.c_str(), r.slam.c_str(), name.c_str(), r.eval.c_str());
+  return r;
+}
+
+// Position and attitude error of each estimated pose against the nearest ground-truth pose, no alignment: the
+// start is the ground truth's first pose, so this is the drift.
+struct Drift {
+  double max_position_m = 0.0;
+  double max_attitude_deg = 0.0;
+};
+
+Drift drift(const fs::path& est_file, const fs::path& gt_file) {
+  const cairn::eval::LoadResult est = cairn::eval::read_tum(est_file.string());
+  const cairn::eval::LoadResult gt = cairn::eval::read_tum(gt_file.string());
+  EXPECT_TRUE(est.ok() && gt.ok()) << est.error << gt.error;
+  Drift d;
+  for (const auto& e : est.trajectory) {
+    const auto* best = &gt.trajectory.front();
+    for (const auto& g : gt.trajectory) {
+      if (std::abs((g.t - e.t).seconds_f()) < std::abs((best->t - e.t).seconds_f())) best = &g;
+    }
+    d.max_position_m = std::max(d.max_position_m, (e.position - best->position).norm());
+    const Eigen::AngleAxisd err(best->rotation.transpose() * e.rotation);
+    d.max_attitude_deg = std::max(d.max_attitude_deg, err.angle() * 180.0 / M_PI);
+  }
+  return d;
+}
+
+}  // namespace
+
+TEST(VisualSlamKitti07, CameraOnlyTracksAll160FramesWithinTwoPercentOfThePath) {
+  CAIRN_REQUIRE_SHARED_DATA(src, "kitti-07-first160");
+  fs::create_directories(kWork);
+  const fs::path rec = convert("kitti", src, "kitti07");
+  const ToolRun r = slam_and_eval(rec, "kitti07", "", "sim3");
+  EXPECT_EQ(json_number(r.slam, "frames"), 160);
+  EXPECT_GE(json_number(r.slam, "frames_tracked"), 155);  // measured 159 (frame 0 has no map yet)
+  EXPECT_EQ(json_number(r.slam, "lost_events"), 0);
+  EXPECT_EQ(json_number(r.slam, "faults"), 0);
+  EXPECT_EQ(json_number(r.eval, "matched"), 160);
+  EXPECT_NEAR(json_number(r.eval, "path_length_m"), 90.6, 0.5);  // the ground truth is the dataset's
+  EXPECT_LE(json_number(r.eval, "ate_pct_of_length"), 2.0);      // measured 0.71 %
+}
+
+TEST(VisualSlamEurocV101, GyroAidedStillCameraDriftsLessThanCentimetreAndHalfDegree) {
+  CAIRN_REQUIRE_SHARED_DATA(src, "euroc-v1_01-micro");
+  fs::create_directories(kWork);
+  const fs::path rec = convert("euroc", src, "euroc_v101");
+  // rho0 0.3 1/m: a room (3 m), where the rover's default 0.1 assumes an outdoor scene.
+  const ToolRun r = slam_and_eval(rec, "euroc_v101", "--rho0 0.3", "none");
+  EXPECT_EQ(json_number(r.slam, "frames"), 95);
+  EXPECT_GE(json_number(r.slam, "frames_tracked"), 93);
+  EXPECT_GE(json_number(r.slam, "match_rate"), 0.6);  // measured 0.81
+  const Drift d = drift(kWork / "euroc_v101.tum", rec / "groundtruth.tum");
+  std::printf("euroc drift: position %.4f m, attitude %.3f deg\n", d.max_position_m, d.max_attitude_deg);
+  EXPECT_LT(d.max_position_m, 0.01);     // measured 0.0088 m
+  EXPECT_LT(d.max_attitude_deg, 0.5);    // measured 0.25 deg
+  // The gyro alone (its bias unknown) drifts by tens of degrees: the images hold the attitude.
+  run(std::string(CAIRN_SLAM) + " --recording " + rec.string() + " --out " + (kWork / "euroc_dr.tum").string() +
+      " --quiet --dead-reckoning");
+  const Drift dr = drift(kWork / "euroc_dr.tum", rec / "groundtruth.tum");
+  std::printf("euroc dead-reckoning drift: position %.4f m, attitude %.3f deg\n", dr.max_position_m, dr.max_attitude_deg);
+  EXPECT_GT(dr.max_attitude_deg, 10.0 * d.max_attitude_deg);  // measured 21.7 deg
+}
+
+TEST(VisualSlamKitti07, ASecondOfBlackFramesIsDeclaredLostAndTheMapIsRebuilt) {
+  CAIRN_REQUIRE_SHARED_DATA(src, "kitti-07-first160");
+  fs::create_directories(kWork);
+  const fs::path rec = convert("kitti", src, "kitti07_for_black");  // its own copy: ctest may run tests in parallel
+  // 4.0-5.0 s: 10 frames (frames 39-48 at 9.6 Hz) black through FaultCamera.
+  const ToolRun r = slam_and_eval(rec, "kitti07_black", "--black 4:1 --lost-reinit", "sim3");
+  const double black = json_number(r.slam, "black_frames");
+  EXPECT_EQ(black, 10);
+  EXPECT_EQ(json_number(r.slam, "lost_events"), 1);
+  EXPECT_EQ(json_number(r.slam, "recoveries"), 1);
+  EXPECT_GE(json_number(r.slam, "map_reinitialisations"), 1);
+  EXPECT_EQ(json_number(r.slam, "lost"), 0);  // tracking again at the end
+  // Lost after lost_after_frames (5) poor frames, back within two frames of the light.
+  EXPECT_GE(json_number(r.slam, "frames_lost"), black - 5);
+  EXPECT_LE(json_number(r.slam, "frames_lost"), black - 5 + 2);
+  EXPECT_GE(json_number(r.slam, "frames_tracked"), 160 - black - 4);
+  EXPECT_EQ(json_number(r.eval, "matched"), 160);   // a pose for every frame: the prediction went on
+  EXPECT_LE(json_number(r.eval, "ate_pct_of_length"), 6.0);  // measured 4.3 % (9.3 % without --lost-reinit)
+}
+
+TEST(SlamVisualCli, BadInputIsReportedWithTheFileAndAnExitStatus) {
+  const fs::path dir = kWork / "cli";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "camera0");
+  const std::string slam = CAIRN_SLAM;
+  const std::string out = (dir / "out.tum").string();
+  auto [rc, text] = run_status(slam);
+  EXPECT_EQ(rc, 2) << text;
+  EXPECT_NE(text.find("usage:"), std::string::npos);
+  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out + " --frames x");
+  EXPECT_EQ(rc, 2) << text;
+  std::tie(rc, text) = run_status(slam + " --recording " + (dir / "absent").string() + " --out " + out);
+  EXPECT_EQ(rc, 1) << text;
+  EXPECT_NE(text.find("not a directory"), std::string::npos) << text;
+  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out);
+  EXPECT_EQ(rc, 1) << text;
+  EXPECT_NE(text.find("recording.yaml: missing"), std::string::npos) << text;
+
+  std::ofstream(dir / "recording.yaml") << "format: cairn-recording\nversion: 1\ncameras:\n  camera0:\n"
+                                           "    directory: camera0\n    image_size: [640, 480]\n    lens:\n"
+                                           "      model: pinhole\n      intrinsics: [400, 400, 319.5, 239.5]\n"
+                                           "      distortion_model: none\n      distortion: []\n"
+                                           "    T_body_camera: [0, 0, 1, 0, -1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 1]\n";
+  std::ofstream(dir / "camera0" / "frames.csv") << "timestamp_ns,filename\n100000000,a.pgm\n50000000,b.pgm\n";
+  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out);
+  EXPECT_EQ(rc, 1) << text;
+  EXPECT_NE(text.find("frames.csv:3: times must increase"), std::string::npos) << text;
+
+  std::ofstream(dir / "camera0" / "frames.csv") << "timestamp_ns,filename\n100000000,a.pgm\n200000000,b.pgm\n"
+                                                    "300000000,c.pgm\n";
+  write_pgm(dir / "camera0" / "a.pgm", 640, 480, 1);
+  write_pgm(dir / "camera0" / "b.pgm", 640, 480, 1);
+  write_pgm(dir / "camera0" / "c.pgm", 600, 480, 1);  // not the size recording.yaml says
+  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out + " --quiet");
+  EXPECT_EQ(rc, 1) << text;
+  EXPECT_NE(text.find("c.pgm: size differs"), std::string::npos) << text;
+
+  write_pgm(dir / "camera0" / "c.pgm", 640, 480, 1);
+  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out + " --json --quiet");
+  EXPECT_EQ(rc, 0) << text;
+  EXPECT_EQ(json_number(text, "frames"), 3);
+  EXPECT_NE(text.find("\"motion\": \"cv\""), std::string::npos) << text;  // no can.log: camera only
+  const cairn::eval::LoadResult tum = cairn::eval::read_tum(out);
+  ASSERT_TRUE(tum.ok()) << tum.error;
+  EXPECT_EQ(tum.trajectory.size(), 3u);
+  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out + " --motion odometry");
+  EXPECT_EQ(rc, 1) << text;
+  EXPECT_NE(text.find("no wheel frames"), std::string::npos) << text;
+}

@@ -1,0 +1,12 @@
+# cairn-slam: SLAM over a recording, range-bearing (tools/mrclam's run_slam2d, issue 10) or camera (RoverSlam and
+# the vision front end, issue 6) by what the recording holds. Reads recording.yaml and cairn-fsw's configuration
+# with yaml-cpp; without it, not built.
+if(NOT CAIRN_HAVE_YAML OR NOT TARGET cairn_eval OR NOT TARGET cairn_fsw_config OR NOT TARGET cairn_mrclam)
+  message(STATUS "cairn-slam: not built (needs yaml-cpp, cairn_eval, cairn_fsw_config and cairn_mrclam)")
+  return()
+endif()
+add_executable(cairn-slam src/cairn_slam.cpp src/visual_slam.cpp)
+target_include_directories(cairn-slam PRIVATE include)
+target_link_libraries(cairn-slam PRIVATE cairn_flags cairn_source_dir cairn_mrclam cairn_estimation cairn_vision
+  cairn_replay cairn_odometry cairn_odometry_tracker cairn_eval cairn_fault cairn_fsw_config yaml-cpp)
+set_target_properties(cairn-slam PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -1,0 +1,66 @@
+// cairn-slam RECORDING_DIR [options]: SLAM over a recording, in the mode its contents call for.
+//   - range-bearing (issue 10): recording.yaml names a detections file that exists (MRCLAM, Victoria Park):
+//     tools/mrclam's run_slam2d through the executive (slam_cli.hpp; the same code as `cairn-mrclam slam`);
+//   - camera (issue 6): anything else, normally a recording with camera0/: RoverSlam + the vision front end
+//     (visual_slam.hpp), which reports precisely what is missing from a folder that is not a camera recording.
+// The recording is the first argument, or --recording DIR anywhere.
+#include <exception>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "cairn/mrclam/slam_cli.hpp"
+#include "cairn/slam/visual_slam.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+bool has_detections(const fs::path& rec) {
+  const fs::path yaml = rec / "recording.yaml";
+  if (!fs::exists(yaml)) return false;
+  fs::path detections = rec / "detections.csv";
+  try {
+    const YAML::Node root = YAML::LoadFile(yaml.string());
+    if (root["detections"] && root["detections"]["file"]) {
+      detections = rec / root["detections"]["file"].as<std::string>();
+    }
+  } catch (const YAML::Exception&) {
+    // Either mode reports the parse error with its line; the default file name decides the mode meanwhile.
+  }
+  return fs::exists(detections);
+}
+
+int usage() {
+  std::cerr << "range-bearing mode (recording.yaml with a detections file: MRCLAM, Victoria Park):\n";
+  cairn::mrclam::slam_usage("cairn-slam");
+  cairn::slam::visual_usage(std::cerr);
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const char* prog = "cairn-slam";
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "-h" || args[0] == "--help") return usage();
+  // Normalise to the positional form: RECORDING_DIR first.
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == "--recording") {
+      const std::string rec = args[i + 1];
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
+      args.insert(args.begin(), rec);
+      break;
+    }
+  }
+  try {
+    if (has_detections(args[0])) return cairn::mrclam::slam_command(prog, args);
+    return cairn::slam::visual_command(prog, args);
+  } catch (const std::exception& e) {
+    std::cerr << prog << ": " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,641 @@
+// cairn-slam's camera mode: fsw/estimation's RoverSlam with fsw/vision's front end over a recording, as fast as
+// the host allows, without the executive (tools/slam/README.md). For evaluation and benchmarks: it writes TUM body poses at
+// the camera frame times for cairn-eval. A ground tool: it allocates and throws; the flight pieces it drives
+// (FeatureExtractor, RoverSlam, OdometryTracker, FaultCamera) are the flight code itself.
+#include <time.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "cairn/app/fsw_config.hpp"
+#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/eval/trajectory.hpp"
+#include "cairn/fault/fault_camera.hpp"
+#include "cairn/hal/camera.hpp"
+#include "cairn/odometry/dbc.hpp"
+#include "cairn/odometry/odometry_tracker.hpp"
+#include "cairn/odometry/rover_samples.hpp"
+#include "cairn/replay/candump_reader.hpp"
+#include "cairn/replay/pgm.hpp"
+#include "cairn/slam/visual_slam.hpp"
+#include "cairn/vision/feature_extractor.hpp"
+#include "cairn/vision/lens_models.hpp"
+
+namespace fs = std::filesystem;
+using namespace cairn;
+
+namespace {
+
+constexpr const char* kUsage =
+    "camera mode (a recording with camera0/):\n"
+    "  cairn-slam RECORDING_DIR --out TRAJ.tum [--config FILE] [--camera-from-config]\n"
+    "             [--motion auto|odometry|gyro|cv] [--dead-reckoning] [--frames N]\n"
+    "             [--black START_S:DURATION_S]... [--lost-reinit] [--rho0 INV_M]\n"
+    "             [--track-before-integrate FRAMES]\n"
+    "             [--no-rigid] [--no-ransac] [--json] [--quiet]\n"
+    "  (--recording DIR is the same as the positional RECORDING_DIR; --tum is the same as --out)\n";
+
+// Usage errors exit 2, input errors 1 (as cairn-eval and cairn-convert).
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+enum class Motion { kAuto, kOdometry, kGyro, kConstantVelocity };
+
+struct Args {
+  fs::path recording;
+  fs::path out;
+  fs::path config;
+  bool camera_from_config = false;
+  Motion motion = Motion::kAuto;
+  bool dead_reckoning = false;
+  long frames = -1;
+  std::vector<fault::Window> black;
+  bool lost_reinit = false;
+  double rho0 = 0.0;  // 0: the configuration's
+  int tbi_frames = -1;  // -1: the configuration's (off)
+  bool rigid = true;
+  bool ransac = true;
+  bool json = false;
+  bool quiet = false;
+};
+
+double parse_number(const std::string& key, const std::string& v) {
+  std::size_t used = 0;
+  double x = 0.0;
+  try {
+    x = std::stod(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != v.size() || !std::isfinite(x)) throw UsageError(key + ": not a number: '" + v + "'");
+  return x;
+}
+
+Args parse_args(const std::vector<std::string>& args) {
+  Args a;
+  const std::size_t n = args.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string k = args[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= n) throw UsageError(k + " needs a value");
+      return args[++i];
+    };
+    if (k == "--recording") {
+      a.recording = next();
+    } else if (i == 0 && !k.starts_with("-")) {
+      a.recording = k;
+    } else if (k == "--out" || k == "--tum") {
+      a.out = next();
+    } else if (k == "--config") {
+      a.config = next();
+    } else if (k == "--camera-from-config") {
+      a.camera_from_config = true;
+    } else if (k == "--motion") {
+      const std::string m = next();
+      if (m == "auto") a.motion = Motion::kAuto;
+      else if (m == "odometry") a.motion = Motion::kOdometry;
+      else if (m == "gyro") a.motion = Motion::kGyro;
+      else if (m == "cv") a.motion = Motion::kConstantVelocity;
+      else throw UsageError("--motion: expected auto, odometry, gyro or cv, got '" + m + "'");
+    } else if (k == "--dead-reckoning") {
+      a.dead_reckoning = true;
+    } else if (k == "--frames") {
+      const double n = parse_number(k, next());
+      if (n < 1 || n != std::floor(n)) throw UsageError("--frames: expected a positive integer");
+      a.frames = static_cast<long>(n);
+    } else if (k == "--black") {
+      const std::string v = next();
+      const auto c = v.find(':');
+      if (c == std::string::npos) throw UsageError("--black: expected START_S:DURATION_S, got '" + v + "'");
+      fault::Window w{parse_number(k, v.substr(0, c)), parse_number(k, v.substr(c + 1))};
+      if (w.start_s < 0 || !(w.duration_s > 0)) throw UsageError("--black: start >= 0 and duration > 0 expected");
+      if (a.black.size() >= static_cast<std::size_t>(fault::kMaxWindows)) {
+        throw UsageError("--black: at most " + std::to_string(fault::kMaxWindows) + " windows");
+      }
+      a.black.push_back(w);
+    } else if (k == "--rho0") {
+      a.rho0 = parse_number(k, next());
+      if (!(a.rho0 > 0.0)) throw UsageError("--rho0: expected a positive inverse depth (1/m)");
+    } else if (k == "--track-before-integrate") {
+      const double n = parse_number(k, next());
+      if (n < 0 || n > 100 || n != std::floor(n)) throw UsageError("--track-before-integrate: expected 0..100 frames");
+      a.tbi_frames = static_cast<int>(n);
+    } else if (k == "--lost-reinit") {
+      a.lost_reinit = true;
+    } else if (k == "--no-rigid") {
+      a.rigid = false;
+    } else if (k == "--no-ransac") {
+      a.ransac = false;
+    } else if (k == "--json") {
+      a.json = true;
+    } else if (k == "--quiet") {
+      a.quiet = true;
+    } else if (k == "--help" || k == "-h") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else {
+      throw UsageError("unknown argument '" + k + "'");
+    }
+  }
+  if (a.recording.empty() || a.out.empty()) throw UsageError("a recording and --out are required");
+  return a;
+}
+
+// ---- recording.yaml ----
+struct Calibration {
+  vision::LensParams lens;
+  PointQuaternion eta_body_camera;
+};
+
+Calibration read_calibration(const fs::path& file) {
+  YAML::Node rec;
+  try {
+    rec = YAML::LoadFile(file.string());
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+  const YAML::Node cam = rec["cameras"]["camera0"];
+  if (!cam) throw std::runtime_error(file.string() + ": no cameras.camera0");
+  try {
+    Calibration c;
+    vision::LensParams& p = c.lens;
+    const YAML::Node lens = cam["lens"];
+    const YAML::Node size = cam["image_size"];
+    if (!lens || !size || size.size() != 2) throw std::runtime_error("cameras.camera0 needs lens and image_size [w, h]");
+    p.width = size[0].as<int>();
+    p.height = size[1].as<int>();
+    const YAML::Node k = lens["intrinsics"];
+    if (!k || k.size() != 4) throw std::runtime_error("lens.intrinsics needs fx, fy, cx, cy");
+    p.fx = k[0].as<double>();
+    p.fy = k[1].as<double>();
+    p.cx = k[2].as<double>();
+    p.cy = k[3].as<double>();
+    const std::string model = lens["distortion_model"] ? lens["distortion_model"].as<std::string>() : "none";
+    if (model == "equidistant") {
+      p.kind = vision::LensKind::kKannalaBrandt;
+    } else if (model == "none" || model == "radtan" || model == "radial-tangential") {
+      p.kind = vision::LensKind::kPinholeRadTan;
+    } else {
+      throw std::runtime_error("lens.distortion_model '" + model + "' is not supported (none, radtan, equidistant)");
+    }
+    if (lens["distortion"]) {
+      for (std::size_t i = 0; i < lens["distortion"].size() && i < 5; ++i) p.distortion[i] = lens["distortion"][i].as<double>();
+    }
+    const YAML::Node t = cam["T_body_camera"];
+    if (!t || t.size() != 16) throw std::runtime_error("T_body_camera needs 16 numbers (row-major 4x4)");
+    std::array<double, 16> m{};
+    for (std::size_t i = 0; i < 16; ++i) m[i] = t[i].as<double>();
+    if (!app::pose_from_matrix(m, c.eta_body_camera)) throw std::runtime_error("T_body_camera is not a rigid transform");
+    return c;
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file.string() + ": cameras.camera0: " + e.what());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+}
+
+struct FrameEntry {
+  Timestamp t;
+  std::string file;
+};
+
+std::vector<FrameEntry> read_frames_csv(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error("cannot open " + file.string());
+  std::vector<FrameEntry> out;
+  std::string line;
+  bool header = true;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    if (header) {
+      header = false;
+      continue;
+    }
+    const auto c = line.find(',');
+    std::size_t used = 0;
+    long long ns = 0;
+    try {
+      ns = std::stoll(line.substr(0, c), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (c == std::string::npos || used != c) throw std::runtime_error(file.string() + ":" + std::to_string(n) + ": expected t_ns,file");
+    const Timestamp t = Timestamp::from_ns(ns);
+    if (!out.empty() && !(out.back().t < t)) throw std::runtime_error(file.string() + ":" + std::to_string(n) + ": times must increase");
+    std::string name = line.substr(c + 1);
+    while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+    out.push_back({t, name});
+  }
+  if (out.empty()) throw std::runtime_error(file.string() + ": no frames");
+  return out;
+}
+
+struct CanSample {
+  Timestamp t;
+  odometry::RoverSample s;
+};
+
+struct CanLog {
+  std::vector<CanSample> samples;
+  std::size_t wheel = 0;
+  std::size_t gyro = 0;
+  std::size_t undecoded = 0;
+};
+
+CanLog read_can(const fs::path& file, const fs::path& dbc) {
+  CanLog log;
+  if (!fs::exists(file)) return log;
+  auto tables = std::make_unique<odometry::DbcTables>();
+  odometry::DbcParseError dbc_error;
+  if (!ok(odometry::load_dbc(dbc.string().c_str(), *tables, dbc_error))) throw std::runtime_error("cannot load " + dbc.string());
+  auto decoder = std::make_unique<odometry::RoverFrameDecoder>();
+  if (!ok(decoder->init(*tables))) throw std::runtime_error(dbc.string() + ": the rover decoder rejects it");
+  replay::CandumpReader reader;
+  if (!ok(reader.open(file.string().c_str()))) throw std::runtime_error("cannot open " + file.string());
+  for (;;) {
+    hal::CanFrame frame;
+    candump::IfaceName iface;
+    const Status st = reader.next(frame, iface, 4096);
+    if (st == Status::kWouldBlock) continue;
+    if (st == Status::kEmpty) break;
+    if (!ok(st)) throw std::runtime_error(file.string() + ": read error (" + to_string(st) + ")");
+    odometry::RoverSample s;
+    if (!ok(decoder->decode(frame, s))) {
+      ++log.undecoded;
+      continue;
+    }
+    if (s.kind == odometry::SampleKind::kWheel) {
+      log.samples.push_back({s.wheel.time, s});
+      ++log.wheel;
+    } else if (s.kind == odometry::SampleKind::kGyro) {
+      log.samples.push_back({s.gyro.time, s});
+      ++log.gyro;
+    }
+  }
+  std::stable_sort(log.samples.begin(), log.samples.end(), [](const CanSample& x, const CanSample& y) { return x.t < y.t; });
+  return log;
+}
+
+// The recording's frames as a hal::Camera, one per acquire_latest in file order (no clock: as fast as possible),
+// so that drivers/fault's FaultCamera can sit between it and the front end exactly as on the rover.
+class SequenceCamera final : public hal::Camera {
+ public:
+  SequenceCamera(fs::path dir, std::vector<FrameEntry> frames, int width, int height)
+      : dir_(std::move(dir)), frames_(std::move(frames)), width_(width), height_(height),
+        pixels_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)), scratch_(pixels_.size() * 2) {}
+  Status start() noexcept override { return Status::kOk; }
+  Status stop() noexcept override { return Status::kOk; }
+  Status acquire_latest(hal::CameraFrame& out) noexcept override {
+    if (next_ >= frames_.size()) return Status::kEmpty;
+    const FrameEntry& f = frames_[next_];
+    const fs::path img = dir_ / f.file;
+    replay::PgmInfo info;
+    const Status s = replay::read_pgm(img.string().c_str(), width_, height_, pixels_, scratch_, info);
+    ++next_;
+    if (!ok(s) || info.width != width_ || info.height != height_) {
+      last_error_ = img.string() + ": " +
+                    (ok(s) ? std::string("size differs from recording.yaml's image_size")
+                           : std::string("cannot read as an 8/16-bit PGM of at most ") + std::to_string(width_) + "x" +
+                                 std::to_string(height_) + " (" + to_string(s) + ")");
+      ++counters_.incomplete;
+      return Status::kInvalidInput;
+    }
+    ++counters_.frames;
+    out.handle = 0;
+    out.time = f.t;
+    out.sequence = next_ - 1;
+    out.image = hal::ImageView{pixels_.data(), info.width, info.height, info.width};
+    return Status::kOk;
+  }
+  Status release(std::uint32_t) noexcept override { return Status::kOk; }
+  hal::CameraCounters counters() const noexcept override { return counters_; }
+  [[nodiscard]] const std::string& last_error() const { return last_error_; }
+  [[nodiscard]] std::size_t index() const { return next_; }
+
+ private:
+  fs::path dir_;
+  std::vector<FrameEntry> frames_;
+  int width_;
+  int height_;
+  std::vector<std::uint8_t> pixels_;
+  std::vector<std::uint8_t> scratch_;
+  std::size_t next_ = 0;
+  hal::CameraCounters counters_{};
+  std::string last_error_;
+};
+
+// Thread CPU time: the development machine is shared, so wall time per frame depends on the other jobs.
+double cpu_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+const char* motion_name(Motion m) {
+  switch (m) {
+    case Motion::kOdometry: return "odometry";
+    case Motion::kGyro: return "gyro";
+    case Motion::kConstantVelocity: return "cv";
+    default: return "auto";
+  }
+}
+
+double env_or(const char* name, double v) {
+  const char* e = std::getenv(name);
+  return e != nullptr ? std::atof(e) : v;
+}
+
+int run(const Args& a) {
+  if (!fs::is_directory(a.recording)) throw std::runtime_error(a.recording.string() + ": not a directory");
+  const fs::path rec_yaml = a.recording / "recording.yaml";
+  if (!fs::exists(rec_yaml)) throw std::runtime_error(rec_yaml.string() + ": missing (not a cairn recording?)");
+
+  // Configuration: cairn-fsw's file when given, else the settings the rover recordings were tuned with.
+  std::optional<app::FswConfig> fsw;
+  if (!a.config.empty()) {
+    fsw.emplace();
+    std::string error;
+    if (!app::load_fsw_config(a.config.string(), *fsw, error)) throw std::runtime_error(error);
+  }
+  Calibration cal = read_calibration(rec_yaml);
+  if (fsw && a.camera_from_config) {
+    cal.lens = fsw->camera.lens;
+    cal.eta_body_camera = fsw->camera.eta_body_camera;
+  }
+  vision::LensStorage lens;
+  if (!ok(vision::make_lens(cal.lens, lens))) throw std::runtime_error(rec_yaml.string() + ": invalid lens parameters");
+
+  std::vector<FrameEntry> frames = read_frames_csv(a.recording / "camera0" / "frames.csv");
+  if (a.frames > 0 && static_cast<std::size_t>(a.frames) < frames.size()) frames.resize(static_cast<std::size_t>(a.frames));
+
+  const fs::path dbc = fsw ? fs::path(fsw->can.dbc_path) : fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc";
+  const CanLog can = read_can(a.recording / "can.log", dbc);
+  Motion motion = a.motion;
+  if (motion == Motion::kAuto) {
+    motion = can.wheel > 0 ? Motion::kOdometry : can.gyro > 0 ? Motion::kGyro : Motion::kConstantVelocity;
+  }
+  if (motion == Motion::kOdometry && can.wheel == 0) throw std::runtime_error("--motion odometry: can.log has no wheel frames");
+  if (motion == Motion::kGyro && can.gyro == 0) throw std::runtime_error("--motion gyro: can.log has no gyro frames");
+
+  estimation::RoverSlamConfig cfg;
+  odometry::OdometryTrackerConfig tcfg;
+  vision::ExtractorConfig xcfg;
+  if (fsw) {
+    cfg = fsw->estimator;
+    tcfg = fsw->odometry;
+    xcfg = fsw->features;
+  } else {
+    cfg.estimator.capacity = 1200;
+    cfg.estimator.rho0 = 0.1;
+    cfg.estimator.sigma_rho = 0.5;
+    cfg.estimator.p0_diag.fill(0.0);
+    for (int i = 0; i < 7; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = 1e-6;
+    for (int i = 7; i < 13; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = 1e-2;
+    for (int i = 13; i < 16; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = 2.5e-5;
+    xcfg.grid_cols = 16;
+    xcfg.grid_rows = 12;
+    xcfg.cell_cap = 8;
+    xcfg.max_features = 400;
+  }
+  xcfg.max_width = cal.lens.width;
+  xcfg.max_height = cal.lens.height;
+  if (motion == Motion::kGyro) tcfg.use_wheels = false;
+  if (motion == Motion::kConstantVelocity) {
+    cfg.motion = estimation::RoverMotion::kConstantVelocity;
+    // A camera alone: nothing is known of the start velocity; the random walk carries it (σ per √s).
+    cfg.constant_velocity.sigma_v = env_or("CAIRN_SLAM_CV_SIGMA_V", 2.0);
+    cfg.constant_velocity.sigma_omega = env_or("CAIRN_SLAM_CV_SIGMA_W", 0.2);
+    // Without odometry every frame is only as good as its matches: a denser map in view (measured on KITTI 07,
+    // tools/slam/README.md; the rover's 60 / 12 / 50 lose the scale there).
+    cfg.target_in_view = 120;
+    cfg.max_new_per_frame = 25;
+    cfg.max_point_updates = 80;
+    const double sv0 = env_or("CAIRN_SLAM_CV_SIGMA_V0", 1.0);
+    for (int i = 7; i < 10; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = sv0 * sv0;
+    for (int i = 10; i < 13; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = 1e-2;
+  }
+  if (motion == Motion::kGyro) {
+    cfg.noise.fallback_speed_sigma = env_or("CAIRN_SLAM_GYRO_SPEED_SIGMA", cfg.noise.fallback_speed_sigma);
+    // An unknown IMU (EuRoC's ADIS16448 starts with biases up to 0.08 rad/s): the bias is learnt from the images.
+    const double sb = env_or("CAIRN_SLAM_GYRO_BIAS_SIGMA", 0.1);
+    for (int i = 13; i < 16; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = sb * sb;
+  }
+  if (a.rho0 > 0.0) cfg.estimator.rho0 = a.rho0;
+  cfg.estimator.rho0 = env_or("CAIRN_SLAM_RHO0", cfg.estimator.rho0);
+  cfg.estimator.sigma_rho = env_or("CAIRN_SLAM_SIGMA_RHO", cfg.estimator.sigma_rho);
+  cfg.pixel_sigma = env_or("CAIRN_SLAM_PIXEL_SIGMA", cfg.pixel_sigma);
+  cfg.association.max_distance = static_cast<std::int32_t>(env_or("CAIRN_SLAM_MAX_HAMMING", cfg.association.max_distance));
+  cfg.association.ratio = static_cast<float>(env_or("CAIRN_SLAM_RATIO", cfg.association.ratio));
+  cfg.association.chi2_gate = env_or("CAIRN_SLAM_CHI2_GATE", cfg.association.chi2_gate);
+  cfg.max_state_dim = static_cast<int>(env_or("CAIRN_SLAM_MAX_DIM", cfg.max_state_dim));
+  cfg.target_in_view = static_cast<int>(env_or("CAIRN_SLAM_TARGET", cfg.target_in_view));
+  cfg.max_new_per_frame = static_cast<int>(env_or("CAIRN_SLAM_MAX_NEW", cfg.max_new_per_frame));
+  cfg.max_point_updates = static_cast<int>(env_or("CAIRN_SLAM_MAX_POINTS", cfg.max_point_updates));
+  cfg.vision_enabled = !a.dead_reckoning && (!fsw || fsw->estimator.vision_enabled);
+  cfg.rigid_bodies = cfg.rigid_bodies && a.rigid;
+  cfg.ransac = cfg.ransac && a.ransac;
+  cfg.lost_reinitialise = cfg.lost_reinitialise || a.lost_reinit;
+  if (a.tbi_frames >= 0) cfg.tbi_frames = a.tbi_frames;
+
+  // Start pose: the ground truth's first pose when there is one (the map frame is the start; alignment follows).
+  const eval::LoadResult gt = eval::read_tum((a.recording / "groundtruth.tum").string());
+  if (gt.ok() && !gt.trajectory.empty()) {
+    const Eigen::Quaterniond q(gt.trajectory.front().rotation);
+    for (int i = 0; i < 3; ++i) cfg.estimator.x0[static_cast<std::size_t>(i)] = gt.trajectory.front().position[i];
+    cfg.estimator.x0[3] = q.w();
+    cfg.estimator.x0[4] = q.x();
+    cfg.estimator.x0[5] = q.y();
+    cfg.estimator.x0[6] = q.z();
+  } else if (!fsw) {
+    cfg.estimator.x0.fill(0.0);
+    cfg.estimator.x0[3] = 1.0;
+  }
+  for (int i = 7; i < 16; ++i) cfg.estimator.x0[static_cast<std::size_t>(i)] = 0.0;
+
+  auto slam = std::make_unique<estimation::RoverSlam>();
+  if (const Status s = slam->init(cfg, *lens.get(), cal.eta_body_camera); !ok(s)) {
+    throw std::runtime_error(std::string("RoverSlam rejects the configuration: ") + to_string(s));
+  }
+  odometry::OdometryTracker tracker;
+  if (!ok(tracker.init(tcfg))) throw std::runtime_error("odometry tracker rejects the configuration");
+  auto extractor = std::make_unique<vision::FeatureExtractor>();
+  if (!ok(extractor->init(xcfg))) {
+    throw std::runtime_error("feature extractor rejects the configuration (image " + std::to_string(xcfg.max_width) + "x" +
+                             std::to_string(xcfg.max_height) + ", " + std::to_string(xcfg.levels) + " levels, grid " +
+                             std::to_string(xcfg.grid_cols) + "x" + std::to_string(xcfg.grid_rows) + ")");
+  }
+  auto features = std::make_unique<vision::FeatureFrame>();
+
+  SequenceCamera source(a.recording / "camera0", frames, cal.lens.width, cal.lens.height);
+  fault::CameraFaultPlan plan;
+  for (std::size_t i = 0; i < a.black.size(); ++i) plan.black[i] = a.black[i];
+  fault::FaultCamera camera(source, plan);
+  if (!ok(camera.init(2, cal.lens.width, cal.lens.height))) throw std::runtime_error("fault camera init");
+  camera.set_origin(frames.front().t);
+
+  if (!a.quiet) {
+    std::fprintf(stderr, "cairn-slam: %s, %zu frames %dx%d, motion %s%s (CAN: %zu wheel, %zu gyro samples)\n",
+                 a.recording.string().c_str(), frames.size(), cal.lens.width, cal.lens.height, motion_name(motion),
+                 cfg.vision_enabled ? "" : ", dead reckoning", can.wheel, can.gyro);
+  }
+
+  eval::Trajectory out;
+  std::size_t ci = 0;
+  double extract_ms = 0.0, slam_ms = 0.0, max_frame_ms = 0.0, cpu_extract_ms = 0.0, cpu_slam_ms = 0.0;
+  std::uint64_t feature_sum = 0, tracked_frames = 0, skipped = 0;
+  const auto push_until = [&](Timestamp t) {
+    while (ci < can.samples.size() && can.samples[ci].t <= t) {
+      if (can.samples[ci].s.kind == odometry::SampleKind::kWheel) (void)tracker.push(can.samples[ci].s.wheel);
+      else (void)tracker.push(can.samples[ci].s.gyro);
+      ++ci;
+    }
+  };
+  const auto predict_until = [&](Timestamp t) {
+    estimation::RoverInput u;
+    Timestamp t_end;
+    for (int guard = 0; guard < 1000000; ++guard) {
+      if (tracker.next_input(t, u, t_end) != Status::kOk) break;
+      (void)slam->predict_to(t_end, u);
+    }
+  };
+  const std::size_t progress_step = std::max<std::size_t>(1, frames.size() / 20);
+  const auto wall0 = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    hal::CameraFrame frame;
+    const Status cs = camera.acquire_latest(frame);
+    if (cs == Status::kInvalidInput) throw std::runtime_error(source.last_error());
+    if (!ok(cs)) {
+      ++skipped;
+      continue;
+    }
+    const Timestamp tf = frame.time;
+    if (motion != Motion::kConstantVelocity) {
+      push_until(tf + Duration::milliseconds(30));  // samples a little past the frame close its interval
+      predict_until(tf);
+    }
+    const double c0 = cpu_ms();
+    const auto t0 = std::chrono::steady_clock::now();
+    (void)extractor->extract(frame.image, *features);
+    const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = cpu_ms();
+    (void)slam->process_frame(tf, *features);
+    const auto t2 = std::chrono::steady_clock::now();
+    const double c2 = cpu_ms();
+    cpu_extract_ms += c1 - c0;
+    cpu_slam_ms += c2 - c1;
+    (void)camera.release(frame.handle);
+    const double xm = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    const double sm = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    extract_ms += xm;
+    slam_ms += sm;
+    max_frame_ms = std::max(max_frame_ms, xm + sm);
+    feature_sum += static_cast<std::uint64_t>(features->count);
+    const estimation::RoverPoseEstimate e = slam->estimate();
+    const estimation::RoverSlamHealth& h = slam->health();
+    tracked_frames += (cfg.vision_enabled && !h.lost && h.last_accepted >= static_cast<std::uint32_t>(cfg.lost_min_matches)) ? 1 : 0;
+    eval::StampedPose p;
+    p.t = tf;
+    p.position = e.eta_map_body.t;
+    p.rotation = to_eigen_quaternion(e.eta_map_body.q).toRotationMatrix();
+    out.push_back(p);
+    if (!a.quiet && (f % progress_step == 0 || f + 1 == frames.size())) {
+      const auto& eh = slam->estimator().health();
+      std::fprintf(stderr,
+                   "frame %zu/%zu (%3.0f%%) t %.2f s  pos %.2f %.2f %.2f  %s  features %d matched %u accepted %u  "
+                   "landmarks ID %d XYZ %d RB %d  %.1f ms\n",
+                   f + 1, frames.size(), 100.0 * static_cast<double>(f + 1) / static_cast<double>(frames.size()),
+                   (tf - frames.front().t).seconds_f(), p.position.x(), p.position.y(), p.position.z(),
+                   h.lost ? "LOST" : "ok  ", features->count, h.last_associations, h.last_accepted,
+                   eh.landmarks_by_type[0], eh.landmarks_by_type[1], eh.landmarks_by_type[2], xm + sm);
+    }
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (out.empty()) throw std::runtime_error("no frame was processed");
+  if (!eval::write_tum(a.out.string(), out)) throw std::runtime_error("cannot write " + a.out.string());
+
+  const auto& h = slam->health();
+  const auto& eh = slam->estimator().health();
+  const double n = static_cast<double>(out.size());
+  const double match_rate = h.predicted_in_view > 0 ? static_cast<double>(h.associations) / static_cast<double>(h.predicted_in_view) : 0.0;
+  char buf[4096];
+  std::snprintf(buf, sizeof buf,
+                "{\"frames\": %zu, \"frames_tracked\": %llu, \"motion\": \"%s\", \"vision\": %s, "
+                "\"extract_ms_mean\": %.3f, \"slam_ms_mean\": %.3f, \"ms_per_frame\": %.3f, \"frame_ms_max\": %.3f, "
+                "\"cpu_extract_ms_mean\": %.3f, \"cpu_slam_ms_mean\": %.3f, \"cpu_ms_per_frame\": %.3f, "
+                "\"wall_s\": %.2f, \"features_mean\": %.1f, \"associations_mean\": %.1f, \"match_rate\": %.3f, "
+                "\"landmarks_created\": %llu, \"landmarks_id\": %d, \"landmarks_xyz\": %d, \"landmarks_rigid\": %d, "
+                "\"rigid_bodies_created\": %llu, \"virtual_observations\": %llu, \"ransac_rejected\": %llu, "
+                "\"gated\": %llu, \"evicted\": %llu, \"faults\": %llu, \"nis_mean\": %.3f, \"lost\": %s, "
+                "\"frames_lost\": %llu, \"lost_events\": %llu, \"recoveries\": %llu, \"map_reinitialisations\": %llu, "
+                "\"black_frames\": %llu, \"skipped_frames\": %llu, \"predicted_in_view\": %llu, \"empty_gates\": %llu, "
+                "\"ambiguous\": %llu, \"conflicts\": %llu, \"candidates_started\": %llu, \"candidates_promoted\": %llu}",
+                out.size(), (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
+                extract_ms / n, slam_ms / n, (extract_ms + slam_ms) / n, max_frame_ms, cpu_extract_ms / n,
+                cpu_slam_ms / n, (cpu_extract_ms + cpu_slam_ms) / n, wall_s,
+                static_cast<double>(feature_sum) / n, static_cast<double>(h.associations) / n, match_rate,
+                (unsigned long long)h.landmarks_created, eh.landmarks_by_type[0], eh.landmarks_by_type[1],
+                eh.landmarks_by_type[2], (unsigned long long)h.rigid_bodies_created,
+                (unsigned long long)h.virtual_observations, (unsigned long long)h.ransac_rejected,
+                (unsigned long long)h.gated, (unsigned long long)h.evicted, (unsigned long long)eh.faults, eh.nis_mean,
+                h.lost ? "true" : "false", (unsigned long long)h.frames_lost, (unsigned long long)h.lost_events,
+                (unsigned long long)h.recoveries, (unsigned long long)h.map_reinitialisations,
+                (unsigned long long)camera.fault_counters().black, (unsigned long long)skipped,
+                (unsigned long long)h.predicted_in_view, (unsigned long long)h.association.empty_gates,
+                (unsigned long long)h.association.ambiguous, (unsigned long long)h.association.conflicts,
+                (unsigned long long)h.candidates_started, (unsigned long long)h.candidates_promoted);
+  if (a.json) {
+    std::printf("%s\n", buf);
+  } else {
+    std::printf("frames        : %zu (%llu tracked, %llu lost, %llu black)\n", out.size(), (unsigned long long)tracked_frames,
+                (unsigned long long)h.frames_lost, (unsigned long long)camera.fault_counters().black);
+    std::printf("motion        : %s%s\n", motion_name(motion), cfg.vision_enabled ? "" : " (dead reckoning)");
+    std::printf("time per frame: %.2f ms wall (extract %.2f + slam %.2f, max %.1f); %.2f ms thread CPU (%.2f + %.2f)\n",
+                (extract_ms + slam_ms) / n, extract_ms / n, slam_ms / n, max_frame_ms,
+                (cpu_extract_ms + cpu_slam_ms) / n, cpu_extract_ms / n, cpu_slam_ms / n);
+    std::printf("features/frame: %.1f, matched/frame %.1f, match rate %.3f\n", static_cast<double>(feature_sum) / n,
+                static_cast<double>(h.associations) / n, match_rate);
+    std::printf("landmarks     : %d ID, %d XYZ, %d rigid bodies at the end; %llu created\n", eh.landmarks_by_type[0],
+                eh.landmarks_by_type[1], eh.landmarks_by_type[2], (unsigned long long)h.landmarks_created);
+    std::printf("written       : %s\n", a.out.string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+namespace cairn::slam {
+
+int visual_usage(std::ostream& out) {
+  out << kUsage;
+  return 2;
+}
+
+int visual_command(const char* prog, const std::vector<std::string>& args) {
+  try {
+    return run(parse_args(args));
+  } catch (const UsageError& e) {
+    std::cerr << prog << ": " << e.what() << "\n" << kUsage;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << prog << ": " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace cairn::slam
