@@ -129,7 +129,7 @@ heartbeat:
 
 realtime:                       # used with --realtime only
   lock_memory: true
-  prefault_stack_kib: 256
+  prefault_stack_kib: 1024      # the flight code reaches ~384 KiB of stack (bench soak: 256 let it grow by 128)
   fifo_priority: 80
   cpu: 1                        # -1: no pinning
 

@@ -4,4 +4,6 @@ if(NOT TARGET cairn-fsw)  # cairn_test_recording (tests/integration/fsw) exists 
   return()
 endif()
 cairn_add_bench(soak SOURCES soak_bench.cpp DEPS cairn_flight cairn_replay cairn_udp cairn_test_recording cairn_alloc_guard)
-target_include_directories(cairn-bench-soak PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration/fsw)
+if(TARGET cairn-bench-soak)  # not there without Google Benchmark (the cross builds)
+  target_include_directories(cairn-bench-soak PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration/fsw)
+endif()

@@ -3,7 +3,10 @@
 // Issue 11's soak: the flight software (all five tasks, the executive, the integrity monitor) replays a recording
 // in fast mode over and over until `--duration` seconds of simulated driving have passed (default 3600; --short:
 // 120), then reports:
-//   - RSS at the start (after init), every simulated 5 minutes, and at the end: it must stay flat;
+//   - RSS at the start (after init), every simulated 5 minutes, and at the end: it must stay flat. The memory is
+//     locked first and the configured stack pre-faulted (as cairn-fsw's real-time setup does on the rover), so
+//     RSS counts every page the process maps, touched or not; without the lock (not permitted) the bench says so and RSS grows while the
+//     map first touches its preallocated storage, which is not allocation;
 //   - heap allocations after init, counted by the allocation guard armed around every step of the flight loop
 //     (re-opening the recording at the start of each loop is the harness's work, not flight code, and is left
 //     out: a rover does not loop);
@@ -33,6 +36,7 @@
 #include "cairn/app/flight_software.hpp"
 #include "cairn/app/fsw_config.hpp"
 #include "cairn/bench/bench_report.hpp"
+#include "cairn/exec/realtime.hpp"
 #include "cairn/replay/recording.hpp"
 #include "cairn/replay/replay_camera.hpp"
 #include "cairn/replay/replay_can_bus.hpp"
@@ -51,8 +55,9 @@ std::int64_t wall_ns() noexcept {
       .count();
 }
 
-// Resident set size in KiB, from /proc/self/statm (no stdio: nothing allocates).
-long rss_kib() noexcept {
+// Resident set size (or, with vm_size, the mapped size) in KiB, from /proc/self/statm (no stdio: nothing
+// allocates).
+long rss_kib(bool vm_size = false) noexcept {
   const int fd = ::open("/proc/self/statm", O_RDONLY);
   if (fd < 0) return -1;
   char buf[128] = {};
@@ -61,7 +66,7 @@ long rss_kib() noexcept {
   if (n <= 0) return -1;
   long size = 0, resident = 0;
   if (std::sscanf(buf, "%ld %ld", &size, &resident) != 2) return -1;
-  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+  return (vm_size ? size : resident) * (sysconf(_SC_PAGESIZE) / 1024);
 }
 
 // A replay CAN bus and camera that start the recording over with a time offset (a new loop).
@@ -221,6 +226,12 @@ int main(int argc, char** argv) {
   if (!app::load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) {
     return fail(error);
   }
+  // The memory half of cairn-fsw's real-time setup (config/rover.yaml `realtime`): lock, then pre-fault the stack.
+  // A stack pre-fault too small for the flight code's deepest frame shows here as RSS and mapped-size growth.
+  const exec::RealtimeStepResult locked = exec::lock_memory();
+  if (!ok(locked.status)) std::fprintf(stderr, "cairn-bench-soak: warning: %s\n", locked.message.data());
+  const exec::RealtimeStepResult stack = exec::prefault_stack(config.realtime.prefault_stack_bytes);
+  if (!ok(stack.status)) std::fprintf(stderr, "cairn-bench-soak: warning: %s\n", stack.message.data());
   const Result<Timestamp> start = replay::recording_start(recording);
   if (!start.ok()) return fail(recording + ": not a recording");
   std::fprintf(stderr, "cairn-bench-soak: %s, %.0f s of simulated driving\n", recording.c_str(), duration_s);
@@ -240,6 +251,9 @@ int main(int argc, char** argv) {
 
   if (!test::alloc_guard_active()) return fail("the allocation guard is not active: heap use could not be counted");
   const long rss_start = rss_kib();
+  const long vm_start = rss_kib(true);
+  long vm_loop_start = vm_start;
+  long flight_growth_kib = 0;  // mapped-size growth inside the loops, summed
   report.row({{"sim_s", 0.0}, {"rss_kib", rss_start}});
   Histogram frames;
   // Frames by the set of tasks due in them (a bit per task, the schedule's divisor and offset).
@@ -288,10 +302,17 @@ int main(int argc, char** argv) {
         loop_length = Duration{((logical.now() - t0).ns + 100'000'000 + frame - 1) / frame * frame};
       }
       const Duration offset{loop_length.ns * loops};
+      // Growth while the flight software ran this loop; the harness's re-open (it allocates) is left out.
+      flight_growth_kib += rss_kib(true) - vm_loop_start;
       if (!ok(can.reopen(offset)) || !ok(camera.reopen(offset))) return fail("cannot re-open the recording");
+      vm_loop_start = rss_kib(true);
       ++loops;
     }
   }
+  // Memory at the end of the flight loop, before the harness winds down and reports.
+  const long rss_end = rss_kib();
+  const long vm_end = rss_kib(true);
+  flight_growth_kib += vm_end - vm_loop_start;
   flight->end_of_input();
   test::alloc_guard_arm();
   for (int i = 0; i < 1000 && !flight->drained(); ++i) (void)flight->step();
@@ -299,7 +320,6 @@ int main(int argc, char** argv) {
   test::alloc_guard_disarm();
   heap += test::alloc_guard_counts().allocations;
   const double wall_s = static_cast<double>(wall_ns() - wall_start) / 1e9;
-  const long rss_end = rss_kib();
   const double sim_s = (logical.now() - t0).seconds_f();
   report.row({{"sim_s", sim_s}, {"rss_kib", rss_end}, {"heap_allocations", heap}});
   if (!tmp.empty()) fs::remove_all(tmp);
@@ -315,6 +335,9 @@ int main(int argc, char** argv) {
   report.metric("rss_start_kib", static_cast<double>(rss_start));
   report.metric("rss_end_kib", static_cast<double>(rss_end));
   report.metric("rss_growth_kib", static_cast<double>(rss_end - rss_start));
+  report.metric("memory_locked", ok(locked.status) ? 1.0 : 0.0);
+  report.metric("vm_size_growth_kib", static_cast<double>(vm_end - vm_start));
+  report.metric("flight_vm_size_growth_kib", static_cast<double>(flight_growth_kib));
   report.metric("heap_allocations_after_init", static_cast<double>(heap));
   report.metric("frames", static_cast<double>(frames.count()));
   report.metric("frame_p50_us", frames.quantile_us(0.5));
@@ -334,8 +357,11 @@ int main(int argc, char** argv) {
   report.metric("landmarks_end", static_cast<double>(flight->slam().estimator().landmarks().size()));
   std::printf("soak: %.0f s simulated in %.1f s wall (%.1fx), %d loops of %s\n", sim_s, wall_s, sim_s / wall_s, loops,
               recording.c_str());
-  std::printf("  RSS %ld KiB after init, %ld KiB at the end (%+ld KiB); %llu heap allocations after init\n", rss_start,
-              rss_end, rss_end - rss_start, static_cast<unsigned long long>(heap));
+  std::printf("  RSS %ld KiB after init, %ld KiB at the end (%+ld KiB, memory %s; mapped size %+ld KiB, of which "
+              "%+ld KiB while the flight software ran and the rest in the harness's re-opens); %llu heap allocations "
+              "after init\n",
+              rss_start, rss_end, rss_end - rss_start, ok(locked.status) ? "locked" : "NOT locked", vm_end - vm_start,
+              flight_growth_kib, static_cast<unsigned long long>(heap));
   std::printf("  minor frames: %llu, wall time p50 %.0f us, p99 %.0f us, p99.9 %.0f us, max %.0f us (bins of 6%%)\n",
               static_cast<unsigned long long>(frames.count()), frames.quantile_us(0.5), frames.quantile_us(0.99),
               frames.quantile_us(0.999), frames.max_us());
