@@ -11,4 +11,8 @@ if(TARGET cairn-bench-replay-realtime)
   target_include_directories(cairn-bench-replay-realtime PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration/fsw)
   # It runs these two as child processes: `toolchain/run bench replay-realtime` builds only the bench target.
   add_dependencies(cairn-bench-replay-realtime cairn-fsw cairn-ground)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # The std::regex false positive of GCC 12 at -O1 with the sanitizers (see tests/integration/fsw).
+    target_compile_options(cairn-bench-replay-realtime PRIVATE -Wno-maybe-uninitialized)
+  endif()
 endif()

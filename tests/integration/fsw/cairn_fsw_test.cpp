@@ -381,6 +381,75 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   EXPECT_LT(distance(0, 1), 0.75);
 }
 
+// Issue 11, faults the test above leaves out: a CAN burst, saturated frames, a camera timestamp gap and a jump of
+// the flight software's own clock. The run goes on, poses keep flowing and stay finite, a saturated image gives no
+// vision update, the burst's frames that arrive behind the fusion horizon are counted, and the estimate ends near
+// the clean run's. (CAN timestamps jumping backward and forward are not here: a 0.3-s jump of -0.2 s and one of
+// +0.15 s end this drive 0.56 m from the clean run, against 0.03 m for everything below; open in issue 11.)
+TEST_F(CairnFsw, ABurstSaturatedFramesACameraGapAndAClockJumpAreSurvivedAndRecoveredFrom) {
+  const fs::path c = config();
+  TestRecordingOptions o;
+  o.duration_s = 12.0;
+  o.camera_rate_hz = 5.0;
+  const fs::path r = recording(o);
+  const fs::path faults = dir_ / "faults-timing.yaml";
+  std::ofstream(faults) << "format: cairn-faults\nversion: 1\nseed: 12\n"
+                           "can:\n  burst: [2, 0.4]\n"
+                           "camera:\n  saturated: [6, 1.2]\n  time_jumps: [8.5, 0.6, 0.4]\n"
+                           "clock:\n  jumps: [10, 0.2, 0.3]\n";
+  telemetry::PoseTelemetry last[2];
+  std::string raw[2];
+  std::string fsw_err[2];
+  for (int run = 0; run < 2; ++run) {
+    const std::string tag = run == 0 ? "timing-clean" : "timing-faulty";
+    const fs::path raw_path = dir_ / (tag + ".bin");
+    const std::uint16_t port = start_ground(tag, raw_path.string());
+    ASSERT_NE(port, 0);
+    std::vector<std::string> args{"--config", c.string(), "--replay", r.string(), "--telemetry",
+                                  "127.0.0.1:" + std::to_string(port)};
+    if (run == 1) {
+      args.push_back("--faults");
+      args.push_back(faults.string());
+    }
+    ASSERT_EQ(run_fsw(args, fsw_err[run]), 0) << fsw_err[run];
+    (void)stop_ground(tag);
+    raw[run] = read_text(raw_path);
+  }
+  const auto rel = [](Timestamp t) { return t.seconds_f() - 1.0; };  // the test recording starts at 1 s
+  int poses = 0, saturated_poses = 0, saturated_with_vision = 0, vision_after = 0;
+  std::uint32_t rejected[2] = {0, 0};
+  for (int run = 0; run < 2; ++run) {
+    for (const auto& p : decode_capture(raw[run])) {
+      if (p.apid == telemetry::Apid::kHealth) {
+        rejected[run] = p.health.rejected_inputs;
+        EXPECT_EQ(p.health.heap_allocs_after_init, 0u);
+      }
+      if (p.apid != telemetry::Apid::kPose) continue;
+      last[run] = p.pose;
+      if (run == 0) continue;
+      ++poses;
+      for (double v : p.pose.position) ASSERT_TRUE(std::isfinite(v));
+      const double t = rel(p.pose.time);
+      const bool vision = (p.pose.flags & telemetry::pose_flags::kVisionUpdated) != 0;
+      if (t > 6.3 && t < 7.1) {
+        ++saturated_poses;
+        saturated_with_vision += vision ? 1 : 0;
+      }
+      if (t > 7.6) vision_after += vision ? 1 : 0;
+    }
+  }
+  EXPECT_GE(poses, 100) << "10 Hz poses for 12 s";
+  EXPECT_GE(saturated_poses, 6);
+  EXPECT_EQ(saturated_with_vision, 0) << "a saturated image has no features to update with";
+  EXPECT_GT(vision_after, 0) << "vision updates resume after the saturated frames";
+  EXPECT_GT(rejected[1], rejected[0]) << "frames held behind the fusion horizon are counted";
+  const double d = std::hypot(last[0].position[0] - last[1].position[0], last[0].position[1] - last[1].position[1]);
+  EXPECT_LT(d, 0.15) << "clean (" << last[0].position[0] << ", " << last[0].position[1] << ") faulty ("
+                    << last[1].position[0] << ", " << last[1].position[1] << ")";
+  std::printf("timing faults: %d poses, rejected inputs %u (clean %u), end %.3f m from the clean run\n", poses,
+              rejected[1], rejected[0], d);
+}
+
 // Issue 8: "camera frame dropped" (7) and "UDP send failing" (8) are events, rate-limited: one when the episode
 // begins, at most one a second while it lasts, one when it ends with the episode's total.
 TEST_F(CairnFsw, CameraDropsAndAFailingLinkAreReportedAsRateLimitedEvents) {

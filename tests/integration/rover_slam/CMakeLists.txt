@@ -15,4 +15,9 @@ if(TARGET cairn-slam AND TARGET cairn-convert)
     CAIRN_CONVERT="$<TARGET_FILE:cairn-convert>" CAIRN_SLAM="$<TARGET_FILE:cairn-slam>"
     CAIRN_EVAL="$<TARGET_FILE:cairn-eval>" CAIRN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/visual_slam_real")
   add_dependencies(test_visual_slam_real cairn-convert cairn-slam cairn-eval)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12 at -O1 with the sanitizers: the known std::regex "may be used uninitialized" false positive (as for
+    # cairn_fsw_test in tests/integration/fsw).
+    target_compile_options(test_visual_slam_real PRIVATE -Wno-maybe-uninitialized)
+  endif()
 endif()
