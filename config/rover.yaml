@@ -92,6 +92,15 @@ estimator:
     linearity_threshold: 0.1
   confirm_hits: 3
   delete_after_misses: 10
+  lost:                         # lost mode: matches collapsed (health fault bit 8 while it lasts)
+    min_matches: 4              # a frame with fewer accepted measurements is poor
+    after_frames: 5             # this many poor frames in a row: lost
+    reinitialise: false         # true: a lost SLAM that sees a textured frame again drops the map and rebuilds it
+    reinit_min_features: 40     # ... when that frame has at least this many features
+  track_before_integrate:       # a new landmark is first followed outside the state (seed 004's delay)
+    frames: 0                   # frames it must be followed before it enters the state; 0: off
+    search_radius_px: 40
+    max_misses: 2
   initial_pose:                 # the start pose of the body in the map: the map origin is on the ground below
     position: [0, 0, 0.15]      # the start (as the simulator's world); the body origin is 0.15 m above it
     quaternion: [1, 0, 0, 0]    # w, x, y, z
@@ -129,7 +138,7 @@ heartbeat:
 
 realtime:                       # used with --realtime only
   lock_memory: true
-  prefault_stack_kib: 1024      # the flight code reaches ~384 KiB of stack (bench soak: 256 let it grow by 128)
+  prefault_stack_kib: 1024      # the flight code reaches ~150 KiB of stack (tests/unit/stack_budget: at most 3/4 of this)
   fifo_priority: 80
   cpu: 1                        # -1: no pinning
 
@@ -143,3 +152,5 @@ integrity:                      # the estimator integrity monitor (fsw/integrity
   reset_inflation: 10.0         # variance multiplier of the re-initialised robot block
   max_gyro_rate_radps: 3.3      # GYRO_RATES carries +-3.2767 rad/s: beyond it (or NaN) a decoded value is refused
   max_wheel_speed_mps: 5.0
+  max_sample_time_ahead_s: 0.002  # a CAN sample stamped later than the clock (a timestamp jump forward) is refused,
+  max_sample_reorder_s: 0.0       # and one this far behind its stream's newest (a jump backward): fsw/integrity

@@ -14,14 +14,11 @@ cairn_add_library(cairn_fault_config SOURCES src/fault_config.cpp DEPS cairn_app
 cairn_add_library(cairn_flight FSW SOURCES src/flight_software.cpp
   DEPS cairn_fsw_config cairn_estimation cairn_odometry_tracker cairn_odometry cairn_vision cairn_exec
        cairn_telemetry cairn_hal cairn_core cairn_integrity cairn_fault)
-# The in-process heap counter: an OBJECT library, because its malloc/new definitions must be part of the
-# executable itself (heap_counter.hpp).
+# The in-process heap counter (heap_counter.hpp) over fsw/core's heap-call counter: OBJECT libraries both, because
+# the malloc/new definitions must be part of the executable itself; this one hands the counter's object file on.
 add_library(cairn_heap_counter OBJECT src/heap_counter.cpp)
 target_include_directories(cairn_heap_counter PUBLIC include)
-target_link_libraries(cairn_heap_counter PUBLIC cairn_flags)
-if(CAIRN_SANITIZE)
-  target_compile_definitions(cairn_heap_counter PUBLIC CAIRN_HEAP_COUNTER_SANITIZER_HOOKS=1)
-endif()
+target_link_libraries(cairn_heap_counter PUBLIC cairn_flags cairn_heap_calls INTERFACE $<TARGET_OBJECTS:cairn_heap_calls>)
 
 set(_cairn_fsw_drivers cairn_replay cairn_socketcan cairn_v4l2 cairn_udp cairn_clock cairn_gpiod_core cairn_fault
     cairn_fault_config)

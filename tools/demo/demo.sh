@@ -62,7 +62,10 @@ run_fsw() {
   # Appended, not truncated: when the demo's own output goes to a file, /dev/stdout is that file.
   local ground_out=/dev/stdout
   [ -n "${GROUND_PROGRESS:-}" ] || ground_out="$OUT/$name.ground.out"
-  "$BIN/cairn-ground" --listen 127.0.0.1:0 --tum "$OUT/$name.tum" --csv "$OUT/$name.health.csv" \
+  # cairn-ground runs on the flight CPU (realtime.cpu), where the SCHED_FIFO executive preempts it: on a VM, a
+  # datagram that wakes a receiver on another, idle vCPU stalls the sender for 1-3 ms, which the executive counts
+  # as telemetry and health overruns (tools/demo/README.md, "Overruns"). On the rover the ground is another machine.
+  $GROUND_PIN "$BIN/cairn-ground" --listen 127.0.0.1:0 --tum "$OUT/$name.tum" --csv "$OUT/$name.health.csv" \
     --summary "$OUT/$name.ground.json" --raw "$OUT/$name.raw" ${GROUND_PROGRESS:-} 2>"$port_file" >>"$ground_out" &
   local ground=$! port="" i
   for i in $(seq 1 100); do
@@ -86,6 +89,11 @@ run_fsw() {
   [ -s "$OUT/$name.tum" ] || die "cairn-ground received no pose ($name); see $port_file"
 }
 
+FLIGHT_CPU=$(sed -n '/^realtime:/,/^[a-z]/s/^  cpu: *\(-\{0,1\}[0-9]*\).*/\1/p' "$CONFIG" | head -1)
+GROUND_PIN=""
+if [ -n "$FLIGHT_CPU" ] && [ "$FLIGHT_CPU" -ge 0 ] && [ "$FLIGHT_CPU" -lt "$(nproc)" ] && command -v taskset >/dev/null; then
+  GROUND_PIN="taskset -c $FLIGHT_CPU"
+fi
 mode=(--realtime)
 [ "${CAIRN_DEMO_FAST:-0}" = 1 ] && mode=()
 # The dead-reckoning baseline runs after the main run: in fast mode with vision off it takes about a second, so

@@ -119,6 +119,8 @@ void FlightSoftware::CanRxTask::run(const exec::TickContext&) noexcept {
   std::size_t count = 0;
   const std::span<hal::CanFrame> batch(f_.can_batch_->data(), f_.config_.can.max_frames_per_cycle);
   if (!ok(f_.hal_.can->receive(batch, count))) return;  // bus errors are in its counters and state
+  // Read after the frames: no frame of this batch can truly be younger (InputGate's timestamp check).
+  const Timestamp now = f_.hal_.clock->now();
   for (std::size_t i = 0; i < count; ++i) {
     ++f_.can_frames_;
     odometry::RoverSample sample;
@@ -126,11 +128,12 @@ void FlightSoftware::CanRxTask::run(const exec::TickContext&) noexcept {
     if (s == Status::kInvalidInput) ++f_.decode_rejects_;
     if (!ok(s)) continue;
     if (f_.options_.inject_decoded_faults) f_.decoded_faults_.apply(sample);
-    // Values no rover can produce (NaN, infinity, beyond the sensor's range) stop here, counted (InputGate).
+    // Values no rover can produce (NaN, infinity, beyond the sensor's range) and times that cannot be true (ahead
+    // of the clock, out of order) stop here, counted (InputGate). Late and duplicate samples: the tracker counts.
     if (sample.kind == odometry::SampleKind::kWheel) {
-      if (ok(f_.gate_.check(sample.wheel))) (void)f_.tracker_.push(sample.wheel);  // late, duplicate: the tracker counts
+      if (ok(f_.gate_.check(sample.wheel, now))) (void)f_.tracker_.push(sample.wheel);
     } else if (sample.kind == odometry::SampleKind::kGyro) {
-      if (ok(f_.gate_.check(sample.gyro))) (void)f_.tracker_.push(sample.gyro);
+      if (ok(f_.gate_.check(sample.gyro, now))) (void)f_.tracker_.push(sample.gyro);
     }
   }
 }
@@ -237,7 +240,11 @@ bool FlightSoftware::drained() const noexcept {
 // ---- telemetry ---------------------------------------------------------------------------------------------
 
 bool FlightSoftware::send(std::span<const std::uint8_t> packet) noexcept {
+  const Timestamp begin = hal_.clock->now();
   const Status s = hal_.link->send(packet);
+  const Duration took = hal_.clock->now() - begin;
+  if (took > send_max_) send_max_ = took;
+  if (took > kSlowSend) ++slow_sends_;
   if (ok(s)) {
     ++packets_sent_;
     consecutive_failures_ = 0;
@@ -442,6 +449,7 @@ void FlightSoftware::send_health() noexcept {
   send_failures_at_last_health_ = failures;
   const std::uint64_t frames = camera_frames_;
   flag(telemetry::fault_flags::kCameraLost, hal_.camera != nullptr && frames == frames_at_last_health_);
+  flag(telemetry::fault_flags::kVisionLost, s.lost);
   frames_at_last_health_ = frames;
 
   const Result<std::size_t> n = encoder_.encode(h, packet_);
@@ -466,6 +474,8 @@ FlightSummary FlightSoftware::summary() const noexcept {
   s.poses_sent = poses_sent_;
   s.packets_sent = packets_sent_;
   s.send_failures = send_failures_;
+  s.send_max = send_max_;
+  s.slow_sends = slow_sends_;
   s.overruns = executive_->health().total_overruns;
   s.slips = executive_->health().cycle_slips;
   s.heap_allocations = options_.heap_allocations != nullptr ? options_.heap_allocations() : 0;

@@ -171,6 +171,19 @@ void read_estimator(ConfigNode n, FswConfig& c) {
   id.finish();
   e.confirm_hits = static_cast<std::uint32_t>(n.integer_or("confirm_hits", e.confirm_hits, 1, 1000));
   e.delete_after_misses = static_cast<std::uint32_t>(n.integer_or("delete_after_misses", e.delete_after_misses, 1, 100000));
+  // Lost mode and track-before-integrate (RoverSlamConfig; docs/configuration.md, "Estimator").
+  ConfigNode lost = n.optional_section("lost");
+  s.lost_min_matches = static_cast<int>(lost.integer_or("min_matches", s.lost_min_matches, 0, 1000));
+  s.lost_after_frames = static_cast<int>(lost.integer_or("after_frames", s.lost_after_frames, 1, 100000));
+  s.lost_reinitialise = lost.boolean_or("reinitialise", s.lost_reinitialise);
+  s.lost_reinit_min_features =
+      static_cast<int>(lost.integer_or("reinit_min_features", s.lost_reinit_min_features, 1, 100000));
+  lost.finish();
+  ConfigNode tbi = n.optional_section("track_before_integrate");
+  s.tbi_frames = static_cast<int>(tbi.integer_or("frames", s.tbi_frames, 0, 100));
+  s.tbi_search_radius_px = tbi.number_or("search_radius_px", s.tbi_search_radius_px, 1.0, 1000.0);
+  s.tbi_max_misses = static_cast<int>(tbi.integer_or("max_misses", s.tbi_max_misses, 0, 100));
+  tbi.finish();
 
   e.robot_dim = estimation::kRoverDim;
   e.x0.fill(0.0);
@@ -281,6 +294,8 @@ void read_integrity(ConfigNode n, FswConfig& c) {
   g.max_gyro_rate_radps = n.number_or("max_gyro_rate_radps", g.max_gyro_rate_radps, 1e-3, 1e4);
   g.max_wheel_speed_mps = n.number_or("max_wheel_speed_mps", g.max_wheel_speed_mps, 1e-3, 1e4);
   g.rebase_after = static_cast<std::uint32_t>(n.integer_or("wheel_rebase_after", g.rebase_after, 1, 1000));
+  g.max_time_ahead_s = n.number_or("max_sample_time_ahead_s", g.max_time_ahead_s, 0.0, 1.0);
+  g.max_reorder_s = n.number_or("max_sample_reorder_s", g.max_reorder_s, 0.0, 1.0);
   n.finish();
 }
 

@@ -473,6 +473,8 @@ int main(int argc, char** argv) {
                static_cast<unsigned long long>(s.heap_allocations));
   std::fprintf(stderr, "cairn-fsw: tasks: %s; frame max %.3f ms, wake latency max %.3f ms\n", tasks.c_str(),
                eh.frame_max.seconds_f() * 1e3, eh.wake_latency_max.seconds_f() * 1e3);
+  std::fprintf(stderr, "cairn-fsw: link: send max %.3f ms, %llu sends over %.3f ms\n", s.send_max.seconds_f() * 1e3,
+               static_cast<unsigned long long>(s.slow_sends), app::kSlowSend.seconds_f() * 1e3);
   // The estimator's own counts, as key=value pairs for scripts (the demo's report reads them).
   const estimation::EstimatorHealth& est = g_flight->slam().estimator().health();
   const estimation::RoverSlamHealth& sh = g_flight->slam().health();
@@ -489,8 +491,8 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "cairn-fsw: integrity: divergences=%llu resets=%llu nis=%llu psd=%llu not_finite=%llu position=%llu "
                "speed=%llu quaternion=%llu estimator_fault=%llu frames_suspended=%llu inputs_refused=%llu "
-               "(gyro_non_finite=%llu gyro_out_of_range=%llu wheel_out_of_range=%llu wheel_rebased=%llu) "
-               "decoded_faults_injected=%llu silent_steps=%llu held_steps=%llu\n",
+               "(gyro_non_finite=%llu gyro_out_of_range=%llu wheel_out_of_range=%llu wheel_rebased=%llu "
+               "time_ahead=%llu time_behind=%llu) decoded_faults_injected=%llu silent_steps=%llu held_steps=%llu\n",
                static_cast<unsigned long long>(ic.divergences), static_cast<unsigned long long>(ic.resets),
                static_cast<unsigned long long>(ic.by_reason[1]), static_cast<unsigned long long>(ic.by_reason[2]),
                static_cast<unsigned long long>(ic.by_reason[3]), static_cast<unsigned long long>(ic.by_reason[4]),
@@ -499,6 +501,7 @@ int main(int argc, char** argv) {
                static_cast<unsigned long long>(gc.rejected()), static_cast<unsigned long long>(gc.gyro_non_finite),
                static_cast<unsigned long long>(gc.gyro_out_of_range),
                static_cast<unsigned long long>(gc.wheel_out_of_range), static_cast<unsigned long long>(gc.wheel_rebased),
+               static_cast<unsigned long long>(gc.time_ahead), static_cast<unsigned long long>(gc.time_behind),
                static_cast<unsigned long long>(g_flight->decoded_faults().counters().total()),
                static_cast<unsigned long long>(g_flight->slam().motion_model().counters().dead),
                static_cast<unsigned long long>(g_flight->slam().motion_model().counters().hold));

@@ -7,6 +7,7 @@
 
 #include "cairn/core/point_quaternion.hpp"
 #include "cairn/estimation/symmetric_rank_update.hpp"
+#include "block_covariance.hpp"
 #include "update_kernels.hpp"
 
 namespace cairn::estimation {
@@ -38,18 +39,8 @@ void block_innovation_covariance(const EkfState& state, const MeasurementBlock& 
   const int d = b.dim;
   const int w = b.total_width();
   // P restricted to the block's columns, then (H P_ss) Hᵀ.
-  Eigen::Matrix<double, kMaxCols, kMaxCols> pss;
-  int ci = 0;
-  for (int sa = 0; sa < b.segment_count; ++sa) {
-    const auto& a = b.segments[static_cast<std::size_t>(sa)];
-    for (int i = 0; i < a.width; ++i, ++ci) {
-      int cj = 0;
-      for (int sb = 0; sb < b.segment_count; ++sb) {
-        const auto& c = b.segments[static_cast<std::size_t>(sb)];
-        for (int j = 0; j < c.width; ++j, ++cj) pss(ci, cj) = state.cov(a.offset + i, c.offset + j);
-      }
-    }
-  }
+  BlockCovariance pss;
+  gather_block_covariance(state, b, pss);
   const auto h = b.h.topLeftCorner(d, w);
   Eigen::Matrix<double, kMaxDim, kMaxCols> hp;
   hp.topLeftCorner(d, w).noalias() = h.lazyProduct(pss.topLeftCorner(w, w));

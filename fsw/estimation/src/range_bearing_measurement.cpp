@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "cairn/estimation/estimator.hpp"
+#include "block_covariance.hpp"
 
 namespace cairn::estimation {
 namespace {
@@ -169,18 +170,8 @@ Status make_range_bearing_block(const EkfState& state, const LandmarkEntry& entr
 void block_innovation(const EkfState& state, const MeasurementBlock& b, Eigen::Matrix3d& s) noexcept {
   const int d = b.dim < 3 ? b.dim : 3;
   const int w = b.total_width();
-  Eigen::Matrix<double, MeasurementBlock::kMaxColumns, MeasurementBlock::kMaxColumns> p;
-  int ci = 0;
-  for (int sa = 0; sa < b.segment_count; ++sa) {
-    const auto& a = b.segments[static_cast<std::size_t>(sa)];
-    for (int i = 0; i < a.width; ++i, ++ci) {
-      int cj = 0;
-      for (int sb = 0; sb < b.segment_count; ++sb) {
-        const auto& c = b.segments[static_cast<std::size_t>(sb)];
-        for (int j = 0; j < c.width; ++j, ++cj) p(ci, cj) = state.cov(a.offset + i, c.offset + j);
-      }
-    }
-  }
+  BlockCovariance p;
+  gather_block_covariance(state, b, p);
   s.setZero();
   const auto h = b.h.topLeftCorner(d, w);
   Eigen::Matrix<double, 3, MeasurementBlock::kMaxColumns> hp;

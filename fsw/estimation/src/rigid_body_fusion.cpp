@@ -242,8 +242,15 @@ Status fuse_rigid_body_gathered(std::span<const Eigen::Vector3d> points, const R
     fusion.jacobian.block<3, 3>(0, 3 * i) = Eigen::Matrix3d::Identity() / count;
     fusion.jacobian.block<3, 3>(4, 3 * i) = 0.5 * a_inv * skew(fusion.body_points[static_cast<std::size_t>(i)]);
   }
-  // Symmetrise once: the filter's P may carry rounding asymmetry.
-  ws.p_pp = 0.5 * (ws.p_pp + ws.p_pp.transpose()).eval();
+  // Symmetrise once: the filter's P may carry rounding asymmetry. In place: an expression with a temporary would
+  // put another 3N×3N fixed-maximum-size matrix (74 KB) on the stack (tests/unit/stack_budget).
+  for (int j = 0; j < n; ++j) {
+    for (int i = j + 1; i < n; ++i) {
+      const double v = 0.5 * (ws.p_pp(i, j) + ws.p_pp(j, i));
+      ws.p_pp(i, j) = v;
+      ws.p_pp(j, i) = v;
+    }
+  }
 
   if (config.split == CovarianceSplit::kMaxPoseCovariance) {
     split_max_pose(config, ws, count, fusion);

@@ -28,7 +28,15 @@ Result<LandmarkId> create_rigid_body_if_rigid(Estimator& estimator, const RigidB
   if (const Status s = select_rigid_body_group(positions, offsets, p, config.generation, ws.group); !ok(s)) {
     return s;
   }
+  return fuse_group_into_rigid_body(estimator, config.fusion, p, ws);
+}
+
+Result<LandmarkId> fuse_group_into_rigid_body(Estimator& estimator, const RigidBodyFusionConfig& config,
+                                              const CovarianceView& p, RigidBodyLifecycleWorkspace& ws) noexcept {
   const int m = ws.group.count;
+  if (m < 1 || m > kMaxBodyPoints) {
+    return Status::kInvalidInput;
+  }
   for (int w = 0; w < m; ++w) {
     const int k = ws.group.members[static_cast<std::size_t>(w)];
     ws.members[static_cast<std::size_t>(w)] = ws.candidates[static_cast<std::size_t>(k)];
@@ -37,8 +45,7 @@ Result<LandmarkId> create_rigid_body_if_rigid(Estimator& estimator, const RigidB
   }
   const std::span<const Eigen::Vector3d> member_positions(ws.member_positions.data(), static_cast<std::size_t>(m));
   const std::span<const int> member_offsets(ws.member_offsets.data(), static_cast<std::size_t>(m));
-  if (const Status s = fuse_rigid_body(member_positions, member_offsets, p, config.fusion, ws.fusion, ws.result);
-      !ok(s)) {
+  if (const Status s = fuse_rigid_body(member_positions, member_offsets, p, config, ws.fusion, ws.result); !ok(s)) {
     return s;
   }
   ws.shape.point_count = m;

@@ -714,44 +714,28 @@ void RoverSlam::create_rigid_body() noexcept {
       ++health_.rigid_body_rejected;
       continue;
     }
-    const int m = ws.group.count;
-    BodyDescriptors descriptors;
-    descriptors.count = m;
-    for (int w = 0; w < m; ++w) {
-      const int c = ws.group.members[static_cast<std::size_t>(w)];
-      ws.members[static_cast<std::size_t>(w)] = ws.candidates[static_cast<std::size_t>(c)];
-      ws.member_positions[static_cast<std::size_t>(w)] = ws.positions[static_cast<std::size_t>(c)];
-      ws.member_offsets[static_cast<std::size_t>(w)] = ws.offsets[static_cast<std::size_t>(c)];
-      const vision::Descriptor256* d = point_descriptor(ws.members[static_cast<std::size_t>(w)]);
-      descriptors.descriptors[static_cast<std::size_t>(w)] = d != nullptr ? *d : vision::Descriptor256{};
-    }
-    if (!ok(fuse_rigid_body(std::span<const Eigen::Vector3d>(ws.member_positions.data(), static_cast<std::size_t>(m)),
-                            std::span<const int>(ws.member_offsets.data(), static_cast<std::size_t>(m)), pv,
-                            config_.rigid_body.fusion, ws.fusion, ws.result))) {
-      ++health_.rigid_body_rejected;
-      continue;
-    }
-    ws.shape.point_count = m;
-    ws.shape.has_last_observation = false;
-    for (int w = 0; w < m; ++w) {
-      ws.shape.body_points[static_cast<std::size_t>(w)] = ws.result.body_points[static_cast<std::size_t>(w)];
-      ws.shape.body_point_covariances[static_cast<std::size_t>(w)] =
-          ws.result.body_point_covariances[static_cast<std::size_t>(w)];
-      ws.shape.descriptors[static_cast<std::size_t>(w)] = Descriptor{};
-    }
-    const ConstMatrixView j_p(ws.result.jacobian.data(), 7, 3 * m, Eigen::OuterStride<>(7));
-    BodyDescriptors* slot = body_descriptors(kInvalidLandmarkId);
-    for (BodyDescriptors& b : body_descriptors_) {
-      if (b.id == kInvalidLandmarkId) {
-        slot = &b;
+    BodyDescriptors* slot = nullptr;
+    for (BodyDescriptors& bd : body_descriptors_) {
+      if (bd.id == kInvalidLandmarkId) {
+        slot = &bd;
         break;
       }
     }
     if (slot == nullptr) return;
-    const Result<LandmarkId> id = estimator_.fuse_points_into_rigid_body(
-        std::span<const LandmarkId>(ws.members.data(), static_cast<std::size_t>(m)), ws.result.eta_map_land,
-        ws.result.covariance, j_p, ws.shape);
-    if (!id.ok()) continue;
+    // The members' binary descriptors (this side table's, the estimator's entries hold none) become the body's.
+    const int m = ws.group.count;
+    BodyDescriptors descriptors;
+    descriptors.count = m;
+    for (int w = 0; w < m; ++w) {
+      const vision::Descriptor256* d =
+          point_descriptor(ws.candidates[static_cast<std::size_t>(ws.group.members[static_cast<std::size_t>(w)])]);
+      descriptors.descriptors[static_cast<std::size_t>(w)] = d != nullptr ? *d : vision::Descriptor256{};
+    }
+    const Result<LandmarkId> id = fuse_group_into_rigid_body(estimator_, config_.rigid_body.fusion, pv, ws);
+    if (!id.ok()) {
+      ++health_.rigid_body_rejected;
+      continue;
+    }
     *slot = descriptors;
     slot->id = id.value();
     ++health_.rigid_bodies_created;

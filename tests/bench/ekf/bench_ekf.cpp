@@ -6,12 +6,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <cstdio>
-#include <random>
 #include <vector>
 
 #include "cairn/bench/bench_report.hpp"
+#include "cairn/bench/cpu_time.hpp"
+#include "cairn/bench/synthetic_filter.hpp"
 #include "cairn/estimation/constant_velocity_model.hpp"
 #include "cairn/estimation/ekf_state.hpp"
 #include "cairn/estimation/ekf_update.hpp"
@@ -22,88 +22,14 @@ namespace {
 using namespace cairn;
 using namespace cairn::estimation;
 
-// A filter of dimension n: the 13-state camera followed by landmarks of width w (3 = XYZ, 7 = rigid body), and
-// one frame's measurement blocks of `rows` rows each touching the camera pose and one landmark.
-struct BenchFilter {
-  EkfState state;
-  ConstantVelocityModel model{ConstantVelocityConfig{0.5, 0.5}};
-  MotionPrediction pred;
-  std::vector<MeasurementBlock> blocks;
-  std::vector<int> quats;
-  UpdateConfig cfg;
-
-  void init(int n_landmarks, int w, int block_rows, int m_total) {
-    const int n = 13 + w * n_landmarks;
-    if (state.init(std::max(n, 64)) != Status::kOk) std::abort();
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-    x[3] = 1.0;
-    for (int l = 0; l < n_landmarks; ++l) {
-      if (w == 7) x[13 + 7 * l + 3] = 1.0;
-    }
-    Eigen::MatrixXd p0 = Eigen::MatrixXd::Identity(n, n) * 1e-2;
-    if (state.reset(x.data(), view(p0)) != Status::kOk) std::abort();
-    quats.assign(1, 3);
-    if (w == 7) {
-      for (int l = 0; l < n_landmarks; ++l) quats.push_back(13 + 7 * l + 3);
-    }
-    std::mt19937 rng(5);
-    std::normal_distribution<double> nd;
-    std::uniform_int_distribution<int> pick(0, n_landmarks - 1);
-    blocks.clear();
-    for (int r = 0; r + block_rows <= m_total; r += block_rows) {
-      MeasurementBlock b;
-      b.reset(w == 7 ? MeasurementKind::kRigidBodyPose : MeasurementKind::kXyzPoint, 0, block_rows,
-              std::min(block_rows, 6));
-      const int c0 = b.add_segment(0, 7);
-      const int c1 = b.add_segment(13 + w * pick(rng), w);
-      for (int i = 0; i < block_rows; ++i) {
-        for (int k = 0; k < 7; ++k) b.h(i, c0 + k) = nd(rng) * 0.1;
-        for (int k = 0; k < w; ++k) b.h(i, c1 + k) = nd(rng) * 0.1;
-      }
-      b.r.topLeftCorner(block_rows, block_rows).setIdentity();
-      b.s_regularization = 1e-9;
-      blocks.push_back(b);
-    }
-    cfg.chi2_gate.fill(1e30);
-    pred.x.resize(13);
-    pred.f.resize(13, 13);
-    pred.q.resize(13, 13);
-  }
-
-  void predict_update() {
-    const Eigen::Map<const Eigen::VectorXd> xr(state.mean_data(), 13);
-    if (model.predict(xr, MotionInput{}, 1.0 / 30, pred) != Status::kOk) std::abort();
-    const ConstMatrixView q = view(pred.q);
-    if (state.transform_block(0, 13, 13, view(pred.f), pred.x.data(), &q) != Status::kOk) std::abort();
-    UpdateResult res;
-    if (batched_update(state, blocks, quats, cfg, res) != Status::kOk) std::abort();
-  }
-};
-
-// Thread CPU time, not wall time: the development host is shared by many processes, and CPU time is the
-// figure a dedicated core would see (up to cache and memory-bandwidth contention, which it still includes).
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
-
-template <typename F>
-double min_time_ms(int reps, F&& f) {
-  double best = 1e300;
-  for (int r = 0; r < reps; ++r) {
-    const double t0 = thread_cpu_ms();
-    f();
-    best = std::min(best, thread_cpu_ms() - t0);
-  }
-  return best;
-}
+// The synthetic frame (tests/bench/support): the 13-state camera followed by landmarks of width w (3 = XYZ,
+// 7 = rigid body), one frame's measurement blocks of `rows` rows each touching the camera pose and one landmark.
+const bench::SyntheticFilterConfig kFilter{ConstantVelocityConfig{0.5, 0.5}, 1.0 / 30, 1e-2, 0.0};
 
 double predict_update_ms(int n_landmarks, int w, int block_rows, int m, int reps) {
-  BenchFilter f;
-  f.init(n_landmarks, w, block_rows, m);
-  f.predict_update();  // warm-up (page faults)
-  return min_time_ms(reps, [&] { f.predict_update(); });
+  const double ms = bench::predict_update_ms(kFilter, n_landmarks, w, block_rows, m, reps);
+  if (ms < 0.0) std::abort();
+  return ms;
 }
 
 struct KernelRates {
@@ -117,10 +43,10 @@ KernelRates kernel_rates(int n, int m, int reps) {
   Eigen::MatrixXd x = Eigen::MatrixXd::Random(n, m) * 1e-4;
   std::vector<double> pack(syrk_pack_size(n, m));
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(n, n);
-  const double t_syrk = min_time_ms(reps, [&] {
+  const double t_syrk = bench::min_thread_cpu_ms(reps, [&] {
     benchmark::DoNotOptimize(syrk_lower_subtract(c.data(), n, x.data(), n, n, m, pack.data()));
   });
-  const double t_gemm = min_time_ms(reps, [&] {
+  const double t_gemm = bench::min_thread_cpu_ms(reps, [&] {
     g.noalias() -= x * x.transpose();
     benchmark::DoNotOptimize(g.data());
   });
@@ -130,7 +56,7 @@ KernelRates kernel_rates(int n, int m, int reps) {
 
 double square_dgemm_gflops(int n, int reps) {
   Eigen::MatrixXd a = Eigen::MatrixXd::Random(n, n), b = Eigen::MatrixXd::Random(n, n), c(n, n);
-  const double t = min_time_ms(reps, [&] {
+  const double t = bench::min_thread_cpu_ms(reps, [&] {
     c.noalias() = a * b;
     benchmark::DoNotOptimize(c.data());
   });
@@ -138,9 +64,11 @@ double square_dgemm_gflops(int n, int reps) {
 }
 
 void BM_PredictUpdate(benchmark::State& st) {
-  BenchFilter f;
-  f.init(static_cast<int>(st.range(0)), 3, 2, 60);
-  for (auto _ : st) f.predict_update();
+  bench::SyntheticFilter f(kFilter);
+  if (!f.init(static_cast<int>(st.range(0)), 3, 2, 60)) std::abort();
+  for (auto _ : st) {
+    if (!f.predict_update()) std::abort();
+  }
   st.counters["n"] = 13 + 3 * static_cast<double>(st.range(0));
 }
 BENCHMARK(BM_PredictUpdate)->Arg(29)->Arg(329)->Arg(1000)->Unit(benchmark::kMillisecond);

@@ -2,10 +2,13 @@
 // cv::ORB on the same real images with the same feature budget, single-threaded, in the same run.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
+#include <cstdlib>
 #include <memory>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -160,6 +163,66 @@ BENCHMARK(BM_FastLevel0)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Extract)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OpenCvOrb)->Unit(benchmark::kMicrosecond);
 
+#ifdef CAIRN_SLAM
+// The accuracy side of the KITTI figures: the ground chain the integration test runs (cairn-convert, then
+// cairn-slam camera-only, then cairn-eval with a Sim3 alignment), on the same 160 frames.
+std::string run_tool(const std::string& command, int& status) {
+  std::string out;
+  FILE* p = ::popen(command.c_str(), "r");
+  if (p == nullptr) {
+    status = -1;
+    return out;
+  }
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  status = ::pclose(p);
+  return out;
+}
+
+// A number of a flat one-line JSON object (the tools print one); NaN when the key is absent.
+double json_number(const std::string& json, const std::string& key) {
+  const std::regex re("\"" + key + "\": *(-?[0-9.eE+-]+)");
+  std::smatch m;
+  return std::regex_search(json, m, re) ? std::stod(m[1]) : std::nan("");
+}
+
+struct KittiTrack {
+  bool ok = false;
+  double ate_pct = 0.0;
+  double ate_m = 0.0;
+  double path_m = 0.0;
+  double frames = 0.0;
+  double frames_tracked = 0.0;
+};
+
+KittiTrack track_kitti(const fs::path& src) {
+  KittiTrack k;
+  const fs::path work = fs::temp_directory_path() / "cairn-bench-frontend";
+  const fs::path rec = work / "kitti07";
+  const fs::path est = work / "kitti07.tum";
+  std::error_code ec;
+  fs::remove_all(work, ec);
+  fs::create_directories(work, ec);
+  int status = 0;
+  run_tool(std::string(CAIRN_CONVERT) + " kitti " + src.string() + " " + rec.string() + " --quiet 2>&1", status);
+  if (status != 0) return k;
+  const std::string slam = run_tool(std::string(CAIRN_SLAM) + " --recording " + rec.string() + " --out " +
+                                        est.string() + " --json --quiet 2>&1", status);
+  if (status != 0) return k;
+  const std::string eval = run_tool(std::string(CAIRN_EVAL) + " --gt " + (rec / "groundtruth.tum").string() +
+                                        " --est " + est.string() + " --align sim3 --max-dt 0.05 --json 2>&1", status);
+  if (status != 0) return k;
+  k.frames = json_number(slam, "frames");
+  k.frames_tracked = json_number(slam, "frames_tracked");
+  k.ate_pct = json_number(eval, "ate_pct_of_length");
+  k.ate_m = json_number(eval, "ate_rmse_m");
+  k.path_m = json_number(eval, "path_length_m");
+  k.ok = std::isfinite(k.ate_pct) && std::isfinite(k.frames_tracked);
+  fs::remove_all(work, ec);
+  return k;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -208,6 +271,24 @@ int main(int argc, char** argv) {
     report.row({{"dataset", "kitti-07-image_0"}, {"frames", kitti.size()}, {"ours_ms", k.ours_ms},
                 {"opencv_orb_ms", k.opencv_ms}, {"ours_features", k.ours_features},
                 {"opencv_orb_features", k.opencv_features}});
+#ifdef CAIRN_SLAM
+    const KittiTrack t = track_kitti(data / "kitti-07-first160");
+    if (t.ok) {
+      std::printf("  KITTI 07 tracked by cairn-slam (camera only, Sim3-aligned): %.0f of %.0f frames, ATE %.3f m = "
+                  "%.2f %% of %.1f m  |  target <= 2 %% (goal 1 %%)\n",
+                  t.frames_tracked, t.frames, t.ate_m, t.ate_pct, t.path_m);
+      report.metric("kitti07_ate_pct", t.ate_pct);
+      report.metric("kitti07_frames_tracked", t.frames_tracked);
+    } else {
+      std::printf("  KITTI 07 tracking: cairn-convert, cairn-slam or cairn-eval failed; no accuracy figures\n");
+      report.metric_null("kitti07_ate_pct");
+      report.metric_null("kitti07_frames_tracked");
+    }
+#else
+    std::printf("  KITTI 07 tracking: cairn-slam not built (needs yaml-cpp); no accuracy figures\n");
+    report.metric_null("kitti07_ate_pct");
+    report.metric_null("kitti07_frames_tracked");
+#endif
   }
 
   benchmark::Initialize(&argc, argv);

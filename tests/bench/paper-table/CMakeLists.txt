@@ -1,1 +1,1 @@
-cairn_add_bench(paper-table SOURCES paper_table.cpp DEPS cairn_sim Threads::Threads)
+cairn_add_bench(paper-table SOURCES paper_table.cpp DEPS cairn_sim cairn_bench_filter Threads::Threads)

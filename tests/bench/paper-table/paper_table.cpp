@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -13,13 +14,8 @@
 #include <thread>
 #include <vector>
 
-#include <ctime>
-#include <fstream>
-#include <random>
-
-#include <Eigen/Core>
-
 #include "cairn/bench/bench_report.hpp"
+#include "cairn/bench/synthetic_filter.hpp"
 #include "cairn/estimation/constant_velocity_model.hpp"
 #include "cairn/estimation/ekf_state.hpp"
 #include "cairn/estimation/ekf_update.hpp"
@@ -76,81 +72,13 @@ std::vector<std::string> split(const std::string& s) {
 // camera pose and one landmark. The rigid-body frame also normalises every body quaternion (spec §6.6).
 namespace est = cairn::estimation;
 
-struct TimingFilter {
-  est::EkfState state;
-  est::ConstantVelocityModel model{est::ConstantVelocityConfig{30.0, 1.0}};
-  est::MotionPrediction pred;
-  std::vector<est::MeasurementBlock> blocks;
-  std::vector<int> quats;
-  est::UpdateConfig cfg;
-
-  bool init(int landmarks, int width, int block_rows, int rows) {
-    const int n = 13 + width * landmarks;
-    if (state.init(std::max(n, 64)) != cairn::Status::kOk) return false;
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-    x[3] = 1.0;
-    quats.assign(1, 3);
-    for (int l = 0; l < landmarks && width == 7; ++l) {
-      x[13 + 7 * l + 3] = 1.0;
-      quats.push_back(13 + 7 * l + 3);
-    }
-    // A dense, well-conditioned covariance (a real map is fully correlated).
-    Eigen::MatrixXd p0 = Eigen::MatrixXd::Constant(n, n, 1e-4);
-    p0.diagonal().array() += 1e-2;
-    if (state.reset(x.data(), est::view(p0)) != cairn::Status::kOk) return false;
-    std::mt19937 rng(5);
-    std::normal_distribution<double> nd;
-    std::uniform_int_distribution<int> pick(0, landmarks - 1);
-    blocks.clear();
-    for (int r = 0; r + block_rows <= rows; r += block_rows) {
-      est::MeasurementBlock b;
-      b.reset(width == 7 ? est::MeasurementKind::kRigidBodyPose : est::MeasurementKind::kXyzPoint, 0, block_rows,
-              std::min(block_rows, 6));
-      const int c0 = b.add_segment(0, 7);
-      const int c1 = b.add_segment(13 + width * pick(rng), width);
-      for (int i = 0; i < block_rows; ++i) {
-        for (int k = 0; k < 7; ++k) b.h(i, c0 + k) = nd(rng) * 0.1;
-        for (int k = 0; k < width; ++k) b.h(i, c1 + k) = nd(rng) * 0.1;
-      }
-      b.r.topLeftCorner(block_rows, block_rows).setIdentity();
-      b.s_regularization = 1e-9;
-      blocks.push_back(b);
-    }
-    cfg.chi2_gate.fill(1e30);
-    pred.x.resize(13);
-    pred.f.resize(13, 13);
-    pred.q.resize(13, 13);
-    return true;
-  }
-
-  bool predict_update() {
-    const Eigen::Map<const Eigen::VectorXd> xr(state.mean_data(), 13);
-    if (model.predict(xr, est::MotionInput{}, 1.0 / 15, pred) != cairn::Status::kOk) return false;
-    const est::ConstMatrixView q = est::view(pred.q);
-    if (state.transform_block(0, 13, 13, est::view(pred.f), pred.x.data(), &q) != cairn::Status::kOk) return false;
-    est::UpdateResult res;
-    return est::batched_update(state, blocks, quats, cfg, res) == cairn::Status::kOk;
-  }
-};
-
-// Thread CPU time: the host is shared, and CPU time is what a dedicated core would see.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+// The synthetic frame (tests/bench/support) with the U test's motion noise and frame rate, and a dense,
+// well-conditioned covariance (a real map is fully correlated).
+const cairn::bench::SyntheticFilterConfig kTimingFilter{est::ConstantVelocityConfig{30.0, 1.0}, 1.0 / 15, 1e-2, 1e-4};
 
 // Minimum over repetitions of one predict + update; negative if the filter refused the frame.
 double predict_update_ms(int landmarks, int width, int block_rows, int reps) {
-  TimingFilter f;
-  if (!f.init(landmarks, width, block_rows, 56) || !f.predict_update()) return -1.0;
-  double best = 1e300;
-  for (int r = 0; r < reps; ++r) {
-    const double t0 = thread_cpu_ms();
-    if (!f.predict_update()) return -1.0;
-    best = std::min(best, thread_cpu_ms() - t0);
-  }
-  return best;
+  return cairn::bench::predict_update_ms(kTimingFilter, landmarks, width, block_rows, 56, reps);
 }
 
 }  // namespace

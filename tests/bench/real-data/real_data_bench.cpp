@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -24,6 +25,91 @@ std::filesystem::path shared_dir() {
 
 void arm() { cairn::test::alloc_guard_arm(); }
 void disarm() { cairn::test::alloc_guard_disarm(); }
+
+struct LoroRun {
+  double ate = -1.0, landmark_rms = -1.0, nees = 0.0;
+  std::size_t landmarks = 0;
+};
+
+LoroRun run_with(const std::filesystem::path& rec, double offset, double scale, double yaw_scale, double per_m) {
+  cairn::mrclam::Slam2dOptions o = cairn::mrclam::mrclam_slam_options();
+  o.range_offset = offset;
+  o.range_scale = scale;
+  o.yaw_rate_scale = yaw_scale;
+  o.range_sigma_per_m = per_m;
+  o.record_timing = false;
+  const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, o);
+  return {r.aligned.ok() ? r.aligned.ate_rmse_m : -1.0, r.landmark_rms_m, r.nees_mean, r.landmarks_compared};
+}
+
+// Leave one robot out (docs/real-data.md): for each robot k, on the four others only, fit the range model and
+// the yaw-rate scale (fit_calibration), then choose the yaw-rate scale among {1, the midpoint, the fitted value}
+// and σ_r per metre among {0.03, 0.05, 0.08} by (a) the most robots at ATE ≤ 0.2 m, ties by the RMS of their ATE
+// (how 0.95 and 0.05 were chosen on all five) and (b) the RMS of their ATE alone; robot k then runs with the
+// fitted values ("fit") and with each choice. The recordings tmp/robotN are those of the in-sample runs.
+void leave_one_robot_out(cairn::bench::BenchReport& report, const std::filesystem::path& src,
+                         const std::filesystem::path& tmp) {
+  auto rec = [&](int robot) { return tmp / ("robot" + std::to_string(robot)); };
+  std::printf("MRCLAM leave-one-robot-out: calibrations fitted and settings chosen on the other four robots\n");
+  std::printf("robot  fit: offset  scale  yaw_scale | chosen (pass): yaw_scale  sigma_r/m | chosen (rms): yaw_scale  "
+              "sigma_r/m | ATE fit / pass / rms [m] | landmark RMS fit / pass / rms [m]\n");
+  double lm_sum = 0.0;
+  std::size_t lm_n = 0;
+  for (int k = 1; k <= 5; ++k) {
+    std::vector<int> train;
+    for (int r = 1; r <= 5; ++r) {
+      if (r != k) train.push_back(r);
+    }
+    const cairn::mrclam::CalibrationFit f = cairn::mrclam::fit_calibration(src, train);
+    const double yaw[3] = {1.0, 0.5 * (1.0 + f.yaw_rate_scale), f.yaw_rate_scale};
+    const double per_m[3] = {0.03, 0.05, 0.08};
+    double best_pass = 1e300, best_rms = 1e300;
+    int pass_choice = 0, rms_choice = 0;
+    for (int c = 0; c < 9; ++c) {
+      double sum = 0.0;
+      int passes = 0;
+      for (const int r : train) {
+        const double ate = run_with(rec(r), f.range_offset, f.range_scale, yaw[c / 3], per_m[c % 3]).ate;
+        sum += ate * ate;
+        passes += ate <= 0.20 ? 1 : 0;
+      }
+      const double rms = std::sqrt(sum / static_cast<double>(train.size()));
+      if (rms - passes < best_pass) {  // a pass outweighs any RMS (all below 1 m)
+        best_pass = rms - passes;
+        pass_choice = c;
+      }
+      if (rms < best_rms) {
+        best_rms = rms;
+        rms_choice = c;
+      }
+    }
+    const LoroRun fit = run_with(rec(k), f.range_offset, f.range_scale, f.yaw_rate_scale, 0.05);
+    const LoroRun pass = run_with(rec(k), f.range_offset, f.range_scale, yaw[pass_choice / 3], per_m[pass_choice % 3]);
+    const LoroRun rms = run_with(rec(k), f.range_offset, f.range_scale, yaw[rms_choice / 3], per_m[rms_choice % 3]);
+    std::printf("%5d  %11.4f  %5.4f  %9.4f | %24.4f  %9.2f | %23.4f  %9.2f | %.3f / %.3f / %.3f | %.3f / %.3f / %.3f\n", k,
+                f.range_offset, f.range_scale, f.yaw_rate_scale, yaw[pass_choice / 3], per_m[pass_choice % 3],
+                yaw[rms_choice / 3], per_m[rms_choice % 3], fit.ate, pass.ate, rms.ate, fit.landmark_rms,
+                pass.landmark_rms, rms.landmark_rms);
+    const std::string key = "mrclam_robot" + std::to_string(k);
+    report.metric(key + "_ate_loro_m", pass.ate);
+    report.metric(key + "_landmark_rms_loro_m", pass.landmark_rms);
+    report.metric(key + "_nees_loro", pass.nees);
+    report.metric(key + "_ate_loro_rms_m", rms.ate);
+    report.metric(key + "_landmark_rms_loro_rms_m", rms.landmark_rms);
+    report.metric(key + "_ate_loro_fit_m", fit.ate);
+    report.metric(key + "_landmark_rms_loro_fit_m", fit.landmark_rms);
+    report.metric(key + "_loro_range_offset_m", f.range_offset);
+    report.metric(key + "_loro_range_scale", f.range_scale);
+    report.metric(key + "_loro_yaw_rate_scale_fit", f.yaw_rate_scale);
+    report.metric(key + "_loro_yaw_rate_scale", yaw[pass_choice / 3]);
+    report.metric(key + "_loro_range_sigma_per_m", per_m[pass_choice % 3]);
+    lm_sum += pass.landmark_rms * pass.landmark_rms * static_cast<double>(pass.landmarks);
+    lm_n += pass.landmarks;
+  }
+  const double pooled = lm_n > 0 ? std::sqrt(lm_sum / static_cast<double>(lm_n)) : -1.0;
+  report.metric("mrclam_landmark_rms_loro_m", pooled);
+  std::printf("landmark map RMS over all five maps, leave-one-robot-out (pass choice): %.3f m\n\n", pooled);
+}
 
 }  // namespace
 
@@ -75,6 +161,7 @@ int main(int argc, char** argv) {
     std::printf("landmark map RMS over all robots' maps (%zu landmarks): %.3f m\n", lm_n, pooled);
     std::printf("issue 10 targets: ATE <= 0.20 m and <= 50 %% of DR (SLAM/DR <= 0.5); landmark RMS <= 0.20 m; "
                 "textbook EKF-SLAM 0.26-0.6 m\n\n");
+    leave_one_robot_out(report, mrclam, tmp);
   }
 
   // ---- Victoria Park ----

@@ -10,12 +10,14 @@
 //     frame so that every task run's execution time (the executive's own measurement, TaskHealth::last) and every
 //     frame's wake latency is kept: the percentiles cairn-fsw does not report (it keeps only max and mean).
 #include <fcntl.h>
+#include <sched.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -89,13 +91,23 @@ int wait_exit(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
 
-// cairn-ground on a free loopback port, recording health as CSV and its summary as JSON.
+// The CPU the configuration pins the flight software to (realtime.cpu), -1 when none.
+int flight_cpu(const fs::path& config_path) {
+  app::FswConfig config;
+  std::string error;
+  return app::load_fsw_config(config_path.string(), config, error) ? config.realtime.cpu : -1;
+}
+
+// cairn-ground on a free loopback port, recording health as CSV and its summary as JSON. It runs on the flight
+// CPU (as `toolchain/run demo` runs it; tools/demo/README.md, "Overruns"): on this VM a datagram that wakes a
+// receiver on the other, idle vCPU stalls the sender for 1-3 ms, which the executive would count against the
+// telemetry and health tasks. On the flight CPU the receiver only runs while the SCHED_FIFO executive sleeps.
 struct Ground {
   pid_t pid = -1;
   int port = 0;
   fs::path csv, summary, err;
 
-  bool start(const fs::path& bin, const fs::path& dir, const std::string& tag) {
+  bool start(const fs::path& bin, const fs::path& dir, const std::string& tag, int cpu) {
     csv = dir / (tag + ".health.csv");
     summary = dir / (tag + ".ground.json");
     err = dir / (tag + ".ground.err");
@@ -103,6 +115,15 @@ struct Ground {
                  summary.string()},
                 dir / (tag + ".ground.out"), err);
     if (pid < 0) return false;
+    if (cpu >= 0) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(cpu, &set);
+      if (sched_setaffinity(pid, sizeof set, &set) != 0) {
+        std::fprintf(stderr, "replay-realtime: cannot pin cairn-ground to CPU %d (%s); it runs unpinned\n", cpu,
+                     std::strerror(errno));
+      }
+    }
     const std::regex listening(R"(listening on 127\.0\.0\.1:([0-9]+))");
     for (int i = 0; i < 400 && port == 0; ++i) {
       std::smatch m;
@@ -139,7 +160,7 @@ FswRun run_binary(const fs::path& bin, const fs::path& config, const fs::path& r
                   const std::string& tag, bool realtime) {
   FswRun r;
   Ground g;
-  if (!g.start(bin, dir, tag)) {
+  if (!g.start(bin, dir, tag, flight_cpu(config))) {
     std::fprintf(stderr, "replay-realtime: cairn-ground did not start (%s)\n", read_text(g.err).c_str());
     g.stop();
     return r;
@@ -272,7 +293,7 @@ ProfileRun run_in_process(const fs::path& bin, const fs::path& config_path, cons
   app::FswConfig config;
   if (!app::load_fsw_config(config_path.string(), config, p.error)) return p;
   Ground g;
-  if (!g.start(bin, dir, "profile")) {
+  if (!g.start(bin, dir, "profile", config.realtime.cpu)) {
     p.error = "cairn-ground did not start";
     g.stop();
     return p;

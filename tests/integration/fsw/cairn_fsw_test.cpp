@@ -33,6 +33,25 @@ std::string read_text(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// Splits a cairn-ground --raw capture (datagrams back to back, each one CCSDS packet) into decoded packets.
+std::vector<telemetry::DecodedPacket> decode_capture(const std::string& raw) {
+  std::vector<telemetry::DecodedPacket> out;
+  std::size_t at = 0;
+  while (at + 6 <= raw.size()) {
+    const auto* bytes = reinterpret_cast<const std::uint8_t*>(raw.data() + at);
+    const std::size_t size = 7 + ((static_cast<std::size_t>(bytes[4]) << 8) | bytes[5]);  // header + length + 1
+    if (at + size > raw.size()) break;
+    telemetry::DecodedPacket p;
+    telemetry::DecodeError e{};
+    EXPECT_EQ(telemetry::decode_packet(std::span<const std::uint8_t>(bytes, size), p, e), Status::kOk)
+        << telemetry::to_string(e);
+    out.push_back(p);
+    at += size;
+  }
+  EXPECT_EQ(at, raw.size()) << "the capture ends inside a packet";
+  return out;
+}
+
 class CairnFsw : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -101,6 +120,45 @@ class CairnFsw : public ::testing::Test {
     const std::string e = write_test_recording(r, o);
     EXPECT_EQ(e, "");
     return r;
+  }
+
+  // One fast replay of `r` with `c` (and the fault plan `faults`, if given) into a cairn-ground of its own, its
+  // raw capture decoded. Every pose on the way must be finite.
+  struct FlightRun {
+    std::string err;                                // cairn-fsw's stderr
+    nlohmann::json summary;                         // cairn-ground's
+    std::vector<telemetry::DecodedPacket> packets;  // the capture, in arrival order
+    telemetry::PoseTelemetry last{};                // the last pose
+    int poses = 0;
+  };
+  FlightRun fly(const std::string& tag, const fs::path& c, const fs::path& r, const fs::path& faults = {}) {
+    FlightRun run;
+    const fs::path raw_path = dir_ / (tag + ".bin");
+    const std::uint16_t port = start_ground(tag, raw_path.string());
+    EXPECT_NE(port, 0) << tag;
+    if (port == 0) return run;
+    std::vector<std::string> args{"--config", c.string(), "--replay", r.string(), "--telemetry",
+                                  "127.0.0.1:" + std::to_string(port)};
+    if (!faults.empty()) {
+      args.push_back("--faults");
+      args.push_back(faults.string());
+    }
+    EXPECT_EQ(run_fsw(args, run.err), 0) << tag << ": " << run.err;
+    run.summary = stop_ground(tag);
+    run.packets = decode_capture(read_text(raw_path));
+    for (const auto& p : run.packets) {
+      if (p.apid != telemetry::Apid::kPose) continue;
+      for (double v : p.pose.position) EXPECT_TRUE(std::isfinite(v)) << tag;
+      for (double v : p.pose.quaternion) EXPECT_TRUE(std::isfinite(v)) << tag;
+      for (float v : p.pose.covariance) EXPECT_TRUE(std::isfinite(v)) << tag;
+      run.last = p.pose;
+      ++run.poses;
+    }
+    return run;
+  }
+  // How far apart two runs end, in the plane.
+  static double end_distance(const FlightRun& a, const FlightRun& b) {
+    return std::hypot(a.last.position[0] - b.last.position[0], a.last.position[1] - b.last.position[1]);
   }
 
   fs::path dir_;
@@ -175,6 +233,8 @@ TEST_F(CairnFsw, AFastReplayReachesTheGroundWithNoCrcErrorsNoOverrunsAndNoHeapAf
   EXPECT_EQ(m[3], "0");
   EXPECT_EQ(m[4], std::to_string(201 + 401));  // 100 Hz wheels + 200 Hz gyro over 2 s, both ends included
   EXPECT_NE(err.find(", 0 heap allocations after init"), std::string::npos) << err;
+  // The 0 above means something only while the counter intercepts the allocations.
+  EXPECT_EQ(err.find("the heap counter is not active"), std::string::npos) << err;
 }
 
 TEST_F(CairnFsw, TwoFastReplaysGiveByteIdenticalTelemetry) {
@@ -256,25 +316,6 @@ TEST_F(CairnFsw, MaxDurationEndsTheRunEarly) {
   EXPECT_NEAR(std::stoi(m[1]), 300, 3) << err;
 }
 
-// Splits a cairn-ground --raw capture (datagrams back to back, each one CCSDS packet) into decoded packets.
-std::vector<telemetry::DecodedPacket> decode_capture(const std::string& raw) {
-  std::vector<telemetry::DecodedPacket> out;
-  std::size_t at = 0;
-  while (at + 6 <= raw.size()) {
-    const auto* bytes = reinterpret_cast<const std::uint8_t*>(raw.data() + at);
-    const std::size_t size = 7 + ((static_cast<std::size_t>(bytes[4]) << 8) | bytes[5]);  // header + length + 1
-    if (at + size > raw.size()) break;
-    telemetry::DecodedPacket p;
-    telemetry::DecodeError e{};
-    EXPECT_EQ(telemetry::decode_packet(std::span<const std::uint8_t>(bytes, size), p, e), Status::kOk)
-        << telemetry::to_string(e);
-    out.push_back(p);
-    at += size;
-  }
-  EXPECT_EQ(at, raw.size()) << "the capture ends inside a packet";
-  return out;
-}
-
 // Issue 11: a run with every kind of injected fault keeps running and sending poses, flags what it lost while it
 // lost it, counts the faults in health, and ends where the clean run ends.
 TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
@@ -296,33 +337,17 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
     text.replace(text.find("  silence: [3, 1.5]\n"), std::string("  silence: [3, 1.5]\n").size(), "");
     std::ofstream(no_silence) << text;
   }
-  telemetry::PoseTelemetry last[3];
-  std::string raw[3];
-  std::string fsw_err[3];
-  nlohmann::json summary[3];
-  for (int run = 0; run < 3; ++run) {
-    const std::string tag = run == 0 ? "clean" : run == 1 ? "faulty" : "faulty-no-silence";
-    const fs::path raw_path = dir_ / (tag + ".bin");
-    const std::uint16_t port = start_ground(tag, raw_path.string());
-    ASSERT_NE(port, 0);
-    std::vector<std::string> args{"--config", c.string(), "--replay", r.string(), "--telemetry",
-                                  "127.0.0.1:" + std::to_string(port)};
-    if (run > 0) {
-      args.push_back("--faults");
-      args.push_back((run == 1 ? faults : no_silence).string());
-    }
-    ASSERT_EQ(run_fsw(args, fsw_err[run]), 0) << fsw_err[run];
-    summary[run] = stop_ground(tag);
-    raw[run] = read_text(raw_path);
-  }
-  EXPECT_NE(fsw_err[1].find("injecting faults"), std::string::npos) << fsw_err[1];
+  const FlightRun clean = fly("clean", c, r);
+  const FlightRun faulty = fly("faulty", c, r, faults);
+  const FlightRun faulty_no_silence = fly("faulty-no-silence", c, r, no_silence);
+  ASSERT_FALSE(HasFailure());
+  EXPECT_NE(faulty.err.find("injecting faults"), std::string::npos) << faulty.err;
 
-  const auto packets = decode_capture(raw[1]);
   const auto rel = [](Timestamp t) { return t.seconds_f() - 1.0; };  // the test recording starts at 1 s
   int silent_poses = 0, silent_with_odometry = 0, later_with_odometry = 0;
   int black_poses = 0, black_with_vision = 0, vision_before = 0, vision_after = 0;
   std::uint32_t rejected = 0, send_failures = 0;
-  for (const auto& p : packets) {
+  for (const auto& p : faulty.packets) {
     if (p.apid == telemetry::Apid::kHealth) {
       rejected = p.health.rejected_inputs;
       send_failures = p.health.udp_send_failures;
@@ -333,7 +358,6 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
     const double t = rel(p.pose.time);
     const bool odometry = (p.pose.flags & telemetry::pose_flags::kOdometryUsed) != 0;
     const bool vision = (p.pose.flags & telemetry::pose_flags::kVisionUpdated) != 0;
-    for (double v : p.pose.position) ASSERT_TRUE(std::isfinite(v)) << t;
     if (t > 3.3 && t < 4.4) {
       ++silent_poses;
       silent_with_odometry += odometry ? 1 : 0;
@@ -345,12 +369,6 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
     }
     if (t > 1.0 && t < 6.0) vision_before += vision ? 1 : 0;
     if (t > 7.8) vision_after += vision ? 1 : 0;
-    last[1] = p.pose;
-  }
-  for (const int run : {0, 2}) {
-    for (const auto& p : decode_capture(raw[run])) {
-      if (p.apid == telemetry::Apid::kPose) last[run] = p.pose;
-    }
   }
   // CAN silence: poses keep flowing, flagged as propagated without odometry, and odometry comes back.
   EXPECT_GE(silent_poses, 8) << "10 Hz poses must go on while the bus is silent";
@@ -365,27 +383,24 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   EXPECT_GT(rejected, 10u);
   // The link went down for 0.5 s: sends failed, the ground saw the gap, and the run went on.
   EXPECT_GT(send_failures, 0u);
-  EXPECT_GT(summary[1]["sequence_gaps"].get<int>(), 0);
-  EXPECT_EQ(summary[1]["crc_errors"], 0);
-  EXPECT_EQ(summary[0]["sequence_gaps"], 0);
+  EXPECT_GT(faulty.summary["sequence_gaps"].get<int>(), 0);
+  EXPECT_EQ(faulty.summary["crc_errors"], 0);
+  EXPECT_EQ(clean.summary["sequence_gaps"], 0);
   // Recovery. Refused frames, camera faults and the lost link cost centimetres of the 6 m drive. Through a total
   // silence of the odometry (no wheel and no gyro sample) the model coasts on the last velocity and turn rate
   // (rover_motion_model.hpp); this recording's scrolled texture is no real scene, and its vision updates pull the
   // coasting speed down: measured 0.66 m behind (0.78 m when the model did not turn and had σ 0.3 m/s/√s).
-  const auto distance = [&](int a, int b) {
-    return std::hypot(last[a].position[0] - last[b].position[0], last[a].position[1] - last[b].position[1]);
-  };
-  EXPECT_LT(distance(0, 2), 0.15) << "clean (" << last[0].position[0] << ", " << last[0].position[1]
-                                  << ") faulty without silence (" << last[2].position[0] << ", "
-                                  << last[2].position[1] << ")";
-  EXPECT_LT(distance(0, 1), 0.75);
+  EXPECT_LT(end_distance(clean, faulty_no_silence), 0.15)
+      << "clean (" << clean.last.position[0] << ", " << clean.last.position[1] << ") faulty without silence ("
+      << faulty_no_silence.last.position[0] << ", " << faulty_no_silence.last.position[1] << ")";
+  EXPECT_LT(end_distance(clean, faulty), 0.75);
 }
 
-// Issue 11, faults the test above leaves out: a CAN burst, saturated frames, a camera timestamp gap and a jump of
-// the flight software's own clock. The run goes on, poses keep flowing and stay finite, a saturated image gives no
-// vision update, the burst's frames that arrive behind the fusion horizon are counted, and the estimate ends near
-// the clean run's. (CAN timestamps jumping backward and forward are not here: a 0.3-s jump of -0.2 s and one of
-// +0.15 s end this drive 0.56 m from the clean run, against 0.03 m for everything below; open in issue 11.)
+// Issue 11, faults the test above leaves out: a CAN burst, CAN timestamps jumping backward and forward, saturated
+// frames, a camera timestamp gap and a jump of the flight software's own clock. The run goes on, poses keep
+// flowing and stay finite, a saturated image gives no vision update, the burst's frames that arrive behind the
+// fusion horizon are counted, the CAN time jumps are refused and counted by the plausibility gate (a sample stamped
+// ahead of the clock, or behind its stream's newest sample), and the estimate ends near the clean run's.
 TEST_F(CairnFsw, ABurstSaturatedFramesACameraGapAndAClockJumpAreSurvivedAndRecoveredFrom) {
   const fs::path c = config();
   TestRecordingOptions o;
@@ -394,60 +409,78 @@ TEST_F(CairnFsw, ABurstSaturatedFramesACameraGapAndAClockJumpAreSurvivedAndRecov
   const fs::path r = recording(o);
   const fs::path faults = dir_ / "faults-timing.yaml";
   std::ofstream(faults) << "format: cairn-faults\nversion: 1\nseed: 12\n"
-                           "can:\n  burst: [2, 0.4]\n"
+                           "can:\n  burst: [2, 0.4]\n  time_jumps: [3, 0.3, -0.2, 4.5, 0.3, 0.15]\n"
                            "camera:\n  saturated: [6, 1.2]\n  time_jumps: [8.5, 0.6, 0.4]\n"
                            "clock:\n  jumps: [10, 0.2, 0.3]\n";
-  telemetry::PoseTelemetry last[2];
-  std::string raw[2];
-  std::string fsw_err[2];
-  for (int run = 0; run < 2; ++run) {
-    const std::string tag = run == 0 ? "timing-clean" : "timing-faulty";
-    const fs::path raw_path = dir_ / (tag + ".bin");
-    const std::uint16_t port = start_ground(tag, raw_path.string());
-    ASSERT_NE(port, 0);
-    std::vector<std::string> args{"--config", c.string(), "--replay", r.string(), "--telemetry",
-                                  "127.0.0.1:" + std::to_string(port)};
-    if (run == 1) {
-      args.push_back("--faults");
-      args.push_back(faults.string());
-    }
-    ASSERT_EQ(run_fsw(args, fsw_err[run]), 0) << fsw_err[run];
-    (void)stop_ground(tag);
-    raw[run] = read_text(raw_path);
+  // The same plan with a CAN silence of each time jump's window instead: what losing that odometry costs.
+  const fs::path silence = dir_ / "faults-silence.yaml";
+  {
+    std::string text = read_text(faults);
+    const std::string jumps = "  time_jumps: [3, 0.3, -0.2, 4.5, 0.3, 0.15]\n";
+    text.replace(text.find(jumps), jumps.size(), "  silence: [3, 0.3, 4.5, 0.3]\n");
+    std::ofstream(silence) << text;
   }
+  const FlightRun clean = fly("timing-clean", c, r);
+  const FlightRun faulty = fly("timing-faulty", c, r, faults);
+  const FlightRun silent = fly("timing-silence", c, r, silence);
+  ASSERT_FALSE(HasFailure());
   const auto rel = [](Timestamp t) { return t.seconds_f() - 1.0; };  // the test recording starts at 1 s
-  int poses = 0, saturated_poses = 0, saturated_with_vision = 0, vision_after = 0;
+  int saturated_poses = 0, saturated_with_vision = 0, vision_after = 0, can_jump_poses = 0;
+  for (const auto& p : faulty.packets) {
+    if (p.apid != telemetry::Apid::kPose) continue;
+    const double t = rel(p.pose.time);
+    const bool vision = (p.pose.flags & telemetry::pose_flags::kVisionUpdated) != 0;
+    if (t > 6.3 && t < 7.1) {
+      ++saturated_poses;
+      saturated_with_vision += vision ? 1 : 0;
+    }
+    if (t > 7.6) vision_after += vision ? 1 : 0;
+    if ((t > 3.0 && t < 3.4) || (t > 4.5 && t < 4.9)) ++can_jump_poses;
+  }
   std::uint32_t rejected[2] = {0, 0};
-  for (int run = 0; run < 2; ++run) {
-    for (const auto& p : decode_capture(raw[run])) {
-      if (p.apid == telemetry::Apid::kHealth) {
-        rejected[run] = p.health.rejected_inputs;
-        EXPECT_EQ(p.health.heap_allocs_after_init, 0u);
-      }
-      if (p.apid != telemetry::Apid::kPose) continue;
-      last[run] = p.pose;
-      if (run == 0) continue;
-      ++poses;
-      for (double v : p.pose.position) ASSERT_TRUE(std::isfinite(v));
-      const double t = rel(p.pose.time);
-      const bool vision = (p.pose.flags & telemetry::pose_flags::kVisionUpdated) != 0;
-      if (t > 6.3 && t < 7.1) {
-        ++saturated_poses;
-        saturated_with_vision += vision ? 1 : 0;
-      }
-      if (t > 7.6) vision_after += vision ? 1 : 0;
+  for (const FlightRun* run : {&clean, &faulty}) {
+    for (const auto& p : run->packets) {
+      if (p.apid != telemetry::Apid::kHealth) continue;
+      rejected[run == &faulty ? 1 : 0] = p.health.rejected_inputs;
+      EXPECT_EQ(p.health.heap_allocs_after_init, 0u);
     }
   }
-  EXPECT_GE(poses, 100) << "10 Hz poses for 12 s";
+  EXPECT_GE(faulty.poses, 100) << "10 Hz poses for 12 s";
+  EXPECT_GE(can_jump_poses, 6) << "poses go on while the CAN timestamps jump";
   EXPECT_GE(saturated_poses, 6);
   EXPECT_EQ(saturated_with_vision, 0) << "a saturated image has no features to update with";
   EXPECT_GT(vision_after, 0) << "vision updates resume after the saturated frames";
-  EXPECT_GT(rejected[1], rejected[0]) << "frames held behind the fusion horizon are counted";
-  const double d = std::hypot(last[0].position[0] - last[1].position[0], last[0].position[1] - last[1].position[1]);
-  EXPECT_LT(d, 0.15) << "clean (" << last[0].position[0] << ", " << last[0].position[1] << ") faulty ("
-                    << last[1].position[0] << ", " << last[1].position[1] << ")";
-  std::printf("timing faults: %d poses, rejected inputs %u (clean %u), end %.3f m from the clean run\n", poses,
-              rejected[1], rejected[0], d);
+  EXPECT_GT(rejected[1], rejected[0]) << "frames held behind the fusion horizon and jumped times are counted";
+  // The CAN time jumps: 0.3 s of 100 Hz wheels and 200 Hz gyro each. Forward by 0.15 s, every sample of the
+  // window is stamped ahead of the clock; backward by 0.2 s, those of its first 0.2 s are behind their stream's
+  // newest sample (the last 0.1 s overtakes it again, behind the fusion horizon: the tracker drops them as late).
+  // None is counted as a wheel value fault.
+  const std::regex gate_line(R"(wheel_out_of_range=(\d+) wheel_rebased=(\d+) time_ahead=(\d+) time_behind=(\d+)\))");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(faulty.err, m, gate_line)) << faulty.err;
+  EXPECT_EQ(m[1], "0");
+  EXPECT_EQ(m[2], "0");
+  EXPECT_GE(std::stoi(m[3]), 87) << "90 wheel and gyro samples in the forward window";
+  EXPECT_LE(std::stoi(m[3]), 91);
+  EXPECT_GE(std::stoi(m[4]), 57) << "60 samples of the backward window's first 0.2 s";
+  EXPECT_LE(std::stoi(m[4]), 61);
+  EXPECT_NE(clean.err.find("time_ahead=0 time_behind=0)"), std::string::npos) << clean.err;
+  EXPECT_NE(faulty.err.find("integrity: divergences=0 resets=0 "), std::string::npos) << faulty.err;
+  // Recovery. A refused window costs its odometry, as a CAN silence of it does. Measured on this drive with the
+  // other faults of this plan, over 8 placements (0.3-s jumps of -0.2 and +0.15 s at (3, 4.5), (4, 5), (7, 9.2),
+  // (1.5, 3.5) s and alone at 3 and 4.5 s; 0.5-s jumps of -0.05 and +0.4 s; 0.3/0.2-s jumps of -0.03 and +0.08 s):
+  // never a divergence, and each end within 0.053 m of a silence of the same windows' (0.04-0.25 m from the clean
+  // run; 2.0 m at 1.5 s, still in the start-up, where this recording's scrolled texture pulls the coasting speed
+  // down for silences alike: see the test above). Before the gate checked times: 0.04-0.35 m (2.4 m at 1.5 s), a
+  // speed divergence and a reset in 5 of the 8.
+  const double d = end_distance(clean, faulty);
+  const double d_silence = end_distance(clean, silent);
+  EXPECT_LT(d, 0.15) << "clean (" << clean.last.position[0] << ", " << clean.last.position[1] << ") faulty ("
+                     << faulty.last.position[0] << ", " << faulty.last.position[1] << ")";
+  EXPECT_LT(d, d_silence + 0.08) << "a time jump costs what a silence of its window costs (" << d_silence << " m)";
+  std::printf("timing faults: %d poses, rejected inputs %u (clean %u), end %.3f m from the clean run (a silence of "
+              "the CAN jump windows instead: %.3f m)\n",
+              faulty.poses, rejected[1], rejected[0], d, d_silence);
 }
 
 // Issue 8: "camera frame dropped" (7) and "UDP send failing" (8) are events, rate-limited: one when the episode
@@ -523,35 +556,15 @@ TEST_F(CairnFsw, NanInfAndHugeDecodedValuesAreRefusedCountedAndNeverReachTheStat
   std::ofstream(faults) << "format: cairn-faults\nversion: 1\nseed: 9\n"
                            "decoded:\n  gyro_nan: 0.05\n  gyro_inf: 0.02\n  gyro_huge: 0.02\n  wheel_huge: 0.03\n"
                            "  windows: [1, 5]\n";
-  telemetry::PoseTelemetry last[2];
-  std::string err[2];
-  std::vector<telemetry::DecodedPacket> packets[2];
-  for (int run = 0; run < 2; ++run) {
-    const std::string tag = run == 0 ? "clean" : "decoded";
-    const fs::path raw_path = dir_ / (tag + ".bin");
-    const std::uint16_t port = start_ground(tag, raw_path.string());
-    ASSERT_NE(port, 0);
-    std::vector<std::string> args{"--config", c.string(), "--replay", r.string(), "--telemetry",
-                                  "127.0.0.1:" + std::to_string(port)};
-    if (run == 1) {
-      args.push_back("--faults");
-      args.push_back(faults.string());
-    }
-    ASSERT_EQ(run_fsw(args, err[run]), 0) << err[run];
-    (void)stop_ground(tag);
-    packets[run] = decode_capture(read_text(raw_path));
-    for (const auto& p : packets[run]) {
-      if (p.apid != telemetry::Apid::kPose) continue;
-      for (double v : p.pose.position) ASSERT_TRUE(std::isfinite(v));
-      for (double v : p.pose.quaternion) ASSERT_TRUE(std::isfinite(v));
-      for (float v : p.pose.covariance) ASSERT_TRUE(std::isfinite(v));
-      last[run] = p.pose;
-    }
-  }
+  const FlightRun clean = fly("clean", c, r);
+  const FlightRun decoded = fly("decoded", c, r, faults);
+  ASSERT_FALSE(HasFailure());
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(err[1], m, std::regex(R"(inputs_refused=(\d+) \(gyro_non_finite=(\d+) gyro_out_of_range=(\d+) wheel_out_of_range=(\d+) wheel_rebased=(\d+)\) decoded_faults_injected=(\d+))")))
-      << err[1];
-  const int refused = std::stoi(m[1]), injected = std::stoi(m[6]);
+  const std::regex gate_line(
+      R"(inputs_refused=(\d+) \(gyro_non_finite=(\d+) gyro_out_of_range=(\d+) wheel_out_of_range=(\d+) )"
+      R"(wheel_rebased=(\d+) time_ahead=(\d+) time_behind=(\d+)\) decoded_faults_injected=(\d+))");
+  ASSERT_TRUE(std::regex_search(decoded.err, m, gate_line)) << decoded.err;
+  const int refused = std::stoi(m[1]), injected = std::stoi(m[8]);
   // ~5 s of 200 Hz gyro at 9 % and 100 Hz wheels at 3 %: about 90 + 15 faults, every one refused.
   EXPECT_GT(injected, 60);
   EXPECT_EQ(refused, injected);
@@ -559,10 +572,12 @@ TEST_F(CairnFsw, NanInfAndHugeDecodedValuesAreRefusedCountedAndNeverReachTheStat
   EXPECT_GT(std::stoi(m[3]), 0);
   EXPECT_GT(std::stoi(m[4]), 0);
   EXPECT_EQ(m[5], "0");
-  EXPECT_NE(err[0].find("inputs_refused=0 "), std::string::npos) << err[0];
+  EXPECT_EQ(m[6], "0") << "decoded values carry their true times";
+  EXPECT_EQ(m[7], "0");
+  EXPECT_NE(clean.err.find("inputs_refused=0 "), std::string::npos) << clean.err;
   std::uint32_t rejected = 0;
   std::int64_t gyro_events = 0, wheel_events = 0, event_count = 0;
-  for (const auto& p : packets[1]) {
+  for (const auto& p : decoded.packets) {
     if (p.apid == telemetry::Apid::kHealth) rejected = p.health.rejected_inputs;
     if (p.apid == telemetry::Apid::kEvents && p.event.id == telemetry::EventId::kMeasurementRejected) {
       (p.event.args[0] == 1 ? gyro_events : wheel_events) += 1;
@@ -579,9 +594,9 @@ TEST_F(CairnFsw, NanInfAndHugeDecodedValuesAreRefusedCountedAndNeverReachTheStat
   EXPECT_LE(event_count, refused);
   // Nothing of it reached the state: the estimate ends where the clean one does (a refused gyro sample only
   // shortens the interval the next one covers).
-  const double d = std::hypot(last[0].position[0] - last[1].position[0], last[0].position[1] - last[1].position[1]);
-  EXPECT_LT(d, 0.05) << "clean (" << last[0].position[0] << ", " << last[0].position[1] << ") decoded faults ("
-                     << last[1].position[0] << ", " << last[1].position[1] << ")";
+  EXPECT_LT(end_distance(clean, decoded), 0.05)
+      << "clean (" << clean.last.position[0] << ", " << clean.last.position[1] << ") decoded faults ("
+      << decoded.last.position[0] << ", " << decoded.last.position[1] << ")";
 }
 
 // Issue 11: valgrind's memcheck finds no error (invalid read or write, uninitialised value used in a branch,

@@ -3,11 +3,13 @@
 // by fsw/exec's executive on logical time — scored against Vicon and the surveyed landmarks. One setting
 // (mrclam_slam_options()) for every robot. The issue's targets are asserted per robot; the one target this build
 // misses (Robot 4's ATE, docs/real-data.md says why) is a separate, disabled test so that it stays visible. The
-// replay loop must not touch the heap.
+// replay loop must not touch the heap. These are in-sample figures (the calibrations were fitted and the settings
+// chosen on these five robots); cairn-bench-real-data measures them leave-one-robot-out (docs/real-data.md).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -98,6 +100,45 @@ TEST(MrclamSlam, EveryRobotMeetsTheIssueTargetsWithOneSettingAndWithoutHeap) {
   const double pooled = std::sqrt(lm_sum / static_cast<double>(lm_n));
   std::printf("landmark RMS over all five maps (%zu landmarks): %.3f m\n", lm_n, pooled);
   EXPECT_LE(pooled, 0.20);
+}
+
+// The calibration fit behind mrclam_slam_options() (docs/real-data.md, "Leave one robot out"): on all five robots
+// it reproduces the range model in use, and fitted on any four robots it stays in the band measured for the
+// leave-one-robot-out check. The yaw-rate scale in use (0.95) is a choice, not this fit (0.897): the test keeps
+// that visible. No SLAM run: the check is cheap enough for the ASan build.
+TEST(MrclamCalibration, PooledFitReproducesTheRangeModelInUseAndLeaveOneOutFitsStayInBand) {
+  CAIRN_REQUIRE_SHARED_DATA(src, "mrclam-ds6");
+  const cairn::mrclam::Slam2dOptions o = cairn::mrclam::mrclam_slam_options();
+  const cairn::mrclam::CalibrationFit all = cairn::mrclam::fit_calibration(src, {1, 2, 3, 4, 5});
+  std::printf("all five: r_meas = %.4f + %.4f r cos b (%zu sightings, MAD %.3f m), yaw_rate_scale %.4f\n",
+              all.range_offset, all.range_scale, all.range_samples, all.range_residual_mad_m, all.yaw_rate_scale);
+  EXPECT_GT(all.range_samples, 15000u);  // 15314
+  EXPECT_NEAR(all.range_offset, o.range_offset, 0.002);  // 0.1185 (in use: 0.118)
+  EXPECT_NEAR(all.range_scale, o.range_scale, 0.001);    // 1.0048 (in use: 1.005)
+  EXPECT_LT(all.range_residual_mad_m, 0.05);             // 0.046
+  EXPECT_NEAR(all.yaw_rate_scale, 0.897, 0.005);         // fitted 0.8973; 0.95 in use is a choice (docs)
+  ASSERT_EQ(all.per_robot.size(), 5u);
+  for (const auto& r : all.per_robot) {
+    EXPECT_GT(r.yaw_rate_scale, 0.86) << r.robot;  // 0.872 (robot 4) to 0.933 (robot 1)
+    EXPECT_LT(r.yaw_rate_scale, 0.945) << r.robot;
+    EXPECT_GT(r.windows, 700u) << r.robot;
+  }
+  for (int k = 1; k <= 5; ++k) {
+    std::vector<int> train;
+    for (int r = 1; r <= 5; ++r) {
+      if (r != k) train.push_back(r);
+    }
+    const cairn::mrclam::CalibrationFit f = cairn::mrclam::fit_calibration(src, train);
+    std::printf("without robot %d: r_meas = %.4f + %.4f r cos b, yaw_rate_scale %.4f\n", k, f.range_offset,
+                f.range_scale, f.yaw_rate_scale);
+    // Measured: offset 0.084 (without robot 5) to 0.150 (without robot 2), scale 0.992-1.015, yaw 0.891-0.904.
+    EXPECT_GT(f.range_offset, 0.07) << k;
+    EXPECT_LT(f.range_offset, 0.165) << k;
+    EXPECT_GT(f.range_scale, 0.985) << k;
+    EXPECT_LT(f.range_scale, 1.022) << k;
+    EXPECT_GT(f.yaw_rate_scale, 0.885) << k;
+    EXPECT_LT(f.yaw_rate_scale, 0.91) << k;
+  }
 }
 
 // Issue 10's ATE target for Robot 4, which this build misses (0.339 m): half of Robot 4's run lies in ten

@@ -220,6 +220,8 @@ int main(int argc, char** argv) try {
   struct Rock {
     Eigen::Vector3d c;
     double r;
+    Eigen::Vector3d radii;
+    Eigen::Matrix3d R;  // R_world_rock
   };
   std::vector<Rock> rocks;
   {
@@ -231,7 +233,10 @@ int main(int argc, char** argv) try {
       std::string tok;
       std::vector<double> v;
       while (std::getline(ss, tok, ',')) v.push_back(std::stod(tok));
-      if (v.size() >= 7) rocks.push_back({Eigen::Vector3d(v[1], v[2], v[3]), std::max({v[4], v[5], v[6]})});
+      if (v.size() >= 11) {
+        rocks.push_back({Eigen::Vector3d(v[1], v[2], v[3]), std::max({v[4], v[5], v[6]}), Eigen::Vector3d(v[4], v[5], v[6]),
+                         Eigen::Quaterniond(v[7], v[8], v[9], v[10]).normalized().toRotationMatrix()});
+      }
     }
   }
   // The estimate drifts: map points are compared with the rocks after moving them with the current pose error
@@ -247,6 +252,50 @@ int main(int argc, char** argv) try {
   };
   std::uint64_t rb_seen = 0, rb_on_rock = 0;
   double rb_body_points = 0.0;
+
+  // CAIRN_SLAM_ROCK_TRACE=1: which features and landmarks lie on a rock, by casting their rays (true camera pose
+  // for features; the landmark's first-sighting ray moved by the pose error for landmarks) against the rocks'
+  // ellipsoids. Ground occlusion in front of a rock is ignored (the yard is nearly flat).
+  const bool trace = std::getenv("CAIRN_SLAM_ROCK_TRACE") != nullptr && !rocks.empty();
+  const auto rock_hit = [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+    int best = -1;
+    double best_t = 1e9;
+    for (std::size_t k = 0; k < rocks.size(); ++k) {
+      const Rock& r = rocks[k];
+      const Eigen::Vector3d oc = o - r.c;
+      const double along = oc.dot(d);
+      if ((oc - along * d).squaredNorm() > r.r * r.r || along > 0.0) continue;  // misses the bounding sphere
+      const Eigen::Vector3d ol = (r.R.transpose() * oc).cwiseQuotient(r.radii);
+      const Eigen::Vector3d dl = (r.R.transpose() * d).cwiseQuotient(r.radii);
+      const double a = dl.squaredNorm(), b = ol.dot(dl), c = ol.squaredNorm() - 1.0;
+      const double disc = b * b - a * c;
+      if (disc < 0.0) continue;
+      const double t = (-b - std::sqrt(disc)) / a;
+      if (t > 0.0 && t < best_t) {
+        best_t = t;
+        best = static_cast<int>(k);
+      }
+    }
+    return best;
+  };
+  struct Trace {
+    int rock = -1;
+    std::uint32_t created_frame = 0;
+    bool xyz = false;
+    bool candidate = false;  // stays true while it lives: hits only grow, a map point's variance only shrinks
+  };
+  std::vector<Trace> traced(1 << 20);  // by landmark id (ids ascend from 1)
+  std::uint64_t tr_features = 0, tr_features_rock = 0, tr_created = 0, tr_created_rock = 0, tr_xyz = 0,
+                tr_xyz_rock = 0, tr_cand = 0, tr_cand_rock = 0, tr_frames = 0;
+  std::uint64_t tr_frames_rock_ge[7] = {0, 0, 0, 0, 0, 0, 0};  // frames where some rock holds >= k candidates
+  std::vector<int> per_rock(rocks.size(), 0), per_rock_all(rocks.size(), 0);
+  std::vector<float> resp_rock, resp_ground;
+  std::vector<int> feat_per_rock(rocks.size(), 0);
+  std::uint64_t fpr_n = 0, fpr_sum = 0, fpr_ge6 = 0;
+  int fpr_max = 0;
+  std::vector<double> rock_vi;
+  double tr_rock_span_sum = 0.0;
+  std::uint64_t tr_rock_span_n = 0;
 
   eval::Trajectory out;
   std::size_t ci = 0;
@@ -306,6 +355,113 @@ int main(int argc, char** argv) try {
                    (unsigned long long)(h.body_point_blocks - prev.body_point_blocks));
     }
     const PointQuaternion to_world = map_to_world(tf, e.eta_map_body);
+    if (trace) {
+      ++tr_frames;
+      PointQuaternion truth_cam = compose(compose(to_world, e.eta_map_body), extrinsic);
+      truth_cam.q.normalize();
+      const Eigen::Matrix3d r_wc = truth_cam.rotation();
+      for (int k = 0; k < features->count; ++k) {
+        const vision::Feature& ft = features->features[static_cast<std::size_t>(k)];
+        const Eigen::Vector3d ray((ft.x - lens_params.cx) / lens_params.fx, (ft.y - lens_params.cy) / lens_params.fy, 1.0);
+        ++tr_features;
+        const int rk = rock_hit(truth_cam.t, (r_wc * ray).normalized());
+        tr_features_rock += rk >= 0 ? 1 : 0;
+        (rk >= 0 ? resp_rock : resp_ground).push_back(ft.response);
+        static FILE* dump = std::getenv("CAIRN_SLAM_FEATURE_DUMP") ? std::fopen(std::getenv("CAIRN_SLAM_FEATURE_DUMP"), "w") : nullptr;
+        if (dump != nullptr && f % 10 == 0) std::fprintf(dump, "%zu %.1f %.1f %.4g %d\n", f, ft.x, ft.y, ft.response, rk);
+        if (rk >= 0) ++feat_per_rock[static_cast<std::size_t>(rk)];
+      }
+      for (int& v : feat_per_rock) {
+        if (v > 0) {
+          ++fpr_n;
+          fpr_sum += v;
+          fpr_max = std::max(fpr_max, v);
+          fpr_ge6 += v >= 6 ? 1 : 0;
+        }
+        v = 0;
+      }
+      std::fill(per_rock.begin(), per_rock.end(), 0);
+      std::fill(per_rock_all.begin(), per_rock_all.end(), 0);
+      const auto& est = slam->estimator();
+      for (const auto& le : est.landmarks().entries()) {
+        if (le.type == estimation::LandmarkType::kRigidBody || le.id >= traced.size()) continue;
+        Trace& tr = traced[le.id];
+        if (le.type == estimation::LandmarkType::kInverseDepth && tr.created_frame == 0) {
+          const estimation::Vector6d x6 = est.state().segment<6>(le.offset);
+          const Eigen::Vector3d a = x6.head<3>();
+          const Eigen::Vector3d d = (estimation::inverse_depth_point(x6) - a).normalized();
+          tr.rock = rock_hit(to_world.transop(a), (to_world.rotation() * d).normalized());
+          tr.created_frame = static_cast<std::uint32_t>(f + 1);
+          ++tr_created;
+          tr_created_rock += tr.rock >= 0 ? 1 : 0;
+        }
+        if (tr.created_frame == 0) continue;  // created before tracing saw it (cannot happen: traced every frame)
+        if (tr.rock >= 0) ++per_rock_all[static_cast<std::size_t>(tr.rock)];
+        if (le.type != estimation::LandmarkType::kXyz) continue;
+        if (!tr.xyz) {
+          tr.xyz = true;
+          ++tr_xyz;
+          tr_xyz_rock += tr.rock >= 0 ? 1 : 0;
+        }
+        const Eigen::Matrix3d pc = est.state().cov_block<3, 3>(le.offset, le.offset);
+        const double sig = cfg.max_point_sigma_m;
+        if (!le.confirmed(cfg.estimator.confirm_hits) || !(pc.diagonal().maxCoeff() <= sig * sig)) continue;
+        if (!tr.candidate) {
+          tr.candidate = true;
+          ++tr_cand;
+          tr_cand_rock += tr.rock >= 0 ? 1 : 0;
+        }
+        if (tr.rock >= 0) ++per_rock[static_cast<std::size_t>(tr.rock)];
+      }
+      const int most = per_rock.empty() ? 0 : *std::max_element(per_rock.begin(), per_rock.end());
+      for (int k = 1; k <= 6; ++k) tr_frames_rock_ge[k] += most >= k ? 1 : 0;
+      // The spread of the candidates of one rock (the cluster radius must hold them): their largest distance.
+      for (std::size_t rk = 0; rk < rocks.size(); ++rk) {
+        if (per_rock[rk] < 2) continue;
+        double span = 0.0;
+        std::vector<Eigen::Vector3d> pts;
+        for (const auto& le : est.landmarks().entries()) {
+          if (le.type != estimation::LandmarkType::kXyz || le.id >= traced.size()) continue;
+          if (traced[le.id].rock == static_cast<int>(rk) && traced[le.id].candidate) {
+            pts.push_back(est.state().segment<3>(le.offset));
+          }
+        }
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+          for (std::size_t j = i + 1; j < pts.size(); ++j) span = std::max(span, (pts[i] - pts[j]).norm());
+        }
+        if (per_rock[rk] >= cfg.rigid_body.generation.window) {
+          // Would the generation criterion (§3) accept this rock's points as one body?
+          std::vector<int> offs;
+          for (const auto& le : est.landmarks().entries()) {
+            if (le.type == estimation::LandmarkType::kXyz && le.id < traced.size() &&
+                traced[le.id].rock == static_cast<int>(rk) && traced[le.id].candidate) {
+              offs.push_back(le.offset);
+            }
+          }
+          const auto& st = est.state();
+          const estimation::CovarianceView pv =
+              estimation::CovarianceView::lower(st.cov_data(), st.leading_dimension(), st.dim());
+          estimation::RigidBodyGenerationConfig any = cfg.rigid_body.generation;
+          any.threshold = 1e300;
+          estimation::RigidBodyGroup g;
+          if (ok(estimation::select_rigid_body_group(pts, offs, pv, any, g))) {
+            rock_vi.push_back(g.var_index);
+          }
+        }
+        tr_rock_span_sum += span;
+        ++tr_rock_span_n;
+      }
+      if (f % 150 == 0) {
+        int rocks_seen = 0, pts_on = 0, most_all = 0;
+        for (int v : per_rock_all) {
+          rocks_seen += v > 0 ? 1 : 0;
+          pts_on += v;
+          most_all = std::max(most_all, v);
+        }
+        std::fprintf(stderr, "trace frame %zu: points on rocks %d over %d rocks (most on one: %d; candidates on one: %d)\n", f,
+                     pts_on, rocks_seen, most_all, most);
+      }
+    }
     if (h.rigid_bodies_created > prev.rigid_bodies_created && !rocks.empty()) {
       // The newest landmark of the table is the body just created (fusion appends it).
       const auto entries = slam->estimator().landmarks().entries();
@@ -378,6 +534,39 @@ int main(int argc, char** argv) try {
       }
     }
     std::fprintf(stderr, "final map: %d XYZ points, %d within 0.1 m of a rock, mean z %.3f\n", xyz, xyz_on, xyz ? err_sum / xyz : 0.0);
+  }
+  if (trace) {
+    std::fprintf(stderr,
+                 "rock trace: features on rocks %.1f%% (%llu of %llu); landmarks created %llu, on rocks %llu (%.1f%%); "
+                 "became XYZ %llu, on rocks %llu; became fusion candidates %llu, on rocks %llu; frames with a rock "
+                 "holding >= 1..6 candidates: %llu %llu %llu %llu %llu %llu of %llu; mean span of a rock's candidates "
+                 "%.2f m\n",
+                 100.0 * tr_features_rock / std::max<std::uint64_t>(1, tr_features), (unsigned long long)tr_features_rock,
+                 (unsigned long long)tr_features, (unsigned long long)tr_created, (unsigned long long)tr_created_rock,
+                 100.0 * tr_created_rock / std::max<std::uint64_t>(1, tr_created), (unsigned long long)tr_xyz,
+                 (unsigned long long)tr_xyz_rock, (unsigned long long)tr_cand, (unsigned long long)tr_cand_rock,
+                 (unsigned long long)tr_frames_rock_ge[1], (unsigned long long)tr_frames_rock_ge[2],
+                 (unsigned long long)tr_frames_rock_ge[3], (unsigned long long)tr_frames_rock_ge[4],
+                 (unsigned long long)tr_frames_rock_ge[5], (unsigned long long)tr_frames_rock_ge[6],
+                 (unsigned long long)tr_frames, tr_rock_span_n ? tr_rock_span_sum / tr_rock_span_n : 0.0);
+  }
+  if (trace) {
+    const auto quantiles = [](std::vector<float>& v, const char* what) {
+      if (v.empty()) return;
+      std::sort(v.begin(), v.end());
+      const auto q = [&](double x) { return v[static_cast<std::size_t>(x * static_cast<double>(v.size() - 1))]; };
+      std::fprintf(stderr, "feature response %s: n %zu, q10 %.3g q50 %.3g q90 %.3g\n", what, v.size(), q(0.1), q(0.5), q(0.9));
+    };
+    if (!rock_vi.empty()) {
+      std::sort(rock_vi.begin(), rock_vi.end());
+      std::fprintf(stderr, "varIndex of rocks' candidate groups (frames with >= window candidates on a rock): n %zu, min %.3g, median %.3g, threshold %.3g\n",
+                   rock_vi.size(), rock_vi.front(), rock_vi[rock_vi.size() / 2], cfg.rigid_body.generation.threshold);
+    }
+    quantiles(resp_rock, "on rocks");
+    quantiles(resp_ground, "on the ground");
+    std::fprintf(stderr, "features per rock in view (rock-frames with >= 1 feature): %llu, mean %.1f, max %d, >= 6: %llu\n",
+                 (unsigned long long)fpr_n, fpr_n ? static_cast<double>(fpr_sum) / fpr_n : 0.0, fpr_max,
+                 (unsigned long long)fpr_ge6);
   }
   if (!eval::write_tum(a.out.string(), out)) throw std::runtime_error("cannot write " + a.out.string());
   const auto& h = slam->health();

@@ -180,5 +180,25 @@ TEST(FswConfig, TheIntegrityAndSilenceKeysAreReadAndCheckedAtTheirLines) {
   EXPECT_NE(silence.find("rover.silence_propagation_ms"), std::string::npos) << silence;
 }
 
+TEST(FswConfig, LostModeAndTrackBeforeIntegrateAreConfigurable) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((test::source_dir() / "config" / "rover.yaml").string(), c, error)) << error;
+  const estimation::RoverSlamConfig defaults{};
+  EXPECT_EQ(c.estimator.lost_min_matches, defaults.lost_min_matches);  // the file states the built-in defaults
+  EXPECT_EQ(c.estimator.lost_after_frames, defaults.lost_after_frames);
+  EXPECT_EQ(c.estimator.lost_reinitialise, defaults.lost_reinitialise);
+  EXPECT_EQ(c.estimator.tbi_frames, 0);
+  std::string text = edited("    reinitialise: false", "    reinitialise: true");
+  text.replace(text.find("    frames: 0 "), 13, "    frames: 3");
+  ASSERT_TRUE(parse_fsw_config(text, "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_TRUE(c.estimator.lost_reinitialise);
+  EXPECT_EQ(c.estimator.tbi_frames, 3);
+  const std::string bad = error_of(edited("    after_frames: 5", "    after_frames: 0"));
+  EXPECT_NE(bad.find("estimator.lost.after_frames: expected an integer in [1, 100000], got 0"), std::string::npos) << bad;
+  const std::string unknown = error_of(edited("    max_misses: 2", "    max_misses: 2\n    min_frames: 1"));
+  EXPECT_NE(unknown.find("estimator.track_before_integrate.min_frames: unknown key"), std::string::npos) << unknown;
+}
+
 }  // namespace
 }  // namespace cairn::app

@@ -2,9 +2,11 @@
 // odometry, and the integrity monitor on a real RoverSlam (odometry only) with divergences injected into it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <random>
 
 #include "cairn/estimation/rover_slam.hpp"
@@ -127,20 +129,23 @@ TEST(EpisodeLimiter, AClearedConditionEndsAtOnceAndANewEpisodeBeginsAgain) {
   EXPECT_EQ(again.total, 1u);
 }
 
+// The value checks below do not depend on the clock: an invalid `now` skips the lead check.
+constexpr Timestamp kNoClock = Timestamp::invalid();
+
 TEST(InputGate, NonFiniteAndOutOfRangeGyroRatesAreRefusedAndCounted) {
   InputGate g;
   ASSERT_EQ(g.init(InputGateConfig{}, odometry::WheelGeometry{}), Status::kOk);
   odometry::GyroSample s;
   s.rate = {0.1, -0.2, 0.3};
-  EXPECT_EQ(g.check(s), Status::kOk);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kOk);
   s.rate[1] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(g.check(s), Status::kInvalidInput);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kInvalidInput);
   s.rate[1] = -std::numeric_limits<double>::infinity();
-  EXPECT_EQ(g.check(s), Status::kInvalidInput);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kInvalidInput);
   s.rate[1] = 1e6;
-  EXPECT_EQ(g.check(s), Status::kInvalidInput);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kInvalidInput);
   s.rate[1] = -3.2;  // inside GYRO_RATES' ±3.2767 rad/s
-  EXPECT_EQ(g.check(s), Status::kOk);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kOk);
   EXPECT_EQ(g.counters().gyro_non_finite, 2u);
   EXPECT_EQ(g.counters().gyro_out_of_range, 1u);
   EXPECT_EQ(g.counters().rejected(), 3u);
@@ -162,27 +167,233 @@ TEST(InputGate, AWheelSpikeIsRefusedAndAPersistentStepStartsANewSequence) {
   ASSERT_EQ(g.init(c, odometry::WheelGeometry{}), Status::kOk);
   // 0.15 m wheels, 4096 ticks: 0.5 m/s is 21.7 ticks per 10 ms; 5 m/s is 217.
   odometry::WheelSample s = wheel(0, 0, 0, true);
-  EXPECT_EQ(g.check(s), Status::kOk);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kOk);
   s = wheel(10, 22, 22);
-  EXPECT_EQ(g.check(s), Status::kOk);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kOk);
   s = wheel(20, 22 + (1 << 22), 44);  // one spike on the left wheel
-  EXPECT_EQ(g.check(s), Status::kInvalidInput);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kInvalidInput);
   s = wheel(30, 66, 66);  // compared with the last accepted sample (10 ms): 44 ticks in 20 ms
-  EXPECT_EQ(g.check(s), Status::kOk);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kOk);
   EXPECT_FALSE(s.first);
   // A step the totals keep: refused rebase_after - 1 times, then passed on as a new sequence.
   for (int k = 0; k < 2; ++k) {
     s = wheel(40 + 10 * k, 88 + 22 * k + 100000, 88 + 22 * k + 100000);
-    EXPECT_EQ(g.check(s), Status::kInvalidInput) << k;
+    EXPECT_EQ(g.check(s, kNoClock), Status::kInvalidInput) << k;
   }
   s = wheel(60, 132 + 100000, 132 + 100000);
-  EXPECT_EQ(g.check(s), Status::kOk);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kOk);
   EXPECT_TRUE(s.first);
   s = wheel(70, 154 + 100000, 154 + 100000);
-  EXPECT_EQ(g.check(s), Status::kOk);
+  EXPECT_EQ(g.check(s, kNoClock), Status::kOk);
   EXPECT_FALSE(s.first);
   EXPECT_EQ(g.counters().wheel_out_of_range, 3u);
   EXPECT_EQ(g.counters().wheel_rebased, 1u);
+}
+
+odometry::WheelSample wheel_at(long long ms, std::int64_t ticks, bool first = false) {
+  return wheel(ms, ticks, ticks, first);
+}
+Timestamp ms_time(long long ms) { return Timestamp{ms * 1'000'000LL}; }
+
+TEST(InputGate, ASampleStampedAheadOfTheClockIsRefusedAndTheNextGoodOneIsComparedWithTheLastGoodOne) {
+  InputGate g;
+  ASSERT_EQ(g.init(InputGateConfig{}, odometry::WheelGeometry{}), Status::kOk);  // 2 ms ahead at most
+  odometry::GyroSample r;
+  r.time = ms_time(100);
+  EXPECT_EQ(g.check(r, ms_time(100)), Status::kOk);
+  r.time = ms_time(105);
+  EXPECT_EQ(g.check(r, ms_time(103)), Status::kOk) << "within the tolerance of the clock";
+  r.time = ms_time(260);
+  EXPECT_EQ(g.check(r, ms_time(110)), Status::kStale) << "150 ms ahead of the clock";
+  // 43 ticks per 10 ms is 0.99 m/s on 0.15 m wheels with 4096 ticks.
+  odometry::WheelSample s = wheel_at(100, 0, true);
+  EXPECT_EQ(g.check(s, ms_time(100)), Status::kOk);
+  for (int k = 1; k <= 3; ++k) {
+    s = wheel_at(110 + 10 * k + 150, 43 * k);  // the same drive stamped 150 ms late in the future
+    EXPECT_EQ(g.check(s, ms_time(110 + 10 * k)), Status::kStale) << k;
+  }
+  s = wheel_at(150, 43 * 5);  // the real times again: compared with the sample at 100 ms, 1 m/s
+  EXPECT_EQ(g.check(s, ms_time(150)), Status::kOk);
+  EXPECT_FALSE(s.first);
+  EXPECT_EQ(g.counters().time_ahead, 4u);
+  EXPECT_EQ(g.counters().time_behind, 0u);
+  EXPECT_EQ(g.counters().wheel_out_of_range, 0u);
+  EXPECT_EQ(g.counters().rejected(), 4u);
+}
+
+TEST(InputGate, ASampleOlderThanItsStreamsNewestIsRefusedByDefaultAndADuplicateTimeIsLeftToTheTracker) {
+  InputGate g;
+  ASSERT_EQ(g.init(InputGateConfig{}, odometry::WheelGeometry{}), Status::kOk);
+  const Timestamp now = ms_time(100'000);
+  odometry::WheelSample s = wheel_at(1000, 0, true);
+  ASSERT_EQ(g.check(s, now), Status::kOk);
+  s = wheel_at(1010, 43);
+  ASSERT_EQ(g.check(s, now), Status::kOk);
+  s = wheel_at(1005, 21);
+  EXPECT_EQ(g.check(s, now), Status::kStale) << "5 ms out of order";
+  s = wheel_at(1010, 43);
+  EXPECT_EQ(g.check(s, now), Status::kOk) << "the same time: the tracker counts the duplicate";
+  s = wheel_at(1020, 86);
+  EXPECT_EQ(g.check(s, now), Status::kOk);
+  EXPECT_TRUE(s.first) << "after times went back, the next newer sample opens a new sequence";
+  odometry::GyroSample r;
+  r.time = ms_time(1010);
+  EXPECT_EQ(g.check(r, now), Status::kOk);
+  r.time = ms_time(1005);
+  EXPECT_EQ(g.check(r, now), Status::kStale);
+  EXPECT_EQ(g.counters().time_behind, 2u);
+}
+
+TEST(InputGate, WithAReorderToleranceAReorderedSamplePassesAJumpBeyondItDoesNotAndTheOvertakingOneStartsASequence) {
+  InputGateConfig c;
+  c.max_reorder_s = 0.02;
+  InputGate g;
+  ASSERT_EQ(g.init(c, odometry::WheelGeometry{}), Status::kOk);
+  const Timestamp now = ms_time(100'000);  // the clock is not what this is about
+  odometry::WheelSample s = wheel_at(1000, 0, true);
+  ASSERT_EQ(g.check(s, now), Status::kOk);
+  for (int k = 1; k <= 4; ++k) {
+    s = wheel_at(1000 + 10 * k, 43 * k);
+    ASSERT_EQ(g.check(s, now), Status::kOk);
+  }
+  // A frame reordered on the way (10 ms late) passes, and is no reference: the next one is compared with 1040.
+  s = wheel_at(1030, 129);
+  EXPECT_EQ(g.check(s, now), Status::kOk);
+  EXPECT_FALSE(s.first);
+  s = wheel_at(1030, 129 + 400);
+  EXPECT_EQ(g.check(s, now), Status::kInvalidInput) << "a late sample is compared too (over |dt|)";
+  // From 1050 ms the frames are stamped 40 ms early: the first is 30 ms behind the newest sample, refused; the
+  // ones within 20 ms look reordered and pass; the first one newer than 1040 carries 50 ms of ticks over 10 ms.
+  s = wheel_at(1010, 43 * 5);
+  EXPECT_EQ(g.check(s, now), Status::kStale);
+  for (int k = 6; k <= 8; ++k) {
+    s = wheel_at(1000 + 10 * k - 40, 43 * k);
+    EXPECT_EQ(g.check(s, now), Status::kOk) << k;
+    EXPECT_FALSE(s.first) << k;
+  }
+  s = wheel_at(1050, 43 * 9);
+  EXPECT_EQ(g.check(s, now), Status::kOk);
+  EXPECT_TRUE(s.first) << "the interval it closes would carry the whole jump";
+  EXPECT_EQ(s.left_delta, 0);
+  s = wheel_at(1060, 43 * 10);
+  EXPECT_EQ(g.check(s, now), Status::kOk);
+  EXPECT_FALSE(s.first);
+  // The gyro stream has its own newest time.
+  odometry::GyroSample r;
+  r.time = ms_time(1060);
+  EXPECT_EQ(g.check(r, now), Status::kOk);
+  r.time = ms_time(1030);
+  EXPECT_EQ(g.check(r, now), Status::kStale);
+  EXPECT_EQ(g.counters().time_behind, 2u);
+  EXPECT_EQ(g.counters().time_ahead, 0u);
+  EXPECT_EQ(g.counters().wheel_out_of_range, 1u);
+  EXPECT_EQ(g.counters().wheel_rebased, 0u);
+}
+
+TEST(InputGate, NegativeTimeTolerancesAreAConfigurationError) {
+  InputGate g;
+  InputGateConfig c;
+  c.max_time_ahead_s = -0.001;
+  EXPECT_EQ(g.init(c, odometry::WheelGeometry{}), Status::kConfig);
+  c = InputGateConfig{};
+  c.max_reorder_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(g.init(c, odometry::WheelGeometry{}), Status::kConfig);
+}
+
+// cairn-fsw's CAN task and estimate task on one timeline, as drivers/fault's `time_jumps` breaks them: every 10-ms
+// minor frame the frames the bus has received so far (100 Hz wheels at a constant speed, 200 Hz gyro, ±0.2 ms
+// of jitter) have their times shifted inside the jump's window, go through the gate into the tracker, and every
+// other frame the inputs up to the clock minus the fusion horizon are taken.
+struct JumpDrive {
+  double max_speed = 0.0;      // highest forward speed handed out with valid wheels
+  double distance = 0.0;       // integrated over the pieces with valid wheels
+  double true_distance = 0.0;  // over the same time
+  InputGateCounters gate{};
+};
+
+JumpDrive drive_through_a_jump(double speed, double jump_start_s, double jump_s, double offset_s) {
+  const odometry::WheelGeometry geometry{};
+  const double ticks_per_metre = geometry.ticks_per_revolution / (2.0 * std::numbers::pi * geometry.wheel_radius_m);
+  InputGate gate;
+  EXPECT_EQ(gate.init(InputGateConfig{}, geometry), Status::kOk);
+  odometry::OdometryTracker tracker;
+  odometry::OdometryTrackerConfig tc;
+  tc.wheels = geometry;
+  EXPECT_EQ(tracker.init(tc), Status::kOk);
+  const Duration horizon = tc.fusion_horizon;
+  const Timestamp start = ms_time(1000);
+  tracker.reset(start);
+  const auto jitter_us = [](int k) { return static_cast<std::int64_t>((k * 7919) % 401) - 200; };
+  const Duration offset = Duration::from_seconds(offset_s);
+  const auto stamp = [&](Timestamp real) {
+    const double t = (real - start).seconds_f();
+    return t >= jump_start_s && t < jump_start_s + jump_s ? real + offset : real;
+  };
+  JumpDrive out;
+  int next_wheel = 0, next_gyro = 0;
+  const int frames = 400;  // 4 s
+  for (int m = 1; m <= frames; ++m) {
+    const Timestamp now = start + Duration::milliseconds(10 * m);
+    for (;;) {
+      const Timestamp tw =
+          start + Duration::milliseconds(10 * next_wheel) + Duration::microseconds(jitter_us(next_wheel));
+      if (tw > now) break;
+      odometry::WheelSample w;
+      w.time = stamp(tw);
+      w.left_ticks = w.right_ticks = std::llround(speed * (tw - start).seconds_f() * ticks_per_metre);
+      w.first = next_wheel == 0;
+      if (ok(gate.check(w, now))) (void)tracker.push(w);
+      ++next_wheel;
+    }
+    for (;;) {
+      const Timestamp tg = start + Duration::microseconds(5000 * next_gyro + jitter_us(next_gyro + 1));
+      if (tg > now) break;
+      odometry::GyroSample r;
+      r.time = stamp(tg);
+      if (ok(gate.check(r, now))) (void)tracker.push(r);
+      ++next_gyro;
+    }
+    if (m % 2 == 1) continue;
+    estimation::RoverInput u;
+    Timestamp end;
+    Timestamp from = tracker.cursor();
+    for (int i = 0; i < 64 && ok(tracker.next_input(now - horizon, u, end)); ++i) {
+      const double dt = (end - from).seconds_f();
+      out.true_distance += speed * dt;
+      if (u.wheels_valid) {
+        out.max_speed = std::max(out.max_speed, u.forward_speed);
+        out.distance += u.forward_speed * dt;
+      }
+      from = end;
+    }
+  }
+  out.gate = gate.counters();
+  return out;
+}
+
+// Issue 11: the mechanism of the speed spike after a CAN time jump, and its fix. Several placements and both
+// directions; a jump shorter than the horizon and one longer.
+TEST(InputGate, ACanTimeJumpGivesNoSpeedSpikeAndIsCountedAsATimeFault) {
+  struct Case {
+    double start, length, offset;
+  };
+  for (const Case c : {Case{1.0, 0.3, 0.15}, Case{1.23, 0.3, 0.15}, Case{1.0, 0.5, 0.4}, Case{1.0, 0.3, -0.2},
+                       Case{1.47, 0.3, -0.04}, Case{1.0, 0.2, -0.05}}) {
+    const double speed = 1.0;
+    const JumpDrive d = drive_through_a_jump(speed, c.start, c.length, c.offset);
+    SCOPED_TRACE(::testing::Message() << "jump at " << c.start << " s for " << c.length << " s by " << c.offset
+                                      << " s: max speed " << d.max_speed << ", distance " << d.distance << " of "
+                                      << d.true_distance);
+    // With the time checks off (both tolerances 1 h), the same drives hand out up to 1700 m/s: shifted and real
+    // samples interleave µs apart in the tracker, and the distance is counted twice.
+    EXPECT_LT(d.max_speed, 1.1 * speed);
+    EXPECT_GT(d.gate.time_faults(), 0u);
+    EXPECT_EQ(d.gate.wheel_out_of_range, 0u) << "a time fault is not a value fault";
+    EXPECT_EQ(d.gate.wheel_rebased, 0u);
+    // What the wheels could not say (the jump's window and the timeout after it) is lost, never doubled.
+    EXPECT_LT(d.distance, d.true_distance + 0.02);
+    EXPECT_GT(d.distance, d.true_distance - speed * (c.length + 0.1));
+  }
 }
 
 // ---- the monitor on a real estimator ---------------------------------------------------------------------

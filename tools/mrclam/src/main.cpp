@@ -1,6 +1,7 @@
 // cairn-mrclam: MRCLAM wheel odometry through cairn's CAN path (README.md).
 //   cairn-mrclam encode SRC_DIR ROBOT OUT_DIR [--rate HZ] [--dbc FILE]
 //   cairn-mrclam dead-reckon RECORDING_DIR [--tum OUT] [--json] [--dbc FILE]
+//   cairn-mrclam calibrate SRC_DIR ROBOT...
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -25,6 +26,8 @@ int usage() {
                "  cairn-mrclam slam RECORDING_DIR [--tum OUT] [--map OUT] [--timing OUT] [--json] [--set KEY=VALUE]...\n"
                "      planar EKF-SLAM: CAN motion frames + detections.csv range-bearing updates (MRCLAM, Victoria\n"
                "      Park; the tuned defaults follow recording.yaml's source.dataset)\n"
+               "  cairn-mrclam calibrate SRC_DIR ROBOT...\n"
+               "      fits the range model and the yaw-rate scale against Vicon on the robots given (pooled)\n"
                "  cairn-mrclam victoria-park SRC_DIR OUT_DIR [--dbc FILE]\n"
                "      Victoria Park inputs/measurements/gps -> ACKERMANN can.log, detections.csv, groundtruth.tum\n";
   return 2;
@@ -104,6 +107,23 @@ int dead_reckon(const std::vector<std::string>& a) {
   return clean ? 0 : 1;
 }
 
+int calibrate(const std::vector<std::string>& a) {
+  if (a.size() < 2) return usage();
+  std::vector<int> robots;
+  for (std::size_t i = 1; i < a.size(); ++i) robots.push_back(std::stoi(a[i]));
+  const cairn::mrclam::CalibrationFit f = cairn::mrclam::fit_calibration(a[0], robots);
+  std::printf("range: r_meas = %.4f + %.4f r cos b over %zu sightings (residual MAD %.3f m)\n", f.range_offset,
+              f.range_scale, f.range_samples, f.range_residual_mad_m);
+  std::printf("yaw_rate_scale (pooled least squares): %.4f\n", f.yaw_rate_scale);
+  for (const auto& r : f.per_robot) {
+    std::printf("  robot %d alone: yaw_rate_scale %.4f, k %+.4f rad/m, %zu windows\n", r.robot, r.yaw_rate_scale,
+                r.k_rad_per_m, r.windows);
+  }
+  std::printf("--set range_offset=%.4f --set range_scale=%.4f --set yaw_rate_scale=%.4f\n", f.range_offset,
+              f.range_scale, f.yaw_rate_scale);
+  return 0;
+}
+
 int victoria(const std::vector<std::string>& a) {
   if (a.size() < 2) return usage();
   std::string dbc;
@@ -124,6 +144,7 @@ int main(int argc, char** argv) {
     if (cmd == "encode") return encode(args);
     if (cmd == "dead-reckon") return dead_reckon(args);
     if (cmd == "slam") return cairn::mrclam::slam_command("cairn-mrclam slam", args);
+    if (cmd == "calibrate") return calibrate(args);
     if (cmd == "victoria-park") return victoria(args);
   } catch (const std::exception& e) {
     std::cerr << "cairn-mrclam " << cmd << ": " << e.what() << "\n";

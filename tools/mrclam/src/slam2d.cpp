@@ -166,7 +166,8 @@ Slam2dOptions mrclam_slam_options() {
   o.range_offset = 0.118;
   o.range_scale = 1.005;
   // The odometry over-reports turns: a least-squares fit of the 1 s heading changes against Vicon gives
-  // ω_true ≈ (0.87-0.94) ω_odometry on all five robots; 0.95 is the common value used.
+  // ω_true ≈ (0.87-0.94) ω_odometry on all five robots (pooled 0.897); 0.95 is the common value used, chosen by
+  // running the SLAM on all five. Left out of that choice, robot 2 gets 1.0 and 0.26 m (docs/real-data.md).
   o.yaw_rate_scale = 0.95;
   o.gate_chi2 = 9.21;
   // Heavy-tailed barcode ranges: down-weight beyond 1σ (Mahalanobis) rather than accept-or-reject, drop

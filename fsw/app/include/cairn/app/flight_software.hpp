@@ -72,6 +72,8 @@ struct FlightSummary {
   std::uint64_t poses_sent = 0;        // delivered to the link (send succeeded)
   std::uint64_t packets_sent = 0;       // every APID
   std::uint64_t send_failures = 0;
+  Duration send_max{};                  // the longest link send (hal clock: 0 in fast replay)
+  std::uint64_t slow_sends = 0;         // sends over kSlowSend
   std::uint64_t overruns = 0;
   std::uint64_t slips = 0;
   std::uint64_t heap_allocations = 0;
@@ -83,6 +85,7 @@ struct FlightSummary {
 
 inline constexpr std::size_t kFeatureQueueDepth = 4;   // frames awaiting the fusion time (~0.27 s at 15 Hz)
 inline constexpr std::size_t kMaxCanBatch = 1024;
+inline constexpr Duration kSlowSend = Duration::microseconds(250);  // a link send this long is counted as slow
 
 class FlightSoftware {
  public:
@@ -231,6 +234,8 @@ class FlightSoftware {
   std::uint64_t poses_sent_ = 0;
   std::uint64_t packets_sent_ = 0;
   std::uint64_t send_failures_ = 0;
+  Duration send_max_{};
+  std::uint64_t slow_sends_ = 0;
   std::uint64_t extract_failures_ = 0;
   std::uint64_t decode_rejects_ = 0;
 

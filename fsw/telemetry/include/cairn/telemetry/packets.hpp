@@ -72,6 +72,7 @@ inline constexpr std::uint32_t kEstimatorFault = 1u << 4;
 inline constexpr std::uint32_t kHeapAfterInit = 1u << 5;
 inline constexpr std::uint32_t kRealtimeDegraded = 1u << 6;    // a configured real-time setup step failed
 inline constexpr std::uint32_t kClockFailure = 1u << 7;
+inline constexpr std::uint32_t kVisionLost = 1u << 8;         // the visual SLAM is in lost mode (matches collapsed)
 }  // namespace fault_flags
 
 namespace exec_flags {

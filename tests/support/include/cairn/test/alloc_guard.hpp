@@ -2,18 +2,16 @@
 // The allocation guard: counts every heap call of the test process (malloc, calloc, realloc, posix_memalign,
 // aligned_alloc, memalign, free, and every operator new/delete) while armed. Eigen calls malloc directly, so
 // counting operator new alone would miss it. Link with the cairn_alloc_guard object library
-// (cairn_add_test(... ALLOC_GUARD)).
+// (cairn_add_test(... ALLOC_GUARD)); the counting itself is fsw/core's (cairn/core/heap_calls.hpp), the layer
+// cairn-fsw's heap counter uses too.
 #include <cstdint>
+
+#include "cairn/core/heap_calls.hpp"
 
 namespace cairn::test {
 
-// Counting rules (the same with and without sanitizers): realloc of a live block counts one allocation and one
-// deallocation (realloc(p, 0) only the deallocation); free(nullptr) and delete of a null pointer count nothing.
-struct AllocCounts {
-  std::uint64_t allocations = 0;    // malloc, calloc, realloc, posix_memalign, aligned_alloc, memalign, new
-  std::uint64_t deallocations = 0;  // free, delete
-  [[nodiscard]] std::uint64_t total() const noexcept { return allocations + deallocations; }
-};
+// Allocations and deallocations, counted by the rules of heap_calls.hpp (the same with and without sanitizers).
+using AllocCounts = HeapCalls;
 
 // Counts only on the calling thread while armed (a library's own thread may allocate; ARCHITECTURE.md).
 void alloc_guard_arm() noexcept;

@@ -154,4 +154,27 @@ DeadReckonResult dead_reckon(const std::filesystem::path& recording, const DeadR
 
 [[nodiscard]] std::filesystem::path default_dbc();
 
+// ---- calibration (issue 10, docs/real-data.md) ----
+
+// The two calibrations of mrclam_slam_options(), fitted against Vicon on the robots given (pooled), from the
+// source files (RobotN_Groundtruth/Measurement/Odometry.dat, Barcodes.dat, Landmark_Groundtruth.dat):
+//   range:     r_meas = offset + scale · r cos b, ordinary least squares over every landmark sighting with Vicon
+//              within 50 ms on both sides; r, b the surveyed landmark's range and bearing from the Vicon pose;
+//   turn rate: the 1 s heading changes against Vicon, e = a ∫ω dt + k ∫v dt (one a, a k per robot), windows
+//              with |e| ≥ 0.5 rad left out; yaw_rate_scale = 1 + a.
+// tools/mrclam/fit_calibration.py is the same fit in numpy. Throws std::runtime_error on missing files.
+struct RobotTurnFit {
+  int robot = 0;
+  double yaw_rate_scale = 1.0;  // 1 + a of this robot alone
+  double k_rad_per_m = 0.0;
+  std::size_t windows = 0;
+};
+struct CalibrationFit {
+  double range_offset = 0.0, range_scale = 1.0, range_residual_mad_m = 0.0;
+  std::size_t range_samples = 0;
+  double yaw_rate_scale = 1.0;  // pooled
+  std::vector<RobotTurnFit> per_robot;
+};
+[[nodiscard]] CalibrationFit fit_calibration(const std::filesystem::path& src_dir, const std::vector<int>& robots);
+
 }  // namespace cairn::mrclam

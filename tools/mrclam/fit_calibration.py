@@ -1,0 +1,141 @@
+#!/usr/bin/python3
+"""Fits the two MRCLAM calibrations of mrclam_slam_options() against Vicon, on a chosen set of robots.
+
+  range:     r_meas = offset + scale * r * cos(b)   (the barcode range is a depth along the optical axis)
+  turn rate: the 1 s heading change against Vicon, e = a * int(w dt) + k * int(v dt); yaw_rate_scale = 1 + a
+
+Usage:  /usr/bin/python3 tools/mrclam/fit_calibration.py SRC_DIR ROBOT... [--json] [--measured-bearing]
+        SRC_DIR = ../shared/data/mrclam-ds6; ROBOT = 1..5 (the robots to fit on, pooled)
+
+Range: every landmark sighting (subjects 6-20) with Vicon on both sides within 50 ms; r and b are the range
+and bearing of the surveyed landmark from the interpolated Vicon pose (the camera at the robot centre); an
+ordinary least-squares line through (r cos b, r_meas), every sighting. This reproduces the pooled five-robot
+values in mrclam_slam_options() (0.118 + 1.005 r cos b, residual MAD 0.046 m). `--measured-bearing` uses the
+measured bearing for b instead (what the runner uses when it inverts the model).
+
+Turn rate: 1 s windows stepped by 1 s over the Vicon record; int(w dt), int(v dt) from the odometry (zero-order
+hold); the Vicon heading change unwrapped; e = (Vicon change) - (odometry change). Per robot the two
+coefficients (a, k) are fitted (k differs per robot: its wheels), and pooled a is fitted with one a and a k per
+robot. Ordinary least squares. Windows with |e| > 0.5 rad are left out.
+
+This is the procedure of docs/real-data.md ("The barcode range is a depth", "The odometry over-reports turns")
+in numpy, an independent cross-check of `cairn-mrclam calibrate` (src/calibrate.cpp), which the leave-one-robot-out
+check of cairn-bench-real-data uses; both give the same values to 4 digits.
+"""
+import json
+import sys
+
+import numpy as np
+
+
+def load(path):
+    return np.loadtxt(path, comments="#")
+
+
+def subjects(src):
+    b = load(f"{src}/Barcodes.dat")
+    return {int(code): int(subj) for subj, code in b}
+
+
+def range_samples(src, robot, barcode_to_subject, landmarks, measured_bearing=False):
+    gt = load(f"{src}/Robot{robot}_Groundtruth.dat")
+    m = load(f"{src}/Robot{robot}_Measurement.dat")
+    t_gt = gt[:, 0]
+    rows = []
+    for t, code, r_meas, b in m:
+        s = barcode_to_subject.get(int(code), -1)
+        if s not in landmarks:
+            continue
+        i = np.searchsorted(t_gt, t)
+        if i == 0 or i >= len(t_gt) or t - t_gt[i - 1] > 0.05 or t_gt[i] - t > 0.05:
+            continue
+        w = (t - t_gt[i - 1]) / (t_gt[i] - t_gt[i - 1])
+        x = gt[i - 1, 1] + w * (gt[i, 1] - gt[i - 1, 1])
+        y = gt[i - 1, 2] + w * (gt[i, 2] - gt[i - 1, 2])
+        dpsi = np.angle(np.exp(1j * (gt[i, 3] - gt[i - 1, 3])))
+        psi = gt[i - 1, 3] + w * dpsi
+        lx, ly = landmarks[s]
+        b_true = np.angle(np.exp(1j * (np.arctan2(ly - y, lx - x) - psi)))
+        rows.append((np.hypot(lx - x, ly - y), r_meas, b if measured_bearing else b_true))
+    return np.array(rows)
+
+
+def fit_range(samples):
+    r, r_meas, b = samples[:, 0], samples[:, 1], samples[:, 2]
+    a = np.column_stack([np.ones_like(r), r * np.cos(b)])
+    coef = np.linalg.lstsq(a, r_meas, rcond=None)[0]
+    res = r_meas - a @ coef
+    return {"offset": float(coef[0]), "scale": float(coef[1]), "samples": len(r),
+            "residual_mad_m": float(np.median(np.abs(res))), "raw_mad_m": float(np.median(np.abs(r_meas - r)))}
+
+
+def heading_windows(src, robot, window=1.0):
+    gt = load(f"{src}/Robot{robot}_Groundtruth.dat")
+    od = load(f"{src}/Robot{robot}_Odometry.dat")
+    t_gt, psi = gt[:, 0], np.unwrap(gt[:, 3])
+    t_od, v, w = od[:, 0], od[:, 1], od[:, 2]
+    # Zero-order hold: sample i holds from t_od[i] to t_od[i+1]; cumulative integrals at the sample times.
+    dt = np.diff(t_od)
+    cv = np.concatenate([[0.0], np.cumsum(v[:-1] * dt)])
+    cw = np.concatenate([[0.0], np.cumsum(w[:-1] * dt)])
+
+    def integral(c, vals, t):
+        i = np.clip(np.searchsorted(t_od, t, side="right") - 1, 0, len(t_od) - 1)
+        return c[i] + vals[i] * (t - t_od[i])
+
+    t0 = max(t_gt[0], t_od[0])
+    t1 = min(t_gt[-1], t_od[-1])
+    starts = np.arange(t0, t1 - window, window)
+    ends = starts + window
+    iw = integral(cw, w, ends) - integral(cw, w, starts)
+    iv = integral(cv, v, ends) - integral(cv, v, starts)
+    dpsi = np.interp(ends, t_gt, psi) - np.interp(starts, t_gt, psi)
+    e = dpsi - iw
+    keep = np.abs(e) < 0.5
+    return iw[keep], iv[keep], e[keep]
+
+
+def fit_turn(src, robots):
+    per_robot = {}
+    cols, ys = [], []
+    for j, robot in enumerate(robots):
+        iw, iv, e = heading_windows(src, robot)
+        a, k = np.linalg.lstsq(np.column_stack([iw, iv]), e, rcond=None)[0]
+        per_robot[robot] = {"a": float(a), "k_rad_per_m": float(k), "scale": float(1.0 + a), "windows": len(e)}
+        block = np.zeros((len(e), 1 + len(robots)))
+        block[:, 0] = iw
+        block[:, 1 + j] = iv
+        cols.append(block)
+        ys.append(e)
+    coef = np.linalg.lstsq(np.vstack(cols), np.concatenate(ys), rcond=None)[0]
+    return {"a": float(coef[0]), "yaw_rate_scale": float(1.0 + coef[0]), "per_robot": per_robot}
+
+
+def main(argv):
+    args = [a for a in argv[1:] if not a.startswith("--")]
+    if len(args) < 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    src = args[0]
+    robots = [int(a) for a in args[1:]]
+    b2s = subjects(src)
+    lm = load(f"{src}/Landmark_Groundtruth.dat")
+    landmarks = {int(row[0]): (row[1], row[2]) for row in lm}
+    mb = "--measured-bearing" in argv
+    samples = np.vstack([range_samples(src, r, b2s, landmarks, mb) for r in robots])
+    out = {"robots": robots, "range": fit_range(samples), "turn": fit_turn(src, robots)}
+    if "--json" in argv:
+        print(json.dumps(out))
+    else:
+        rg, tn = out["range"], out["turn"]
+        print(f"robots {robots}: range r_meas = {rg['offset']:.4f} + {rg['scale']:.4f} r cos b over "
+              f"{rg['samples']} sightings (residual MAD {rg['residual_mad_m']:.3f} m, raw {rg['raw_mad_m']:.3f} m); "
+              f"yaw_rate_scale {tn['yaw_rate_scale']:.4f}")
+        for robot, p in tn["per_robot"].items():
+            print(f"  robot {robot}: a {p['a']:+.3f} (scale {p['scale']:.3f}), k {p['k_rad_per_m']:+.3f} rad/m, "
+                  f"{p['windows']} windows")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
