@@ -496,20 +496,11 @@ TEST_F(CairnFsw, CameraDropsAndAFailingLinkAreReportedAsRateLimitedEvents) {
   std::ofstream(faults) << "format: cairn-faults\nversion: 1\nseed: 5\n"
                            "camera:\n  dropped: [1, 4]\n"
                            "link:\n  down: [7, 2]\n";
-  const fs::path raw_path = dir_ / "events.bin";
-  const std::uint16_t port = start_ground("events", raw_path.string());
-  ASSERT_NE(port, 0);
-  std::string err;
-  ASSERT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:" + std::to_string(port),
-                     "--faults", faults.string()},
-                    err),
-            0)
-      << err;
-  (void)stop_ground("events");
-  const auto packets = decode_capture(read_text(raw_path));
+  const FlightRun run = fly("events", c, r, faults);
+  ASSERT_FALSE(run.packets.empty()) << run.err;
   std::uint32_t drops = 0, failures = 0;
   std::int64_t drop_events = 0, drop_count = 0, drop_ended_total = -1, udp_ended = 0, udp_total = -1;
-  for (const auto& p : packets) {
+  for (const auto& p : run.packets) {
     if (p.apid == telemetry::Apid::kHealth) {
       drops = p.health.camera_drops;
       failures = p.health.udp_send_failures;
