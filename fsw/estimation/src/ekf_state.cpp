@@ -25,7 +25,9 @@ Status EkfState::init(int capacity) {
   pack_.reset(new (std::nothrow) double[syrk_pack_size(capacity, kMaxMeasurementRows)]());
   diag_.reset(new (std::nothrow) double[cap]());
   s_.reset(new (std::nothrow) double[static_cast<std::size_t>(kMaxMeasurementRows) * kMaxMeasurementRows]());
-  if (!x_ || !p_ || !pht_ || !pack_ || !diag_ || !s_) {
+  // Quaternion blocks are 4 apart at least inside the state, so capacity / 4 of them at most.
+  qjac_.reset(new (std::nothrow) double[(cap / 4) * 16]());
+  if (!x_ || !p_ || !pht_ || !pack_ || !diag_ || !s_ || !qjac_) {
     capacity_ = 0;
     return Status::kConfig;
   }
@@ -196,7 +198,7 @@ Status EkfState::normalize_quaternions(std::span<const int> offsets) noexcept {
   const int n = dim_;
   const int nb = static_cast<int>(offsets.size());
   if (nb == 0) return Status::kOk;
-  if (nb > kMaxRigidBodies + 1) return Status::kOutOfRange;
+  if (4 * nb > n) return Status::kOutOfRange;
   for (int b = 0; b < nb; ++b) {
     const int o = offsets[static_cast<std::size_t>(b)];
     if (o < 0 || o + 4 > n || (b > 0 && o < offsets[static_cast<std::size_t>(b - 1)] + 4)) return Status::kOutOfRange;
@@ -217,7 +219,7 @@ Status EkfState::normalize_quaternions(std::span<const int> offsets) noexcept {
     }
   };
   // Row transforms P(rows of b, column) ← J_b P(rows of b, column) on 4 contiguous entries: kernels::row_transforms.
-  double j_all[(kMaxRigidBodies + 1) * 16];
+  double* const j_all = qjac_.get();
   for (int b = 0; b < nb; ++b) jacobian(b, j_all + 16 * b);
 
   int next = 0;  // first block whose offset is > the current column

@@ -117,10 +117,9 @@ int main(int argc, char** argv) {
   std::printf("%6s %10s %10s %12s %12s %8s %8s\n", "D", "n_rigid", "n_point", "rigid ms", "point ms", "ratio", "theory");
   double ratio_big = 0.0;
   int d_big = 0;
-  // Up to the build's rigid-body capacity: normalize_quaternions refuses more than kMaxRigidBodies + 1
-  // quaternions, so D = 100 aborted the benchmark in the default build (64 bodies).
-  for (int d : {10, 25, 50, 64, 100}) {
-    if (d > kMaxRigidBodies) continue;
+  // Up to the state ceiling: the point-only filter of D = 136 has n = 13 + 30·136 = 4093 ≤ 4096.
+  for (int d : {10, 25, 50, 64, 100, 136}) {
+    if (13 + 30 * d > kStateCeiling) continue;
     const int reps = d < 50 ? 10 : 5;
     const double t_rigid = predict_update_ms(d, 7, 7, 56, reps);
     const double t_point = predict_update_ms(10 * d, 3, 2, 56, reps);

@@ -228,16 +228,15 @@ int main(int argc, char** argv) {
     }
   }
   if (fig7) {
-    // Fig. 7. Sizes up to the rigid-body capacity (kMaxRigidBodies bodies of 10 points).
+    // Fig. 7. Sizes up to the state ceiling: the point-only filter of N = 1360 features has n = 4093 ≤ 4096.
     std::printf("\nFig. 7: predict + update time (min thread-CPU ms) against the number of map features\n");
     std::printf("%9s %9s %9s %12s %12s %8s %8s\n", "features", "n_point", "n_rigid", "point ms", "rigid ms", "ratio",
                 "n ratio²");
     nlohmann::json series = nlohmann::json::array();
     double last_ratio = 0.0;
     int last_features = 0;
-    const int max_bodies = est::kMaxRigidBodies;
-    for (int bodies : {5, 10, 20, 30, 40, 50, 64, 100, 130}) {
-      if (bodies > max_bodies || 13 + 30 * bodies > est::kStateCeiling) continue;
+    for (int bodies : {5, 10, 20, 30, 40, 50, 64, 100, 136}) {
+      if (13 + 30 * bodies > est::kStateCeiling) continue;
       const int features = 10 * bodies;
       const int reps = features <= 300 ? 15 : 6;
       const double point_ms = predict_update_ms(features, 3, 2, reps);
@@ -281,5 +280,6 @@ int main(int argc, char** argv) {
   report.metric("rows", rows);
   report.metric("runs_per_row", runs);
   report.metric("seconds", seconds);
+  report.metric("threads", threads);
   return report.write() ? 0 : 1;
 }

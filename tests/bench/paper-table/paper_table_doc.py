@@ -29,7 +29,9 @@ def main():
                "build/bench/paper-table-fig7.json docs/paper-table.md`.\n")
     out.append(f"- commit: `{table['commit']}`" + (f" ({note})" if note else ""))
     out.append(f"- runs per row: {int(m['runs_per_row'])} (seeds 1000·test + 1 … + {int(m['runs_per_row'])}); "
-               f"the paper has 30. Wall time {m['seconds']:.0f} s on one thread of the shared host.")
+               f"the paper has 30. Wall time {m['seconds']:.0f} s on "
+               + (f"{int(m['threads'])} thread(s) of " if 'threads' in m else "")
+               + "the shared host.")
     out.append(f"- rows at or below the paper's mean error and failure %: {int(m['rows_at_or_below_paper'])} of "
                f"{int(m['rows'])} (a row counts when our failure % ≤ the paper's and, where the paper has a mean, "
                "our mean ≤ it).")

@@ -84,7 +84,7 @@ class EkfState {
   [[nodiscard]] Status transform_block(int offset, int w_old, int w_new, const ConstMatrixView& j,
                                        const double* x_new, const ConstMatrixView* q) noexcept;
 
-  // Normalises every quaternion q_b at the given offsets (increasing, 4 apart at least, ≤ 1 + kMaxRigidBodies) with
+  // Normalises every quaternion q_b at the given offsets (increasing, 4 apart at least, so at most dim/4) with
   // P ← J P Jᵀ, J = blkdiag(d_normalize_quat(q_b)) (spec §6.6), in ONE sweep over the columns: each column is
   // streamed once, so D quaternions cost O(n·D) flops with sequential memory access instead of D strided passes.
   [[nodiscard]] Status normalize_quaternions(std::span<const int> offsets) noexcept;
@@ -123,6 +123,7 @@ class EkfState {
   std::unique_ptr<double[]> pack_;
   std::unique_ptr<double[]> diag_;
   std::unique_ptr<double[]> s_;
+  std::unique_ptr<double[]> qjac_;  // the 4x4 normalisation Jacobians, one per quaternion block
 };
 
 }  // namespace cairn::estimation
