@@ -24,7 +24,16 @@ Status monotonic_sleep_until(Timestamp deadline) noexcept {
   }
 }
 
+bool thread_cpu_now(Duration& out) noexcept {
+  timespec t{};
+  if (::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) return false;
+  out = Duration::nanoseconds(static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec);
+  return true;
+}
+
 Timestamp MonotonicClock::now() noexcept { return monotonic_now(); }
+
+bool MonotonicClock::thread_cpu_time(Duration& out) noexcept { return thread_cpu_now(out); }
 
 Status MonotonicClock::sleep_until(Timestamp deadline) noexcept { return monotonic_sleep_until(deadline); }
 

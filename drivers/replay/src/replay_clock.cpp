@@ -21,6 +21,10 @@ Timestamp ReplayClock::now() noexcept {
   return start_ + Duration::nanoseconds(static_cast<std::int64_t>(static_cast<double>(wall.ns) * speed_));
 }
 
+bool ReplayClock::thread_cpu_time(Duration& out) noexcept {
+  return mode_ == ReplayClockMode::kRealTime && clock::thread_cpu_now(out);
+}
+
 Status ReplayClock::sleep_until(Timestamp deadline) noexcept {
   if (mode_ == ReplayClockMode::kFast) {
     if (deadline > logical_) logical_ = deadline;  // never backwards: the timeline is monotonic

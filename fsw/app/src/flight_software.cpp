@@ -449,7 +449,9 @@ void FlightSoftware::send_health() noexcept {
   send_failures_at_last_health_ = failures;
   const std::uint64_t frames = camera_frames_;
   flag(telemetry::fault_flags::kCameraLost, hal_.camera != nullptr && frames == frames_at_last_health_);
-  flag(telemetry::fault_flags::kVisionLost, s.lost);
+  // Lost now, or at some time in this period: a lost spell shorter than the 1-s health period still shows.
+  flag(telemetry::fault_flags::kVisionLost, s.lost || s.lost_events > lost_events_at_last_health_);
+  lost_events_at_last_health_ = s.lost_events;
   frames_at_last_health_ = frames;
 
   const Result<std::size_t> n = encoder_.encode(h, packet_);

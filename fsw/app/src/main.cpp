@@ -214,6 +214,10 @@ bool build_replay(const Options& o, const app::FswConfig& c, Rig& rig) {
     cc.pool_size = c.camera.pool_slots;
     cc.max_width = c.camera.width;
     cc.max_height = c.camera.height;
+    // At wall speed the files are read ahead by the driver's reader thread, not in the camera task: a real
+    // camera's frames arrive by DMA, and a file read that misses the page cache blocks for milliseconds. The fast
+    // mode reads in the task (deterministic).
+    cc.prefetch = o.realtime;
     if (const Status s = camera->open(cc); !ok(s)) {
       if (s == Status::kInvalidInput) {
         std::fprintf(stderr, "cairn-fsw: %s/%s:%llu: malformed or out-of-order line\n", cc.directory.c_str(),
@@ -455,11 +459,17 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < eh.task_count; ++i) {
     const exec::TaskHealth& t = eh.tasks[i];
     if (t.max > max_task) max_task = t.max;
-    char item[160];
+    char item[224];
     std::snprintf(item, sizeof item, "%s%s max %.3f mean %.3f ms (budget %.3f, %llu overruns)", i == 0 ? "" : ", ",
                   t.name.data(), t.max.seconds_f() * 1e3, t.mean().seconds_f() * 1e3, t.budget.seconds_f() * 1e3,
                   static_cast<unsigned long long>(t.overruns));
     tasks += item;
+    // On a wall clock, the task's own CPU time beside it: an overrun within the CPU budget was time off the CPU.
+    if (t.cpu_runs > 0) {
+      std::snprintf(item, sizeof item, " [cpu max %.3f mean %.3f ms, %llu overruns off-CPU]", t.cpu_max.seconds_f() * 1e3,
+                    t.cpu_mean().seconds_f() * 1e3, static_cast<unsigned long long>(t.off_cpu_overruns));
+      tasks += item;
+    }
   }
   std::fprintf(stderr,
                "cairn-fsw: done: %llu camera frames (%llu estimated, %llu dropped), %llu CAN frames, %llu poses sent "
@@ -480,12 +490,14 @@ int main(int argc, char** argv) {
   const estimation::RoverSlamHealth& sh = g_flight->slam().health();
   std::fprintf(stderr,
                "cairn-fsw: estimator: landmarks_created=%llu rigid_bodies_created=%llu id_to_xyz=%llu deleted=%llu "
-               "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu\n",
+               "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu lost_events=%llu "
+               "recoveries=%llu frames_lost=%llu\n",
                static_cast<unsigned long long>(sh.landmarks_created),
                static_cast<unsigned long long>(est.rigid_bodies_created), static_cast<unsigned long long>(est.id_to_xyz),
                static_cast<unsigned long long>(est.deleted), static_cast<unsigned long long>(sh.associations),
                static_cast<unsigned long long>(est.accepted), static_cast<unsigned long long>(est.gated), est.nis_mean,
-               static_cast<unsigned long long>(est.faults));
+               static_cast<unsigned long long>(est.faults), static_cast<unsigned long long>(sh.lost_events),
+               static_cast<unsigned long long>(sh.recoveries), static_cast<unsigned long long>(sh.frames_lost));
   const integrity::IntegrityCounters& ic = g_flight->integrity().counters();
   const integrity::InputGateCounters& gc = g_flight->input_gate().counters();
   std::fprintf(stderr,

@@ -181,18 +181,32 @@ Status Executive::step() noexcept {
   for (std::size_t i = 0; i < entry_count_; ++i) {
     const Entry& entry = entries_[i];
     if (context.minor % entry.spec.divisor != entry.spec.offset) continue;
+    Duration cpu_begin{};
+    const bool cpu_begun = clock_.thread_cpu_time(cpu_begin);
     const Timestamp begin = clock_.now();
     entry.task->run(context);
     last_end = clock_.now();
+    Duration cpu_end{};
+    const bool cpu_measured = cpu_begun && clock_.thread_cpu_time(cpu_end);
     const Duration used = last_end - begin;
+    const Duration cpu_used = cpu_measured ? cpu_end - cpu_begin : Duration{-1};
     TaskHealth& record = health_.tasks[i];
     ++record.runs;
     record.last = used;
     record.total += used;
     if (used > record.max) record.max = used;
+    if (cpu_measured) {
+      ++record.cpu_runs;
+      record.cpu_total += cpu_used;
+      if (cpu_used > record.cpu_max) record.cpu_max = cpu_used;
+    }
     if (used > entry.spec.budget) {
       ++record.overruns;
       ++health_.total_overruns;
+      if (cpu_measured && cpu_used <= entry.spec.budget) {
+        ++record.off_cpu_overruns;
+        ++health_.total_off_cpu_overruns;
+      }
       major_fault_ = true;
       ExecutiveEvent e;
       e.kind = ExecutiveEventKind::kTaskOverrun;
@@ -201,6 +215,7 @@ Status Executive::step() noexcept {
       e.task = static_cast<std::uint32_t>(i);
       e.measured = used;
       e.limit = entry.spec.budget;
+      e.cpu = cpu_used;
       raise(e);
     }
   }

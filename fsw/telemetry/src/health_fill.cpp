@@ -74,8 +74,8 @@ Event to_event(const exec::ExecutiveEvent& e) noexcept {
     case exec::ExecutiveEventKind::kTaskOverrun:
       out.id = EventId::kTaskOverrun;
       out.severity = EventSeverity::kWarningLow;
-      out.arg_count = 3;
-      out.args = {static_cast<std::int64_t>(e.task), e.measured.ns, e.limit.ns, 0};
+      out.arg_count = 4;
+      out.args = {static_cast<std::int64_t>(e.task), e.measured.ns, e.limit.ns, e.cpu.ns};
       break;
     case exec::ExecutiveEventKind::kHeartbeatHeld:
       out.id = EventId::kHeartbeatHeld;

@@ -2,13 +2,19 @@
 // measured against the schedule's budgets; and the same recording in fast mode as a reference
 // (tests/bench/replay-realtime/README.md).
 //
-// Three runs, one after the other (never together: they would measure each other):
+// Four runs, one after the other (never together: they would measure each other):
 //  1. the cairn-fsw binary, --realtime, into cairn-ground: what the flight program itself reports (per-task max and
 //     mean, overruns, slips, frame and wake-latency maxima; health over UDP as cairn-ground records it);
 //  2. the cairn-fsw binary in fast mode: its wall time;
 //  3. the same FlightSoftware on the same replay drivers and real-time setup, in this process, stepped frame by
 //     frame so that every task run's execution time (the executive's own measurement, TaskHealth::last) and every
 //     frame's wake latency is kept: the percentiles cairn-fsw does not report (it keeps only max and mean).
+//  4. the platform reference: the same executive, schedule table, budgets and real-time setup, for as long as
+//     run 1, with tasks that only compute. The k-th run of a task does a fixed amount of arithmetic worth run 3's
+//     k-th execution time of that task, clipped to that task's p99 (so the reference has cairn's own time profile,
+//     and none of its long runs); without run 3, every run is worth run 1's mean. No file, no socket, no
+//     estimator, no run over budget by itself: its overruns are what the machine alone adds to this profile (a
+//     stall of the virtual CPU is charged to the running task), measured in the same session as cairn-fsw's.
 #include <fcntl.h>
 #include <sched.h>
 #include <spawn.h>
@@ -36,6 +42,8 @@
 #include "cairn/app/flight_software.hpp"
 #include "cairn/app/fsw_config.hpp"
 #include "cairn/bench/bench_report.hpp"
+#include "cairn/clock/monotonic_clock.hpp"
+#include "cairn/exec/executive.hpp"
 #include "cairn/exec/realtime.hpp"
 #include "cairn/replay/recording.hpp"
 #include "cairn/replay/replay_camera.hpp"
@@ -191,6 +199,7 @@ struct BinaryFigures {
   std::vector<BinaryTask> tasks;
   double frame_max_ms = NAN, wake_latency_max_ms = NAN;
   long overruns = -1, slips = -1, heap = -1, frames = -1, estimated = -1, dropped = -1;
+  long off_cpu_overruns = -1;  // overruns within the CPU budget ("[cpu max ..., N overruns off-CPU]")
 };
 
 BinaryFigures parse_binary(const std::string& err) {
@@ -201,6 +210,10 @@ BinaryFigures parse_binary(const std::string& err) {
     const std::string line = err.substr(at, err.find('\n', at) - at);
     for (auto it = std::sregex_iterator(line.begin(), line.end(), task); it != std::sregex_iterator(); ++it) {
       f.tasks.push_back({(*it)[1], std::stod((*it)[2]), std::stod((*it)[3]), std::stod((*it)[4]), std::stol((*it)[5])});
+    }
+    const std::regex off_cpu(R"(([0-9]+) overruns off-CPU)");
+    for (auto it = std::sregex_iterator(line.begin(), line.end(), off_cpu); it != std::sregex_iterator(); ++it) {
+      f.off_cpu_overruns = (f.off_cpu_overruns < 0 ? 0 : f.off_cpu_overruns) + std::stol((*it)[1]);
     }
     std::smatch m;
     if (std::regex_search(line, m, std::regex(R"(frame max ([0-9.]+) ms, wake latency max ([0-9.]+) ms)"))) {
@@ -314,6 +327,7 @@ ProfileRun run_in_process(const fs::path& bin, const fs::path& config_path, cons
   cc.pool_size = config.camera.pool_slots;
   cc.max_width = config.camera.width;
   cc.max_height = config.camera.height;
+  cc.prefetch = true;  // as cairn-fsw --realtime
   udp::UdpLink link;
   udp::UdpConfig uc;
   uc.destination = "127.0.0.1:" + std::to_string(g.port);
@@ -401,6 +415,107 @@ ProfileRun run_in_process(const fs::path& bin, const fs::path& config_path, cons
   p.overruns = eh.total_overruns;
   p.frames = eh.frames;
   g.stop();
+  p.ok = true;
+  return p;
+}
+
+// Run 4 (see the top): a task that does `iterations` steps of a dependent floating-point recurrence: fixed work,
+// so that a stall of the CPU while it runs makes the run longer, as it would for the flight software's own work.
+// The k-th run does iterations[k % size] steps.
+class ComputeTask final : public exec::Task {
+ public:
+  explicit ComputeTask(std::vector<std::uint64_t> iterations) : iterations_(std::move(iterations)) {}
+  void run(const exec::TickContext&) noexcept override {
+    const std::uint64_t n = iterations_.empty() ? 0 : iterations_[next_++ % iterations_.size()];
+    double x = state_;
+    for (std::uint64_t i = 0; i < n; ++i) x = x * 0.999999 + 1e-7;
+    state_ = x;
+  }
+
+ private:
+  std::vector<std::uint64_t> iterations_;
+  std::size_t next_ = 0;
+  volatile double state_ = 1.0;
+};
+
+// Steps of ComputeTask per millisecond on this CPU: the best of several tries (a slow try was interrupted).
+double compute_steps_per_ms() {
+  double best = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    ComputeTask t(std::vector<std::uint64_t>{200'000});
+    const double t0 = wall_seconds();
+    t.run(exec::TickContext{});
+    const double ms = (wall_seconds() - t0) * 1e3;
+    if (ms > 0.0) best = std::max(best, 200'000.0 / ms);
+  }
+  return best;
+}
+
+struct PlatformRun {
+  bool ok = false;
+  std::string error;
+  double wall_s = 0, load_before = 0, load_after = 0;
+  std::uint64_t overruns = 0, slips = 0, missed_ticks = 0, frames = 0;
+  double frame_max_ms = 0, wake_latency_max_ms = 0;
+  std::vector<std::pair<std::string, std::uint64_t>> task_overruns;
+  std::vector<std::pair<std::string, double>> task_max_ms;
+};
+
+PlatformRun run_platform_reference(const app::FswConfig& config, const std::vector<BinaryTask>& measured,
+                                   const std::vector<TaskSamples>& profile, double seconds) {
+  PlatformRun p;
+  const exec::RealtimeReport report = exec::apply_realtime(config.realtime);
+  (void)report;  // run 3 printed its warnings; the same setup is applied again in case run 3 was skipped
+  const double steps_per_ms = compute_steps_per_ms();
+  clock::MonotonicClock clock;
+  exec::Executive executive(clock);
+  exec::ExecutiveConfig ec = config.executive;
+  ec.heartbeat_enabled = false;  // no GPIO here; the heartbeat costs one write per major frame
+  if (!ok(executive.configure(ec))) {
+    p.error = executive.last_error();
+    return p;
+  }
+  std::vector<std::unique_ptr<ComputeTask>> tasks;
+  for (const exec::TaskSpec& spec : config.tasks) {
+    std::vector<std::uint64_t> work;
+    for (const TaskSamples& t : profile) {
+      if (t.name != spec.name || t.ms.empty()) continue;
+      std::vector<double> sorted = t.ms;
+      std::sort(sorted.begin(), sorted.end());
+      const double p99 = percentile(sorted, 99);
+      for (const double ms : t.ms) work.push_back(static_cast<std::uint64_t>(std::min(ms, p99) * steps_per_ms));
+    }
+    if (work.empty()) {
+      for (const BinaryTask& t : measured) {
+        if (t.name == spec.name) work.push_back(static_cast<std::uint64_t>(t.mean_ms * steps_per_ms));
+      }
+    }
+    tasks.push_back(std::make_unique<ComputeTask>(std::move(work)));
+    if (!ok(executive.add_task(spec, *tasks.back()))) {
+      p.error = executive.last_error();
+      return p;
+    }
+  }
+  const auto frames = static_cast<std::uint64_t>(seconds * 1e3 / (config.executive.minor_frame.seconds_f() * 1e3));
+  p.load_before = load1();
+  const double t0 = wall_seconds();
+  if (!ok(executive.start()) || !ok(executive.run_for(frames))) {
+    p.error = "the executive did not run";
+    return p;
+  }
+  p.wall_s = wall_seconds() - t0;
+  p.load_after = load1();
+  const exec::ExecutiveHealth& h = executive.health();
+  p.overruns = h.total_overruns;
+  p.slips = h.cycle_slips;
+  p.missed_ticks = h.missed_ticks;
+  p.frames = h.frames;
+  p.frame_max_ms = h.frame_max.seconds_f() * 1e3;
+  p.wake_latency_max_ms = h.wake_latency_max.seconds_f() * 1e3;
+  for (std::size_t i = 0; i < h.task_count; ++i) {
+    p.task_overruns.emplace_back(h.tasks[i].name.data(), h.tasks[i].overruns);
+    p.task_max_ms.emplace_back(h.tasks[i].name.data(), h.tasks[i].max.seconds_f() * 1e3);
+  }
   p.ok = true;
   return p;
 }
@@ -526,6 +641,7 @@ int main(int argc, char** argv) {
   report.metric("realtime_load1_before", rt.load_before);
   report.metric("realtime_load1_after", rt.load_after);
   report.metric("overruns", static_cast<double>(bf.overruns));
+  report.metric("overruns_off_cpu", static_cast<double>(bf.off_cpu_overruns));
   report.metric("slips", static_cast<double>(bf.slips));
   report.metric("heap_allocs_after_init", static_cast<double>(bf.heap));
   report.metric("camera_frames", static_cast<double>(bf.frames));
@@ -580,6 +696,36 @@ int main(int argc, char** argv) {
   }
   const double minor = config_minor_ms;
   report.metric("minor_frame_ms", minor);
+
+  // ---- 4. the platform reference ------------------------------------------------------------------------------
+  std::printf("\n[4] platform reference: the same schedule and real-time setup, tasks that only compute (%s), %.0f s\n",
+              profile ? "run 3's execution times, each task's clipped to its p99" : "each run worth run 1's mean",
+              rt.wall_s);
+  std::fflush(stdout);
+  const PlatformRun plat = run_platform_reference(fsw_config, bf.tasks, pr.tasks, rt.wall_s);
+  if (!plat.ok) {
+    std::fprintf(stderr, "replay-realtime: platform reference: %s\n", plat.error.c_str());
+    return 1;
+  }
+  std::printf("  wall %.1f s, load %.2f -> %.2f; %llu frames, %llu overruns, %llu slips, %llu missed ticks; frame max "
+              "%.3f ms, wake latency max %.3f ms\n  overruns per task:",
+              plat.wall_s, plat.load_before, plat.load_after, static_cast<unsigned long long>(plat.frames),
+              static_cast<unsigned long long>(plat.overruns), static_cast<unsigned long long>(plat.slips),
+              static_cast<unsigned long long>(plat.missed_ticks), plat.frame_max_ms, plat.wake_latency_max_ms);
+  for (std::size_t i = 0; i < plat.task_overruns.size(); ++i) {
+    std::printf(" %s %llu (max %.3f ms)", plat.task_overruns[i].first.c_str(),
+                static_cast<unsigned long long>(plat.task_overruns[i].second), plat.task_max_ms[i].second);
+  }
+  std::printf("\n  cairn-fsw (run 1) %ld overruns, %ld slips against the platform's %llu overruns, %llu slips in the "
+              "same time\n",
+              bf.overruns, bf.slips, static_cast<unsigned long long>(plat.overruns),
+              static_cast<unsigned long long>(plat.slips));
+  report.metric("platform_overruns", static_cast<double>(plat.overruns));
+  report.metric("platform_slips", static_cast<double>(plat.slips));
+  report.metric("platform_missed_ticks", static_cast<double>(plat.missed_ticks));
+  report.metric("platform_frame_max_ms", plat.frame_max_ms);
+  report.metric("platform_wake_latency_max_ms", plat.wake_latency_max_ms);
+  report.metric("platform_wall_s", plat.wall_s);
 
   // ---- the table --------------------------------------------------------------------------------------------
   std::printf("\nper task, against its budget and the %.1f ms minor frame (ms; p50/p99 from run 3, max and overruns "

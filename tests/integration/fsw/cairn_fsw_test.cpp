@@ -346,11 +346,14 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   const auto rel = [](Timestamp t) { return t.seconds_f() - 1.0; };  // the test recording starts at 1 s
   int silent_poses = 0, silent_with_odometry = 0, later_with_odometry = 0;
   int black_poses = 0, black_with_vision = 0, vision_before = 0, vision_after = 0;
-  std::uint32_t rejected = 0, send_failures = 0;
+  std::uint32_t rejected = 0, send_failures = 0, last_flags = 0;
+  int lost_health = 0;
   for (const auto& p : faulty.packets) {
     if (p.apid == telemetry::Apid::kHealth) {
       rejected = p.health.rejected_inputs;
       send_failures = p.health.udp_send_failures;
+      last_flags = p.health.fault_flags;
+      lost_health += (p.health.fault_flags & telemetry::fault_flags::kVisionLost) != 0 ? 1 : 0;
       EXPECT_EQ(p.health.heap_allocs_after_init, 0u);
       continue;
     }
@@ -379,6 +382,16 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   EXPECT_EQ(black_with_vision, 0);
   EXPECT_GT(vision_before, 0);
   EXPECT_GT(vision_after, 0) << "vision updates resume after the black frames";
+  // Lost mode (issue 6): 1.5 s of black frames at 5 Hz are more than lost.after_frames (5) poor frames. Health says
+  // so (fault bit 8, held for the period in which it happened), the SLAM tracks again, and the flag clears.
+  EXPECT_GE(lost_health, 1) << "a health packet flags the lost spell";
+  EXPECT_EQ(last_flags & telemetry::fault_flags::kVisionLost, 0u) << "cleared once it tracks again";
+  EXPECT_NE(faulty.err.find("lost_events=1 recoveries=1 "), std::string::npos) << faulty.err;
+  EXPECT_NE(clean.err.find("lost_events=0 recoveries=0 frames_lost=0"), std::string::npos) << clean.err;
+  for (const auto& p : clean.packets) {
+    if (p.apid != telemetry::Apid::kHealth) continue;
+    EXPECT_EQ(p.health.fault_flags & telemetry::fault_flags::kVisionLost, 0u);
+  }
   // Corrupted, duplicated and reordered frames are refused and counted, never used.
   EXPECT_GT(rejected, 10u);
   // The link went down for 0.5 s: sends failed, the ground saw the gap, and the run went on.

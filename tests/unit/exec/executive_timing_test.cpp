@@ -163,6 +163,62 @@ TEST(ExecutiveTiming, SlipsAndOverrunsAreQueuedAsEventsWithTheirFigures) {
   EXPECT_FALSE(exec.pop_event(e));
 }
 
+TEST(ExecutiveTiming, AnOverrunWithinItsCpuBudgetIsCountedAsOffCpu) {
+  // Tick 1: 3 ms of wall but 0.4 ms of CPU (the thread was held off the CPU). Tick 2: 3 ms of both (the task
+  // computed too long). Both are overruns of the 2 ms budget; only the first is off-CPU.
+  class SplitTask final : public Task {
+   public:
+    explicit SplitTask(FakeClock& c) noexcept : clock_(c) {}
+    void run(const TickContext& t) noexcept override {
+      const Duration wall = t.tick == 1 || t.tick == 2 ? Duration::milliseconds(3) : Duration::microseconds(500);
+      const Duration cpu = t.tick == 1 ? Duration::microseconds(400) : wall;
+      clock_.advance(wall);
+      clock_.cpu += cpu;
+    }
+
+   private:
+    FakeClock& clock_;
+  };
+  FakeClock clock;
+  clock.measures_cpu = true;
+  Executive exec(clock);
+  ASSERT_EQ(exec.configure(config(10)), Status::kOk);
+  SplitTask task(clock);
+  ASSERT_EQ(exec.add_task(spec("t", Duration::milliseconds(2)), task), Status::kOk);
+  ASSERT_EQ(exec.start(), Status::kOk);
+  ASSERT_EQ(exec.run_for(5), Status::kOk);
+  const TaskHealth& h = exec.health().tasks[0];
+  EXPECT_EQ(h.overruns, 2u);
+  EXPECT_EQ(h.off_cpu_overruns, 1u);
+  EXPECT_EQ(exec.health().total_off_cpu_overruns, 1u);
+  EXPECT_EQ(h.cpu_runs, 5u);
+  EXPECT_EQ(h.max, Duration::milliseconds(3));
+  EXPECT_EQ(h.cpu_max, Duration::milliseconds(3));
+  EXPECT_EQ(h.cpu_total, Duration::microseconds(400 + 3000 + 3 * 500));
+  ExecutiveEvent e;
+  ASSERT_TRUE(exec.pop_event(e));
+  EXPECT_EQ(e.tick, 1u);
+  EXPECT_EQ(e.measured, Duration::milliseconds(3));
+  EXPECT_EQ(e.cpu, Duration::microseconds(400));
+  ASSERT_TRUE(exec.pop_event(e));
+  EXPECT_EQ(e.tick, 2u);
+  EXPECT_EQ(e.cpu, Duration::milliseconds(3));
+
+  // A logical clock has no CPU time: every overrun counts as the task's own, and the event says "not measured".
+  FakeClock logical;
+  Executive plain(logical);
+  ASSERT_EQ(plain.configure(config(10)), Status::kOk);
+  RecordingTask slow(logical, Duration::milliseconds(3));
+  ASSERT_EQ(plain.add_task(spec("t", Duration::milliseconds(2)), slow), Status::kOk);
+  ASSERT_EQ(plain.start(), Status::kOk);
+  ASSERT_EQ(plain.run_for(2), Status::kOk);
+  EXPECT_EQ(plain.health().tasks[0].overruns, 2u);
+  EXPECT_EQ(plain.health().tasks[0].off_cpu_overruns, 0u);
+  EXPECT_EQ(plain.health().tasks[0].cpu_runs, 0u);
+  ASSERT_TRUE(plain.pop_event(e));
+  EXPECT_LT(e.cpu.ns, 0);
+}
+
 TEST(ExecutiveTiming, AFullEventQueueDropsAndCountsNewEvents) {
   FakeClock clock;
   Executive exec(clock);

@@ -3,8 +3,16 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <array>
+#include <chrono>
+#include <fstream>
+#include <iterator>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cairn/replay/pgm.hpp"
@@ -43,14 +51,56 @@ class ReplayCameraTest : public ::testing::Test {
   ReplayCameraTest() : clock_(ReplayClockMode::kFast, at_ms(0)), camera_(clock_) {
     std::filesystem::create_directories(dir_.path() / "cam");
   }
-  void open(int frames, std::uint32_t pool = 2) {
+  void open(int frames, std::uint32_t pool = 2, std::uint32_t prefetch_depth = 0) {
     ReplayCameraConfig c;
     c.directory = make_camera(dir_, frames);
     c.pool_size = pool;
+    c.prefetch = prefetch_depth > 0;
+    c.prefetch_depth = prefetch_depth;
     c.max_width = 64;
     c.max_height = 64;
     ASSERT_EQ(camera_.open(c), Status::kOk);
     ASSERT_EQ(camera_.start(), Status::kOk);
+  }
+  // One PGM named by `n` index lines 1 ms apart: the per-frame path (open, read, convert, hand out) without n files.
+  void open_repeated_frame(int n, bool prefetch) {
+    std::vector<std::uint8_t> px(32 * 24, 7);
+    ASSERT_EQ(write_pgm8(dir_.file("cam/same.pgm").c_str(), 32, 24, px), Status::kOk);
+    std::string csv = "timestamp_ns,filename\n";
+    for (int i = 0; i < n; ++i) csv += std::to_string(at_ms(i).ns) + ",same.pgm\n";
+    dir_.write("cam/frames.csv", csv);
+    ReplayCameraConfig c;
+    c.directory = dir_.file("cam");
+    c.max_width = 64;
+    c.max_height = 64;
+    c.pool_size = 3;
+    c.prefetch = prefetch;
+    c.prefetch_depth = 8;
+    ASSERT_EQ(camera_.open(c), Status::kOk);
+    ASSERT_EQ(camera_.start(), Status::kOk);
+  }
+  // Steps the clock through the n frames, taking and releasing each, inside an armed allocation guard. With
+  // prefetch it first waits (at most 1 s a frame) for the reader to have read the frame.
+  void expect_every_frame_without_heap(int n) {
+    std::uint64_t handed = 0;
+    EXPECT_NO_HEAP({
+      for (int i = 0; i < n; ++i) {
+        for (int k = 0; k < 5000 && camera_.prefetching() &&
+                        camera_.prefetch_counters().frames_read <= static_cast<std::uint64_t>(i);
+             ++k) {
+          std::this_thread::sleep_for(std::chrono::microseconds(200));
+        }
+        hal::CameraFrame f;
+        if (camera_.acquire_latest(f) == Status::kOk) {
+          ++handed;
+          (void)camera_.release(f.handle);
+        }
+        (void)clock_.sleep_until(at_ms(i + 1));
+      }
+    });
+    EXPECT_EQ(handed, static_cast<std::uint64_t>(n));
+    EXPECT_EQ(camera_.counters().drops, 0u);
+    EXPECT_TRUE(camera_.finished());
   }
   test::TempDir dir_;
   ReplayClock clock_;
@@ -126,29 +176,38 @@ TEST_F(ReplayCameraTest, ReleasingASlotNotHeldIsRejected) {
   EXPECT_EQ(camera_.release(f.handle), Status::kInvalidInput);
 }
 
+bool wait_for_reader(const ReplayCamera& camera, std::uint64_t n);
+
 TEST_F(ReplayCameraTest, MissingOrOversizedFramesAreCountedAsIncompleteAndSkipped) {
   std::vector<std::uint8_t> big(100 * 2, 1);
   ASSERT_EQ(write_pgm8(dir_.file("cam/big.pgm").c_str(), 100, 2, big), Status::kOk);  // wider than 64
   std::vector<std::uint8_t> ok_px(kW * kH, 9);
   ASSERT_EQ(write_pgm8(dir_.file("cam/ok.pgm").c_str(), kW, kH, ok_px), Status::kOk);
   dir_.write("cam/frames.csv", "timestamp_ns,filename\n1,missing.pgm\n2,big.pgm\n3,ok.pgm\n");
-  ReplayClock clock(ReplayClockMode::kFast, Timestamp::from_ns(1));
-  ReplayCamera cam(clock);
-  ReplayCameraConfig c;
-  c.directory = dir_.file("cam");
-  c.max_width = 64;
-  c.max_height = 64;
-  ASSERT_EQ(cam.open(c), Status::kOk);
-  ASSERT_EQ(cam.start(), Status::kOk);
-  hal::CameraFrame f;
-  EXPECT_EQ(cam.acquire_latest(f), Status::kInvalidInput);
-  ASSERT_EQ(clock.sleep_until(Timestamp::from_ns(2)), Status::kOk);
-  EXPECT_EQ(cam.acquire_latest(f), Status::kInvalidInput);
-  ASSERT_EQ(clock.sleep_until(Timestamp::from_ns(3)), Status::kOk);
-  ASSERT_EQ(cam.acquire_latest(f), Status::kOk);
-  EXPECT_EQ(f.image.at(0, 0), 9);
-  EXPECT_EQ(cam.counters().incomplete, 2u);
-  EXPECT_TRUE(cam.finished());
+  for (const bool prefetch : {false, true}) {  // read in the caller, then by the reader thread
+    SCOPED_TRACE(prefetch ? "prefetch" : "read in the caller");
+    ReplayClock clock(ReplayClockMode::kFast, Timestamp::from_ns(1));
+    ReplayCamera cam(clock);
+    ReplayCameraConfig c;
+    c.directory = dir_.file("cam");
+    c.max_width = 64;
+    c.max_height = 64;
+    c.prefetch = prefetch;
+    ASSERT_EQ(cam.open(c), Status::kOk);
+    ASSERT_EQ(cam.start(), Status::kOk);
+    if (prefetch) {
+      ASSERT_TRUE(wait_for_reader(cam, 3));
+    }
+    hal::CameraFrame f;
+    EXPECT_EQ(cam.acquire_latest(f), Status::kInvalidInput);
+    ASSERT_EQ(clock.sleep_until(Timestamp::from_ns(2)), Status::kOk);
+    EXPECT_EQ(cam.acquire_latest(f), Status::kInvalidInput);
+    ASSERT_EQ(clock.sleep_until(Timestamp::from_ns(3)), Status::kOk);
+    ASSERT_EQ(cam.acquire_latest(f), Status::kOk);
+    EXPECT_EQ(f.image.at(0, 0), 9);
+    EXPECT_EQ(cam.counters().incomplete, 2u);
+    EXPECT_TRUE(cam.finished());
+  }
 }
 
 TEST_F(ReplayCameraTest, SixteenBitFramesAreScaledToEightBits) {
@@ -207,33 +266,123 @@ TEST_F(ReplayCameraTest, PgmHeaderCommentsAreAcceptedAndTruncatedFilesRejected) 
 
 TEST_F(ReplayCameraTest, TenThousandFramesReplayWithoutHeap) {
   ASSERT_TRUE(cairn::test::alloc_guard_active()) << "the allocation guard is not intercepting";
-  // One PGM named by 10,000 index lines: the per-frame path (open, read, convert, hand out) without 10,000 files.
-  std::vector<std::uint8_t> px(32 * 24, 7);
-  ASSERT_EQ(write_pgm8(dir_.file("cam/same.pgm").c_str(), 32, 24, px), Status::kOk);
-  std::string csv = "timestamp_ns,filename\n";
-  for (int i = 0; i < 10'000; ++i) csv += std::to_string(at_ms(i).ns) + ",same.pgm\n";
-  dir_.write("cam/frames.csv", csv);
+  open_repeated_frame(10'000, false);
+  expect_every_frame_without_heap(10'000);
+}
+
+// Waits (bounded: 5 s) until the prefetch reader has read `n` files.
+bool wait_for_reader(const ReplayCamera& camera, std::uint64_t n) {
+  for (int i = 0; i < 5000; ++i) {
+    if (camera.prefetch_counters().frames_read >= n) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return false;
+}
+
+TEST_F(ReplayCameraTest, PrefetchHandsOutTheSameFramesAndReadsNoFurtherAheadThanItsDepth) {
+  open(6, 2, 3);
+  ASSERT_TRUE(camera_.prefetching());
+  ASSERT_TRUE(wait_for_reader(camera_, 3));
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  EXPECT_EQ(camera_.prefetch_counters().frames_read, 3u) << "three staging slots: the reader waits for the consumer";
+  hal::CameraFrame f;
+  ASSERT_EQ(camera_.acquire_latest(f), Status::kOk);
+  EXPECT_EQ(f.sequence, 0u);
+  EXPECT_EQ(f.time, at_ms(0));
+  EXPECT_EQ(f.image.at(1, 0), 200);
+  ASSERT_EQ(camera_.release(f.handle), Status::kOk);
+  EXPECT_EQ(camera_.acquire_latest(f), Status::kEmpty) << "frame 1 is not due yet";
+  // Frames 1..3 due at once: the newest is handed out, 1 and 2 are drops, as without prefetch.
+  ASSERT_EQ(clock_.sleep_until(at_ms(160)), Status::kOk);
+  ASSERT_TRUE(wait_for_reader(camera_, 4));
+  ASSERT_EQ(camera_.acquire_latest(f), Status::kOk);
+  EXPECT_EQ(f.sequence, 3u);
+  EXPECT_EQ(f.image.at(0, 0), 3);
+  EXPECT_EQ(f.image.at(1, 0), 203);
+  EXPECT_EQ(camera_.counters().drops, 2u);
+  ASSERT_EQ(camera_.release(f.handle), Status::kOk);
+  for (int i = 4; i < 6; ++i) {
+    ASSERT_EQ(clock_.sleep_until(at_ms(50 * i)), Status::kOk);
+    ASSERT_TRUE(wait_for_reader(camera_, static_cast<std::uint64_t>(i) + 1));
+    ASSERT_EQ(camera_.acquire_latest(f), Status::kOk);
+    EXPECT_EQ(f.sequence, static_cast<std::uint64_t>(i));
+    EXPECT_EQ(f.image.at(0, 0), i);
+    ASSERT_EQ(camera_.release(f.handle), Status::kOk);
+  }
+  EXPECT_TRUE(camera_.finished());
+  EXPECT_EQ(camera_.counters().frames, 4u);
+}
+
+TEST_F(ReplayCameraTest, PrefetchWaitsForAFrameNotYetReadAndHandsItOutLate) {
+  // Frame 1's file is a FIFO: the reader blocks on it until the test writes the image, as on a slow disk.
+  std::vector<std::uint8_t> px(kW * kH, 5);
+  ASSERT_EQ(write_pgm8(dir_.file("cam/f0.pgm").c_str(), kW, kH, px), Status::kOk);
+  ASSERT_EQ(write_pgm8(dir_.file("late.pgm").c_str(), kW, kH, std::vector<std::uint8_t>(kW * kH, 6)), Status::kOk);
+  ASSERT_EQ(::mkfifo(dir_.file("cam/f1.pgm").c_str(), 0600), 0);
+  // Should the test stop early, an empty write end releases the blocked reader, so that the camera can close.
+  struct ReleaseFifo {
+    std::string path;
+    ~ReleaseFifo() {
+      const int fd = ::open(path.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd >= 0) ::close(fd);
+    }
+  } release_fifo{dir_.file("cam/f1.pgm")};
+  dir_.write("cam/frames.csv", "timestamp_ns,filename\n" + std::to_string(at_ms(0).ns) + ",f0.pgm\n" +
+                                   std::to_string(at_ms(50).ns) + ",f1.pgm\n");
   ReplayCameraConfig c;
   c.directory = dir_.file("cam");
   c.max_width = 64;
   c.max_height = 64;
-  c.pool_size = 3;
+  c.prefetch = true;
+  c.prefetch_depth = 4;
   ASSERT_EQ(camera_.open(c), Status::kOk);
   ASSERT_EQ(camera_.start(), Status::kOk);
-  std::uint64_t handed = 0;
-  EXPECT_NO_HEAP({
-    for (int i = 0; i < 10'000; ++i) {
-      hal::CameraFrame f;
-      if (camera_.acquire_latest(f) == Status::kOk) {
-        ++handed;
-        (void)camera_.release(f.handle);
-      }
-      (void)clock_.sleep_until(at_ms(i + 1));
-    }
-  });
-  EXPECT_EQ(handed, 10'000u);
+  ASSERT_TRUE(wait_for_reader(camera_, 1));
+  hal::CameraFrame f;
+  ASSERT_EQ(camera_.acquire_latest(f), Status::kOk);
+  ASSERT_EQ(camera_.release(f.handle), Status::kOk);
+  ASSERT_EQ(clock_.sleep_until(at_ms(60)), Status::kOk);
+  EXPECT_EQ(camera_.acquire_latest(f), Status::kEmpty) << "due, but the reader has not read it";
+  EXPECT_EQ(camera_.prefetch_counters().waited_for_reader, 1u);
+  EXPECT_FALSE(camera_.finished());
+  {
+    std::ifstream in(dir_.file("late.pgm"), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const int fd = ::open(dir_.file("cam/f1.pgm").c_str(), O_WRONLY);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::write(fd, bytes.data(), bytes.size()), static_cast<ssize_t>(bytes.size()));
+    ::close(fd);
+  }
+  ASSERT_TRUE(wait_for_reader(camera_, 2));
+  ASSERT_EQ(camera_.acquire_latest(f), Status::kOk);
+  EXPECT_EQ(f.sequence, 1u);
+  EXPECT_EQ(f.time, at_ms(50)) << "handed out late, with its own time";
+  EXPECT_EQ(f.image.at(0, 0), 6);
   EXPECT_EQ(camera_.counters().drops, 0u);
   EXPECT_TRUE(camera_.finished());
+}
+
+TEST_F(ReplayCameraTest, PrefetchRefusesADepthOutOfRange) {
+  ReplayCameraConfig c;
+  c.directory = make_camera(dir_, 2);
+  c.prefetch = true;
+  c.prefetch_depth = 0;
+  EXPECT_EQ(camera_.open(c), Status::kConfig);
+  c.prefetch_depth = ReplayCamera::kMaxPrefetchDepth + 1;
+  EXPECT_EQ(camera_.open(c), Status::kConfig);
+  EXPECT_FALSE(camera_.prefetching());
+  c.prefetch_depth = ReplayCamera::kMaxPrefetchDepth;
+  EXPECT_EQ(camera_.open(c), Status::kOk);
+  EXPECT_TRUE(camera_.prefetching());
+}
+
+TEST_F(ReplayCameraTest, TenThousandPrefetchedFramesReplayWithoutHeapInTheCallingThread) {
+  ASSERT_TRUE(cairn::test::alloc_guard_active()) << "the allocation guard is not intercepting";
+  open_repeated_frame(10'000, true);
+  // The guard counts the calling (flight) thread: the reader thread is the driver's own, as Aravis's is
+  // (ARCHITECTURE.md, "Memory"); it reads into the staging ring allocated at open().
+  ASSERT_TRUE(wait_for_reader(camera_, 1));
+  expect_every_frame_without_heap(10'000);
 }
 
 }  // namespace

@@ -71,6 +71,28 @@ TEST(MonotonicClock, AdvancesAndSleepsToAnAbsoluteDeadline) {
   EXPECT_GE(clock.now(), t1);
 }
 
+TEST(MonotonicClock, ThreadCpuTimeGrowsWithWorkNotWithSleepAndOnlyRealTimeReplayHasIt) {
+  clock::MonotonicClock clock;
+  Duration c0{}, c1{}, c2{};
+  ASSERT_TRUE(clock.thread_cpu_time(c0));
+  const Timestamp w0 = clock.now();
+  volatile double x = 1.0;
+  // Work until 5 ms of CPU time have been charged (bounded by 5 s of wall time on a loaded machine).
+  while (clock.thread_cpu_time(c1) && (c1 - c0).ns < 5'000'000 && (clock.now() - w0).ns < 5'000'000'000) {
+    for (int i = 0; i < 1000; ++i) x = x * 1.0000001 + 1e-9;
+  }
+  EXPECT_GE((c1 - c0).ns, 5'000'000) << "busy work is this thread's CPU time";
+  ASSERT_EQ(clock.sleep_until(clock.now() + Duration::milliseconds(30)), Status::kOk);
+  ASSERT_TRUE(clock.thread_cpu_time(c2));
+  EXPECT_LT((c2 - c1).ns, 10'000'000) << "30 ms asleep is not CPU time";
+  Duration r{};
+  ReplayClock fast(ReplayClockMode::kFast, Timestamp::from_ns(1));
+  EXPECT_FALSE(fast.thread_cpu_time(r)) << "logical time has no CPU time";
+  ReplayClock real(ReplayClockMode::kRealTime, Timestamp::from_ns(1));
+  EXPECT_TRUE(real.thread_cpu_time(r));
+  EXPECT_GT(r.ns, 0);
+}
+
 TEST(RecordingStart, IsTheEarlierOfTheFirstCanFrameAndTheFirstCameraFrame) {
   test::TempDir dir;
   dir.write("can.log", "# header\n(1700000000.500000) can0 123#00\n");

@@ -91,11 +91,14 @@ TEST(HealthFill, ExecutiveEventsBecomeNumericEventPackets) {
   overrun.task = 3;
   overrun.measured = Duration::microseconds(2500);
   overrun.limit = Duration::milliseconds(2);
+  overrun.cpu = Duration::microseconds(300);
   const Event o = to_event(overrun);
   EXPECT_EQ(o.id, EventId::kTaskOverrun);
+  EXPECT_EQ(o.arg_count, 4);
   EXPECT_EQ(o.args[0], 3);
   EXPECT_EQ(o.args[1], 2'500'000);
   EXPECT_EQ(o.args[2], 2'000'000);
+  EXPECT_EQ(o.args[3], 300'000);
 }
 
 }  // namespace

@@ -12,6 +12,14 @@ class Clock {
   [[nodiscard]] virtual Timestamp now() noexcept = 0;
   // Blocks until `deadline` (absolute, on this clock's timeline). A logical clock advances to it at once.
   [[nodiscard]] virtual Status sleep_until(Timestamp deadline) noexcept = 0;
+  // The CPU time the calling thread has consumed, when this clock runs on wall time and the platform can tell
+  // (CLOCK_THREAD_CPUTIME_ID). The executive puts it beside each task's wall time, so that a task held off the CPU
+  // (preempted, stalled by the platform) is told apart from one that computed too long. A logical clock has no
+  // CPU time: false.
+  [[nodiscard]] virtual bool thread_cpu_time(Duration& out) noexcept {
+    (void)out;
+    return false;
+  }
 };
 
 }  // namespace cairn::hal

@@ -21,6 +21,8 @@ class FaultClock final : public hal::Clock {
     const Timestamp t = inner_.now();
     return inner_.sleep_until(deadline - jump_at(jumps_, timeline_.seconds(t)));
   }
+  // A jump moves the timeline, not the CPU time the thread has used.
+  [[nodiscard]] bool thread_cpu_time(Duration& out) noexcept override { return inner_.thread_cpu_time(out); }
 
  private:
   hal::Clock& inner_;

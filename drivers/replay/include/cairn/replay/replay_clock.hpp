@@ -21,6 +21,8 @@ class ReplayClock final : public hal::Clock {
 
   [[nodiscard]] Timestamp now() noexcept override;
   [[nodiscard]] Status sleep_until(Timestamp deadline) noexcept override;
+  // Real-time mode runs on the wall: the thread's CPU time. Fast mode is logical: none.
+  [[nodiscard]] bool thread_cpu_time(Duration& out) noexcept override;
 
   // Restarts at `start` (a loop of the recording); in real-time mode the wall anchor is taken again.
   void restart(Timestamp start) noexcept;

@@ -246,6 +246,7 @@ class FlightSoftware {
   Timestamp last_odometry_end_ = Timestamp::invalid();  // the end of the last input with wheels or gyro
   std::uint64_t resets_at_last_pose_ = 0;
   std::uint64_t resets_at_last_health_ = 0;
+  std::uint64_t lost_events_at_last_health_ = 0;
   std::uint64_t frames_suspended_ = 0;
   std::uint64_t pending_reset_events_ = 0;              // divergences still to be reported as event 9
   integrity::Divergence pending_reason_ = integrity::Divergence::kNone;

@@ -20,6 +20,7 @@ struct ExecutiveEvent {
   std::uint32_t task = 0;    // task id (execution-order index) for overruns
   Duration measured{};       // execution time (overrun) or frame work (slip)
   Duration limit{};          // budget (overrun)
+  Duration cpu{-1};          // the run's thread CPU time (overrun); negative when the clock does not measure it
   std::uint64_t missed = 0;  // missed ticks (slip)
 };
 

@@ -17,11 +17,20 @@ class FakeClock final : public hal::Clock {
     if (deadline > now_) now_ = deadline;
     return Status::kOk;
   }
+  // With `measures_cpu`, the clock reports `cpu` as the thread's CPU time (a wall clock would); otherwise it is
+  // logical and has none.
+  [[nodiscard]] bool thread_cpu_time(Duration& out) noexcept override {
+    if (!measures_cpu) return false;
+    out = cpu;
+    return true;
+  }
   void advance(Duration d) noexcept { now_ += d; }
   void set(Timestamp t) noexcept { now_ = t; }
 
   Status sleep_status = Status::kOk;  // what sleep_until() returns (a failing clock when not kOk)
   std::uint64_t sleeps = 0;
+  bool measures_cpu = false;
+  Duration cpu{};
 
  private:
   Timestamp now_;
