@@ -25,7 +25,7 @@ int usage(const char* why) {
   if (why != nullptr) std::fprintf(stderr, "cairn-sim: %s\n", why);
   std::fprintf(stderr,
                "usage: cairn-sim paper --path u|s|lost|s+r --test 1..6 [--runs N] [--seed S] [--frames F]\n"
-               "                       [--descriptors SIGMA] [--tum FILE] [--json]\n"
+               "                       [--descriptors SIGMA] [--project-rho F] [--tum FILE] [--json]\n"
                "       cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye]\n"
                "                       [--route FILE] [--width W] [--height H] [--fps F] [--lens pinhole|fisheye]\n"
                "                       [--threads N] [--no-camera] [--rock-max-radius M] [--rock-density D]\n");
@@ -47,6 +47,7 @@ int run_paper_command(int argc, char** argv) {
   double descriptor_sigma = -1.0;
   const char* tum = nullptr;
   bool json = false;
+  double project_rho = 0.0;
   bool have_path = false;
   for (int i = 0; i < argc; ++i) {
     const std::string_view a = argv[i];
@@ -62,6 +63,9 @@ int run_paper_command(int argc, char** argv) {
       if (!parse_int(argv[++i], 0, 1L << 40, seed)) return usage("--seed: expected a non-negative integer");
     } else if (a == "--frames" && has_value) {
       if (!parse_int(argv[++i], 10, 100000, frames)) return usage("--frames: expected 10..100000");
+    } else if (a == "--project-rho" && has_value) {
+      project_rho = std::strtod(argv[++i], nullptr);
+      if (!(project_rho >= 0.0 && project_rho <= 1.0)) return usage("--project-rho: expected a fraction of rho0 in [0, 1]");
     } else if (a == "--descriptors" && has_value) {
       descriptor_sigma = std::atof(argv[++i]);
       if (!(descriptor_sigma >= 0.0)) return usage("--descriptors: expected a noise sigma >= 0");
@@ -76,6 +80,7 @@ int run_paper_command(int argc, char** argv) {
   if (!have_path) return usage("--path is required");
   PaperRunOptions options;
   options.scene.frames = static_cast<int>(frames);
+  options.project_rho_fraction = project_rho;
   if (descriptor_sigma >= 0.0) {
     options.descriptor_matching = true;
     options.scene.descriptor_sigma = descriptor_sigma;
@@ -95,12 +100,12 @@ int run_paper_command(int argc, char** argv) {
       std::printf("{\"path\": \"%s\", \"test\": %ld, \"seed\": %ld, \"frames\": %d, \"mean_error\": %.6f, "
                   "\"failed\": %s, \"scale\": %.6f, \"rigid_bodies\": %d, \"id_to_xyz\": %llu, "
                   "\"final_inverse_depth\": %d, \"final_negative_rho\": %d, \"mean_landmarks\": %.2f, "
-                  "\"mean_matched\": %.2f, \"nis_mean\": %.4f, \"seconds\": %.3f}\n",
+                  "\"mean_matched\": %.2f, \"nis_mean\": %.4f, \"rho_projections\": %d, \"seconds\": %.3f}\n",
                   std::string(name(path)).c_str(), test, seed + r, result.frames, result.mean_error,
                   result.failed ? "true" : "false", result.scale, result.rigid_bodies_created,
                   static_cast<unsigned long long>(result.id_to_xyz), result.final_inverse_depth,
                   result.final_negative_rho, result.mean_landmarks, result.mean_matched, result.nis_mean,
-                  result.seconds);
+                  result.rho_projections, result.seconds);
     } else {
       std::printf("%s test %ld seed %ld: mean error %.2f%s (scale %.3f, %d rigid bodies, %.1f s)\n",
                   std::string(name(path)).c_str(), test, seed + r, result.mean_error, result.failed ? " FAILED" : "",

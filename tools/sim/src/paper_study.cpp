@@ -277,6 +277,21 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
       }
     }
     if (!ok(estimator->end_frame())) break;
+    if (options.project_rho_fraction > 0.0) {
+      const double rho_min = options.project_rho_fraction / options.initial_depth;
+      est::EkfState& st = estimator->mutable_state();
+      for (int i = 0; i < estimator->landmarks().size(); ++i) {
+        const est::LandmarkEntry& lm = estimator->landmarks().at(i);
+        if (lm.type != est::LandmarkType::kInverseDepth) continue;
+        const int rho = lm.offset + est::inverse_depth::kInverseDistance;
+        const double r = st.mean_data()[rho];
+        const double v = st.cov(rho, rho);
+        if (r >= rho_min || !(v > 0.0)) continue;
+        const double g = (rho_min - r) / v;
+        for (int k = 0; k < st.dim(); ++k) st.mean_data()[k] += st.cov(k, rho) * g;
+        ++result.rho_projections;
+      }
+    }
     if (options.delete_behind_sigma > 0.0) {
       // An inverse-depth landmark confidently beyond infinity (ρ + kσ_ρ < 0) describes no point in front of its
       // anchor: the filter has absorbed it into a wrong configuration, and keeping it pulls the map that way.

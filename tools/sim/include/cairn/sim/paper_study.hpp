@@ -28,6 +28,10 @@ struct PaperRunOptions {
   int constrain_frame = 1800;
   int max_new_per_frame = 4;        // inverse-depth initialisations per frame
   double delete_behind_sigma = 0.0; // delete ID landmarks with ρ + kσ_ρ < 0 (0: keep them)
+  // Experiment (off): after each frame, an ID landmark whose ρ fell below this fraction of ρ0 is projected back
+  // onto ρ = fraction·ρ0 with the estimate projection of a constrained KF (x += P e (ρmin − ρ) / P_ρρ, P kept),
+  // which moves the correlated camera and map with it, off the mirrored branch (ρ, t − a) → (−ρ, −(t − a)).
+  double project_rho_fraction = 0.0;
   double min_separation_px = 20.0;   // a new landmark's feature is at least this far from every landmark in view
   bool descriptor_matching = false; // associate by descriptor distance instead of the true identity
   double descriptor_ratio = 0.8;    // Lowe ratio for descriptor matching
@@ -70,6 +74,7 @@ struct PaperRunResult {
   int final_inverse_depth = 0;      // inverse-depth landmarks at the end, and how many of them have ρ ≤ 0
   int final_negative_rho = 0;
   int deleted_behind = 0;           // ID landmarks deleted for lying confidently beyond infinity
+  int rho_projections = 0;          // ID landmarks projected back onto ρ ≥ ρmin (project_rho_fraction)
   std::vector<Eigen::Vector3d> estimate;  // camera position per frame
   std::vector<Eigen::Vector3d> truth;
 };
