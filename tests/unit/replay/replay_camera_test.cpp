@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cstdio>
 #include <chrono>
 #include <fstream>
 #include <iterator>
@@ -24,6 +25,8 @@ namespace cairn::replay {
 namespace {
 
 constexpr std::int32_t kW = 8;
+constexpr const char* kCrossBuildSkip =
+    "cross build: qemu-aarch64-static 7.2 hangs in pthread_create (the prefetch reader thread); run natively";
 constexpr std::int32_t kH = 4;
 Timestamp at_ms(std::int64_t ms) { return Timestamp::from_ns(1'000'000'000 + ms * 1'000'000); }
 
@@ -185,6 +188,10 @@ TEST_F(ReplayCameraTest, MissingOrOversizedFramesAreCountedAsIncompleteAndSkippe
   ASSERT_EQ(write_pgm8(dir_.file("cam/ok.pgm").c_str(), kW, kH, ok_px), Status::kOk);
   dir_.write("cam/frames.csv", "timestamp_ns,filename\n1,missing.pgm\n2,big.pgm\n3,ok.pgm\n");
   for (const bool prefetch : {false, true}) {  // read in the caller, then by the reader thread
+    if (prefetch && CAIRN_TEST_CROSS_BUILD) {
+      std::printf("%s: the prefetch half is not run\n", kCrossBuildSkip);
+      continue;
+    }
     SCOPED_TRACE(prefetch ? "prefetch" : "read in the caller");
     ReplayClock clock(ReplayClockMode::kFast, Timestamp::from_ns(1));
     ReplayCamera cam(clock);
@@ -280,6 +287,7 @@ bool wait_for_reader(const ReplayCamera& camera, std::uint64_t n) {
 }
 
 TEST_F(ReplayCameraTest, PrefetchHandsOutTheSameFramesAndReadsNoFurtherAheadThanItsDepth) {
+  if (CAIRN_TEST_CROSS_BUILD) GTEST_SKIP() << kCrossBuildSkip;
   open(6, 2, 3);
   ASSERT_TRUE(camera_.prefetching());
   ASSERT_TRUE(wait_for_reader(camera_, 3));
@@ -314,6 +322,7 @@ TEST_F(ReplayCameraTest, PrefetchHandsOutTheSameFramesAndReadsNoFurtherAheadThan
 }
 
 TEST_F(ReplayCameraTest, PrefetchWaitsForAFrameNotYetReadAndHandsItOutLate) {
+  if (CAIRN_TEST_CROSS_BUILD) GTEST_SKIP() << kCrossBuildSkip;
   // Frame 1's file is a FIFO: the reader blocks on it until the test writes the image, as on a slow disk.
   std::vector<std::uint8_t> px(kW * kH, 5);
   ASSERT_EQ(write_pgm8(dir_.file("cam/f0.pgm").c_str(), kW, kH, px), Status::kOk);
@@ -363,8 +372,11 @@ TEST_F(ReplayCameraTest, PrefetchWaitsForAFrameNotYetReadAndHandsItOutLate) {
 }
 
 TEST_F(ReplayCameraTest, PrefetchRefusesADepthOutOfRange) {
+  if (CAIRN_TEST_CROSS_BUILD) GTEST_SKIP() << kCrossBuildSkip;
   ReplayCameraConfig c;
   c.directory = make_camera(dir_, 2);
+  c.max_width = 64;  // 64 staging images of the default 2048 x 2048 would be 256 MiB
+  c.max_height = 64;
   c.prefetch = true;
   c.prefetch_depth = 0;
   EXPECT_EQ(camera_.open(c), Status::kConfig);
@@ -377,6 +389,7 @@ TEST_F(ReplayCameraTest, PrefetchRefusesADepthOutOfRange) {
 }
 
 TEST_F(ReplayCameraTest, TenThousandPrefetchedFramesReplayWithoutHeapInTheCallingThread) {
+  if (CAIRN_TEST_CROSS_BUILD) GTEST_SKIP() << kCrossBuildSkip;
   ASSERT_TRUE(cairn::test::alloc_guard_active()) << "the allocation guard is not intercepting";
   open_repeated_frame(10'000, true);
   // The guard counts the calling (flight) thread: the reader thread is the driver's own, as Aravis's is
