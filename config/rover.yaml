@@ -97,6 +97,15 @@ estimator:
     after_frames: 5             # this many poor frames in a row: lost
     reinitialise: false         # true: a lost SLAM that sees a textured frame again drops the map and rebuilds it
     reinit_min_features: 40     # ... when that frame has at least this many features
+    recover_min_matches: 10     # while lost, gated matches count only if there are at least this many
+    relocalise: true            # while lost, match every map descriptor (no gates) and find the pose by P3P RANSAC
+    relocalisation:
+      max_hamming: 40           # descriptor cap without a geometric gate (tracking uses 50)
+      ratio: 0.8                # best < ratio x second best over the whole frame
+      max_hypotheses: 200       # P3P samples, adaptive below this
+      threshold_px: 4.0         # reprojection error of an inlier
+      min_inliers: 12           # fewer: not relocalised
+      max_depth_ratio: 0.3      # inverse-depth points take part only with sigma_rho / rho below this
   track_before_integrate:       # a new landmark is first followed outside the state (seed 004's delay)
     frames: 0                   # frames it must be followed before it enters the state; 0: off
     search_radius_px: 40

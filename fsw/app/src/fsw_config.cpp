@@ -178,6 +178,20 @@ void read_estimator(ConfigNode n, FswConfig& c) {
   s.lost_reinitialise = lost.boolean_or("reinitialise", s.lost_reinitialise);
   s.lost_reinit_min_features =
       static_cast<int>(lost.integer_or("reinit_min_features", s.lost_reinit_min_features, 1, 100000));
+  s.lost_recover_min_matches =
+      static_cast<int>(lost.integer_or("recover_min_matches", s.lost_recover_min_matches, 0, 1000));
+  s.lost_relocalise = lost.boolean_or("relocalise", s.lost_relocalise);
+  ConfigNode reloc = lost.optional_section("relocalisation");
+  s.relocalisation.max_distance =
+      static_cast<std::int32_t>(reloc.integer_or("max_hamming", s.relocalisation.max_distance, 0, 256));
+  s.relocalisation.ratio = static_cast<float>(reloc.number_or("ratio", s.relocalisation.ratio, 0.01, 1.0));
+  s.relocalisation.max_hypotheses =
+      static_cast<int>(reloc.integer_or("max_hypotheses", s.relocalisation.max_hypotheses, 1, 10000));
+  s.relocalisation.threshold_px = reloc.number_or("threshold_px", s.relocalisation.threshold_px, 0.1, 100.0);
+  s.relocalisation.min_inliers = static_cast<int>(reloc.integer_or("min_inliers", s.relocalisation.min_inliers, 4, 1000));
+  s.lost_reloc_max_depth_ratio =
+      reloc.number_or("max_depth_ratio", s.lost_reloc_max_depth_ratio, 1e-3, 10.0);
+  reloc.finish();
   lost.finish();
   ConfigNode tbi = n.optional_section("track_before_integrate");
   s.tbi_frames = static_cast<int>(tbi.integer_or("frames", s.tbi_frames, 0, 100));

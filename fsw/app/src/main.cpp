@@ -491,13 +491,15 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "cairn-fsw: estimator: landmarks_created=%llu rigid_bodies_created=%llu id_to_xyz=%llu deleted=%llu "
                "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu lost_events=%llu "
-               "recoveries=%llu frames_lost=%llu\n",
+               "recoveries=%llu frames_lost=%llu relocalisations=%llu relocalisations_confirmed=%llu\n",
                static_cast<unsigned long long>(sh.landmarks_created),
                static_cast<unsigned long long>(est.rigid_bodies_created), static_cast<unsigned long long>(est.id_to_xyz),
                static_cast<unsigned long long>(est.deleted), static_cast<unsigned long long>(sh.associations),
                static_cast<unsigned long long>(est.accepted), static_cast<unsigned long long>(est.gated), est.nis_mean,
                static_cast<unsigned long long>(est.faults), static_cast<unsigned long long>(sh.lost_events),
-               static_cast<unsigned long long>(sh.recoveries), static_cast<unsigned long long>(sh.frames_lost));
+               static_cast<unsigned long long>(sh.recoveries), static_cast<unsigned long long>(sh.frames_lost),
+               static_cast<unsigned long long>(sh.relocalisations),
+               static_cast<unsigned long long>(sh.relocalisations_confirmed));
   const integrity::IntegrityCounters& ic = g_flight->integrity().counters();
   const integrity::InputGateCounters& gc = g_flight->input_gate().counters();
   std::fprintf(stderr,

@@ -70,7 +70,8 @@ Status virtual_observation_block(VirtualObservation& z, const RigidBodyExpectati
   const int rows = form == VirtualObservationForm::kLocal6 ? 6 : 7;
   block.reset(MeasurementKind::kRigidBodyPose, id, rows, 6);
   const int robot_col = block.add_segment(robot_offset, robot::kPoseDim);
-  const int land_col = block.add_segment(landmark_offset, rigid_body::kQuaternion + 4);
+  const bool fixed = landmark_offset < 0;  // a frame outside the state (the map itself, for relocalisation)
+  const int land_col = fixed ? 0 : block.add_segment(landmark_offset, rigid_body::kQuaternion + 4);
   if (robot_col < 0 || land_col < 0) {
     return Status::kFull;
   }
@@ -88,7 +89,7 @@ Status virtual_observation_block(VirtualObservation& z, const RigidBodyExpectati
     const Eigen::Matrix<double, 6, 6> r6 = dnu_dz * z.covariance * dnu_dz.transpose();
     block.r.topLeftCorner<6, 6>() = 0.5 * (r6 + r6.transpose());
     block.h.block<6, 7>(0, robot_col) = -dnu_dh * h.d_robot_pose;
-    block.h.block<6, 7>(0, land_col) = -dnu_dh * h.d_land_pose;
+    if (!fixed) block.h.block<6, 7>(0, land_col) = -dnu_dh * h.d_land_pose;
   } else {
     Vector7d y = z.eta_cam_land.vector() - h.eta_cam_land.vector();
     const Eigen::Vector4d qh_unit = quat_normalized(qh);
@@ -97,7 +98,7 @@ Status virtual_observation_block(VirtualObservation& z, const RigidBodyExpectati
     block.r.topLeftCorner<7, 7>() = z.covariance;
     block.s_regularization = 1e-9;
     block.h.block<7, 7>(0, robot_col) = h.d_robot_pose;
-    block.h.block<7, 7>(0, land_col) = h.d_land_pose;
+    if (!fixed) block.h.block<7, 7>(0, land_col) = h.d_land_pose;
   }
   return block.residual.allFinite() && block.r.allFinite() && block.h.allFinite() ? Status::kOk : Status::kNumerical;
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 namespace cairn::estimation {
@@ -72,7 +73,9 @@ Status RoverSlam::init(const RoverSlamConfig& config, const vision::LensModel& l
     return Status::kConfig;
   }
   if (config.lost_min_matches < 0 || config.lost_after_frames < 1 || config.lost_reinit_min_features < 0 ||
-      config.tbi_frames < 0 || config.tbi_max_misses < 0 || !(config.tbi_search_radius_px > 0.0)) {
+      config.tbi_frames < 0 || config.tbi_max_misses < 0 || !(config.tbi_search_radius_px > 0.0) ||
+      !valid_relocalisation_config(config.relocalisation) || !(config.lost_reloc_max_depth_ratio > 0.0) ||
+      config.lost_recover_min_matches < 0) {
     return Status::kConfig;
   }
   config_ = config;
@@ -106,6 +109,7 @@ Status RoverSlam::init(const RoverSlamConfig& config, const vision::LensModel& l
   point_descriptor_count_ = 0;
   for (BodyDescriptors& b : body_descriptors_) b.id = kInvalidLandmarkId;
   for (Candidate& c : candidates_) c = Candidate{};
+  lost_map_last_id_ = kInvalidLandmarkId;
   initialised_ = true;
   return Status::kOk;
 }
@@ -186,20 +190,41 @@ bool RoverSlam::predict_measurement(const MeasurementBlock& block, Prediction& p
   return p.z.allFinite() && p.k_pose.allFinite();
 }
 
-const vision::Descriptor256* RoverSlam::point_descriptor(LandmarkId id) const noexcept {
+int RoverSlam::point_descriptor_index(LandmarkId id) const noexcept {
   int lo = 0;
   int hi = point_descriptor_count_ - 1;
   while (lo <= hi) {  // binary search: ≤ log2(kMaxLandmarks) + 1 steps
     const int mid = lo + (hi - lo) / 2;
     const LandmarkId m = point_descriptors_[static_cast<std::size_t>(mid)].id;
-    if (m == id) return &point_descriptors_[static_cast<std::size_t>(mid)].descriptor;
+    if (m == id) return mid;
     if (m < id) {
       lo = mid + 1;
     } else {
       hi = mid - 1;
     }
   }
-  return nullptr;
+  return -1;
+}
+
+const vision::Descriptor256* RoverSlam::point_descriptor(LandmarkId id) const noexcept {
+  const int i = point_descriptor_index(id);
+  return i < 0 ? nullptr : &point_descriptors_[static_cast<std::size_t>(i)].descriptor;
+}
+
+void RoverSlam::remember_matched_descriptors(const vision::FeatureFrame& features, std::uint32_t frame_before) noexcept {
+  for (int k = 0; k < match_count_; ++k) {
+    const Match& m = matches_[static_cast<std::size_t>(k)];
+    const Prediction& p = predictions_[static_cast<std::size_t>(m.prediction)];
+    const LandmarkEntry* e = estimator_.landmark(p.id);
+    if (e == nullptr || e->last_hit_frame <= frame_before) continue;  // not accepted this frame
+    const vision::Descriptor256& d = features.descriptors[static_cast<std::size_t>(m.feature)];
+    if (p.body_index < 0) {
+      const int i = point_descriptor_index(p.id);
+      if (i >= 0) point_descriptors_[static_cast<std::size_t>(i)].recent = d;
+    } else if (BodyDescriptors* b = body_descriptors(p.id); b != nullptr && p.body_index < b->count) {
+      b->recent[static_cast<std::size_t>(p.body_index)] = d;
+    }
+  }
 }
 
 RoverSlam::BodyDescriptors* RoverSlam::body_descriptors(LandmarkId id) noexcept {
@@ -542,6 +567,7 @@ int RoverSlam::promote_candidates(const vision::FeatureFrame& features, int budg
     PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(point_descriptor_count_++)];
     d.id = id.value();
     d.descriptor = features.descriptors[static_cast<std::size_t>(c.feature)];
+    d.recent = d.descriptor;
     created_z_[static_cast<std::size_t>(created++)] = c.z;
     c.active = false;
     ++health_.candidates_promoted;
@@ -599,7 +625,13 @@ void RoverSlam::create_landmarks(const vision::FeatureFrame& features) noexcept 
     }
     slot[j] = f;
   }
-  make_room(6 * budget);
+  // Room for the landmarks this frame can make, not for the budget: a black frame evicts nothing.
+  int available = 0;
+  for (int c = 0; c < cells; ++c) {
+    for (int k = 0; k < per_cell; ++k) available += cell_best_[static_cast<std::size_t>(c * kMaxPerCell + k)] >= 0 ? 1 : 0;
+  }
+  for (int i = 0; tbi && i < kMaxCandidates; ++i) available += candidates_[static_cast<std::size_t>(i)].active ? 1 : 0;
+  make_room(6 * std::min(budget, available));
   prune_descriptor_tables();
   int created = tbi ? promote_candidates(features, budget) : 0;
   int started = 0;
@@ -641,6 +673,7 @@ void RoverSlam::create_landmarks(const vision::FeatureFrame& features) noexcept 
       PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(point_descriptor_count_++)];
       d.id = id.value();
       d.descriptor = features.descriptors[static_cast<std::size_t>(f)];
+      d.recent = d.descriptor;
       created_z_[static_cast<std::size_t>(created++)] = z;
     }
   }
@@ -727,9 +760,12 @@ void RoverSlam::create_rigid_body() noexcept {
     BodyDescriptors descriptors;
     descriptors.count = m;
     for (int w = 0; w < m; ++w) {
-      const vision::Descriptor256* d =
-          point_descriptor(ws.candidates[static_cast<std::size_t>(ws.group.members[static_cast<std::size_t>(w)])]);
-      descriptors.descriptors[static_cast<std::size_t>(w)] = d != nullptr ? *d : vision::Descriptor256{};
+      const int i =
+          point_descriptor_index(ws.candidates[static_cast<std::size_t>(ws.group.members[static_cast<std::size_t>(w)])]);
+      const PointDescriptor none{};
+      const PointDescriptor& d = i >= 0 ? point_descriptors_[static_cast<std::size_t>(i)] : none;
+      descriptors.descriptors[static_cast<std::size_t>(w)] = d.descriptor;
+      descriptors.recent[static_cast<std::size_t>(w)] = d.recent;
     }
     const Result<LandmarkId> id = fuse_group_into_rigid_body(estimator_, config_.rigid_body.fusion, pv, ws);
     if (!id.ok()) {
@@ -775,6 +811,10 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
       ++health_.rejected_features;
     }
   }
+  // Lost: the map it had first, through relocalisation. Confirmed, the gated association below recovers at the
+  // predicted pose; applied, it runs at the corrected pose, with the relocalisation's inlier features used.
+  const RelocalisationOutcome relocalised =
+      health_.lost && config_.lost_relocalise ? relocalise(features) : RelocalisationOutcome::kFailed;
   predict_landmarks();
   health_.predicted_in_view += static_cast<std::uint64_t>(prediction_count_);
   health_.last_in_view = static_cast<std::uint32_t>(prediction_count_);
@@ -793,6 +833,14 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
   health_.associations += static_cast<std::uint64_t>(match_count_);
   health_.last_associations = static_cast<std::uint32_t>(match_count_);
   health_.last_inliers = 0;
+  // Still lost: a handful of matches in gates that a drifted prediction has grown is more often wrong than right
+  // (KITTI 07 after a second of black frames: 4 wrong matches pulled the pose 5 m away), so the gated matches
+  // only count with at least lost_recover_min_matches of them.
+  if (health_.lost && relocalised == RelocalisationOutcome::kFailed &&
+      match_count_ < config_.lost_recover_min_matches) {
+    health_.lost_matches_refused += static_cast<std::uint64_t>(match_count_);
+    match_count_ = 0;
+  }
   run_ransac();
 
   const std::uint32_t frame_before = estimator_.frame();
@@ -800,13 +848,20 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
   int accepted_rescued = 0;
   const Status s1 = update_matches(true, features, accepted_inliers);
   const Status s2 = ok(s1) ? update_matches(false, features, accepted_rescued) : s1;
-  if (accepted_inliers + accepted_rescued > 0) last_vision_time_ = t;
-  const bool reinitialise = update_lost_state(accepted_inliers + accepted_rescued, features.count);
+  remember_matched_descriptors(features, frame_before);
+  const int accepted = accepted_inliers + accepted_rescued +
+                       (relocalised == RelocalisationOutcome::kPoseUpdated
+                            ? static_cast<int>(health_.last_relocalisation_inliers)
+                            : 0);
+  if (accepted > 0) last_vision_time_ = t;
+  const bool reinitialise = update_lost_state(accepted, features.count);
 
   // Expected in view but not seen (or not accepted) this frame: a miss (spec §6.5 step 8).
   int nm = 0;
   const LandmarkTable& table = estimator_.landmarks();
-  for (int i = 0; i < table.size(); ++i) {
+  // Only a frame that tracked says a landmark is absent: a black or unmatched frame is no evidence.
+  const int miss_scan = accepted >= config_.lost_min_matches ? table.size() : 0;
+  for (int i = 0; i < miss_scan; ++i) {
     if (!in_view_[static_cast<std::size_t>(i)]) continue;
     const LandmarkEntry& e = table.at(i);
     if (e.last_hit_frame <= frame_before) missed_[static_cast<std::size_t>(nm++)] = e.id;
@@ -840,12 +895,199 @@ bool RoverSlam::update_lost_state(int accepted, int feature_count) noexcept {
   if (!health_.lost && health_.poor_frames >= static_cast<std::uint32_t>(config_.lost_after_frames)) {
     health_.lost = true;
     ++health_.lost_events;
+    // The map it had when it got lost (ids ascend in creation order).
+    lost_map_last_id_ = kInvalidLandmarkId;
+    for (const LandmarkEntry& e : estimator_.landmarks().entries()) lost_map_last_id_ = std::max(lost_map_last_id_, e.id);
   } else if (health_.lost && !poor) {
     health_.lost = false;
     ++health_.recoveries;
   }
   if (health_.lost) ++health_.frames_lost;
   return health_.lost && poor && config_.lost_reinitialise && feature_count >= config_.lost_reinit_min_features;
+}
+
+RoverSlam::RelocalisationOutcome RoverSlam::relocalise(const vision::FeatureFrame& features) noexcept {
+  ++health_.relocalisation_attempts;
+  health_.last_relocalisation_points = 0;
+  health_.last_relocalisation_matches = 0;
+  health_.last_relocalisation_inliers = 0;
+  // The map it had when it got lost, as 3-D points with descriptors.
+  const EkfState& state = estimator_.state();
+  int n = 0;
+  const auto add = [&](const Eigen::Vector3d& p, const Eigen::Matrix3d& cov, const vision::Descriptor256& d,
+                       LandmarkId id, int body_index) {
+    if (n >= Relocaliser::kMaxMapPoints || !p.allFinite() || !cov.allFinite()) return;
+    reloc_points_[static_cast<std::size_t>(n++)] = RelocalisationPoint{p, cov, d, id, body_index};
+  };
+  for (const LandmarkEntry& e : estimator_.landmarks().entries()) {
+    if (e.id > lost_map_last_id_) continue;
+    const int di = e.type == LandmarkType::kRigidBody ? -1 : point_descriptor_index(e.id);
+    const vision::Descriptor256* d = di >= 0 ? &point_descriptors_[static_cast<std::size_t>(di)].recent : nullptr;
+    if (e.type == LandmarkType::kXyz) {
+      if (d != nullptr) add(state.segment<3>(e.offset), state.cov_block<3, 3>(e.offset, e.offset), *d, e.id, -1);
+    } else if (e.type == LandmarkType::kInverseDepth) {
+      const Vector6d x = state.segment<6>(e.offset);
+      const double rho = x(inverse_depth::kInverseDistance);
+      const int ir = e.offset + inverse_depth::kInverseDistance;
+      // Only points whose depth is known: a point anywhere along its ray would mislead P3P.
+      if (d == nullptr || !(rho > 0.0) || !(std::sqrt(state.cov(ir, ir)) <= config_.lost_reloc_max_depth_ratio * rho)) {
+        continue;
+      }
+      const Matrix36d j = d_inverse_depth_point(x);
+      add(inverse_depth_point(x), j * state.cov_block<6, 6>(e.offset, e.offset) * j.transpose(), *d, e.id, -1);
+    } else {
+      const BodyDescriptors* bd = body_descriptors(e.id);
+      const RigidBodyShape* shape = estimator_.rigid_body_shape(e.id);
+      if (bd == nullptr || shape == nullptr) continue;
+      const PointQuaternion land = landmark_pose(state, e.offset);
+      const Eigen::Matrix3d r = land.rotation();
+      const Eigen::Matrix3d p_cov = state.cov_block<3, 3>(e.offset, e.offset);
+      const int nb = std::min(shape->point_count, bd->count);
+      for (int b = 0; b < nb; ++b) {
+        const auto bi = static_cast<std::size_t>(b);
+        add(land.transop(shape->body_points[bi]), p_cov + r * shape->body_point_covariances[bi] * r.transpose(),
+            bd->recent[bi], e.id, b);
+      }
+    }
+  }
+  health_.last_relocalisation_points = static_cast<std::uint32_t>(n);
+  const CameraRig& rig = estimator_.rig();
+  RelocalisationResult found;
+  const std::span<const RelocalisationPoint> points(reloc_points_.data(), static_cast<std::size_t>(n));
+  if (!ok(relocaliser_.relocalise(points, features,
+                                  std::span<const bool>(feature_used_.data(), static_cast<std::size_t>(features.count)),
+                                  *rig.projection, config_.relocalisation, rng_, found))) {
+    return RelocalisationOutcome::kFailed;
+  }
+  health_.last_relocalisation_matches = static_cast<std::uint32_t>(found.matches);
+  health_.last_relocalisation_inliers = static_cast<std::uint32_t>(found.inliers);
+  if (!found.found) return RelocalisationOutcome::kFailed;
+
+  // Refinement: the inliers as the body points of one rigid body, the map, at identity (the virtual
+  // observation's LM from the RANSAC pose, and its R from the pixel noise and the map points' covariances).
+  // More inliers than a body holds: an even subsample over the (feature-ordered) inliers.
+  const std::span<const RelocalisationMatch> matches = relocaliser_.matches();
+  int inlier_total = 0;
+  for (const RelocalisationMatch& m : matches) inlier_total += m.inlier ? 1 : 0;
+  const int keep = std::min(inlier_total, kMaxBodyPoints);
+  int no = 0;
+  int seen = 0;
+  for (const RelocalisationMatch& m : matches) {
+    if (!m.inlier) continue;
+    const int slot = static_cast<int>(static_cast<std::int64_t>(seen) * keep / inlier_total);
+    ++seen;
+    if (slot < no || no >= keep) continue;  // this slot is taken
+    const vision::Feature& ft = features.features[static_cast<std::size_t>(m.feature)];
+    Eigen::Vector3d ray;
+    Eigen::Matrix<double, 3, 2> d_ray;
+    if (!rig.projection->unproject(Eigen::Vector2d(ft.x, ft.y), ray, &d_ray) || !(ray.z() > 0.0)) continue;
+    Eigen::Matrix<double, 2, 3> d_uv;
+    d_uv << 1.0 / ray.z(), 0.0, -ray.x() / (ray.z() * ray.z()), 0.0, 1.0 / ray.z(), -ray.y() / (ray.z() * ray.z());
+    const Eigen::Matrix2d j = d_uv * d_ray;
+    const RelocalisationPoint& p = reloc_points_[static_cast<std::size_t>(m.point)];
+    // The map point's uncertainty goes into the residual's weight (projected at the RANSAC pose), so the LM
+    // leans on the well-known points; it is then not given again as a body-point covariance.
+    const Eigen::Vector3d p_cam = found.eta_cam_map.transop(p.p_map);
+    if (!(p_cam.z() > 0.0)) continue;
+    Eigen::Matrix<double, 2, 3> d_proj;
+    d_proj << 1.0 / p_cam.z(), 0.0, -p_cam.x() / (p_cam.z() * p_cam.z()), 0.0, 1.0 / p_cam.z(),
+        -p_cam.y() / (p_cam.z() * p_cam.z());
+    const Eigen::Matrix<double, 2, 3> d_map = d_proj * found.eta_cam_map.rotation();
+    BodyPointObservation& o = reloc_observations_[static_cast<std::size_t>(no++)];
+    o.body_point = p.p_map;
+    o.body_point_covariance.setZero();
+    o.uv = m.uv;
+    o.uv_covariance = j * r_pixel_ * j.transpose() + d_map * p.covariance * d_map.transpose();
+  }
+  VirtualObservation vo;
+  const std::uint64_t seed = (static_cast<std::uint64_t>(estimator_.frame()) << 32) ^ 0x5245'4c4fULL;
+  if (!ok(compute_virtual_observation(std::span<const BodyPointObservation>(reloc_observations_.data(),
+                                                                            static_cast<std::size_t>(no)),
+                                      &found.eta_cam_map, nullptr, config_.virtual_observation, seed, vo))) {
+    return RelocalisationOutcome::kFailed;
+  }
+  // The measurement is the robot pose in the map that this camera pose implies, not eta_cam_map itself: h is
+  // then the robot pose block (H = I), linear in position, where eta_cam_map puts the map origin in the camera
+  // and turns every heading error into a lever arm (a 23° kidnap left 0.2 m behind that way).
+  const PointQuaternion map_cam = vo.eta_cam_land.inverse();
+  const PointQuaternion cam_robot = rig.eta_robot_cam.inverse();
+  VirtualObservation robot_obs = vo;
+  robot_obs.eta_cam_land = compose(map_cam, cam_robot);
+  const Matrix7d j = d_compose_d_left(map_cam, cam_robot) * d_inverse(vo.eta_cam_land);
+  robot_obs.covariance = j * vo.covariance * j.transpose();
+  RigidBodyExpectation expected;
+  expected.eta_cam_land = estimator_.robot_pose();
+  expected.d_robot_pose.setIdentity();
+  MeasurementBlock& block = extra_blocks_[0];
+  if (!ok(virtual_observation_block(robot_obs, expected, robot::kPosition, -1, kInvalidLandmarkId, config_.form,
+                                    block))) {
+    return RelocalisationOutcome::kFailed;
+  }
+  if (!pose_outside_gate(block)) {
+    // The prediction holds: the map is where the gates are, and the usual association (with its point updates,
+    // which keep the map's correlations) recovers. A pose measurement here would treat the map points' common
+    // error as independent: on the synthetic drive it moved a 0.08-m prediction to 0.12 m.
+    ++health_.relocalisations_confirmed;
+    return RelocalisationOutcome::kPredictionConfirmed;
+  }
+  inflate_pose_covariance(robot_obs.eta_cam_land);
+  UpdateResult result;
+  if (!ok(estimator_.update({}, std::span<const MeasurementBlock>(&block, 1), &result))) {
+    ++health_.update_failures;
+    return RelocalisationOutcome::kFailed;
+  }
+  if (result.accepted == 0) {
+    ++health_.relocalisations_gated;
+    return RelocalisationOutcome::kFailed;
+  }
+  ++health_.relocalisations;
+  for (const RelocalisationMatch& m : matches) {
+    if (m.inlier) feature_used_[static_cast<std::size_t>(m.feature)] = true;
+  }
+  return RelocalisationOutcome::kPoseUpdated;
+}
+
+bool RoverSlam::pose_outside_gate(const MeasurementBlock& block) const noexcept {
+  // The relocalised pose against the prediction's gate: NIS = νᵀ (H P Hᵀ + R)⁻¹ ν over the robot pose block.
+  const int rows = block.dim;
+  const Matrix7d p = estimator_.state().cov_block<7, 7>(robot::kPosition, robot::kPosition);
+  Matrix7d s = Matrix7d::Identity();  // rows past `rows` stay identity (ν is 0 there)
+  const Matrix7d h = block.h.block<7, 7>(0, 0);  // the block's only segment: the robot pose, columns 0-6
+  const Matrix7d full = h * p * h.transpose() + block.r;
+  s.topLeftCorner(rows, rows) = full.topLeftCorner(rows, rows);
+  s.diagonal().head(rows).array() += block.s_regularization;
+  Vector7d nu = Vector7d::Zero();
+  nu.head(rows) = block.residual.head(rows);
+  const Eigen::LDLT<Matrix7d> ldlt(s);
+  const double nis = nu.dot(ldlt.solve(nu));
+  const double gate = config_.estimator.update.chi2_gate[static_cast<std::size_t>(std::clamp(block.chi2_dof, 0, 7))];
+  return !(ldlt.info() == Eigen::Success && std::isfinite(nis) && nis <= gate);
+}
+
+void RoverSlam::inflate_pose_covariance(const PointQuaternion& relocalised) noexcept {
+  const Matrix7d p = estimator_.state().cov_block<7, 7>(robot::kPosition, robot::kPosition);
+  // Outside the gate: the prediction was over-confident while lost (odometry that kept integrating a fault
+  // through a blackout, a kidnapped rover). The gate is relaxed by growing the robot pose covariance to cover
+  // the difference, one σ per axis: P_t += diag(Δt²), P_q += G diag(Δθ²) Gᵀ with G = ∂q/∂δθ (q = exp(δθ)·q̂).
+  // Adding a positive semi-definite term keeps P valid; the relocalisation then sets the pose.
+  const PointQuaternion robot = estimator_.robot_pose();
+  const Eigen::Vector3d dt = relocalised.t - robot.t;
+  Eigen::Vector4d dq = quat_multiply(quat_normalized(relocalised.q), quat_inverse(robot.q));
+  if (dq[0] < 0.0) dq = -dq;
+  const Eigen::Vector3d dtheta = 2.0 * dq.tail<3>();
+  constexpr double kMinPositionVariance = 1e-4;  // m², (1 cm)²
+  constexpr double kMinAttitudeVariance = 1e-6;  // rad², (1 mrad)²
+  const Eigen::Vector3d var_t = dt.cwiseProduct(dt).array() + kMinPositionVariance;
+  const Eigen::Vector3d var_theta = dtheta.cwiseProduct(dtheta).array() + kMinAttitudeVariance;
+  const Eigen::Matrix<double, 4, 3> g = 0.5 * quat_right_matrix(robot.q).rightCols<3>();
+  const Eigen::Matrix4d add_q = g * var_theta.asDiagonal() * g.transpose();
+  EkfState& m = estimator_.mutable_state();
+  for (int i = 0; i < 3; ++i) m.set_cov(robot::kPosition + i, robot::kPosition + i, p(i, i) + var_t[i]);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      m.set_cov(robot::kQuaternion + i, robot::kQuaternion + j, p(3 + i, 3 + j) + add_q(i, j));
+    }
+  }
 }
 
 void RoverSlam::clear_map() noexcept {

@@ -165,13 +165,16 @@ TEST(VisualSlamKitti07, ASecondOfBlackFramesIsDeclaredLostAndTheMapIsRebuilt) {
   EXPECT_EQ(json_number(r.slam, "lost_events"), 1);
   EXPECT_EQ(json_number(r.slam, "recoveries"), 1);
   EXPECT_GE(json_number(r.slam, "map_reinitialisations"), 1);
+  // Relocalisation is tried on every lost frame; here it finds nothing (the car has passed its map: 19 points with
+  // a usable depth, 2 matches), so the rebuild is what recovers.
+  EXPECT_EQ(json_number(r.slam, "relocalisation_attempts"), json_number(r.slam, "frames_lost"));
   EXPECT_EQ(json_number(r.slam, "lost"), 0);  // tracking again at the end
   // Lost after lost_after_frames (5) poor frames, back within two frames of the light.
   EXPECT_GE(json_number(r.slam, "frames_lost"), black - 5);
   EXPECT_LE(json_number(r.slam, "frames_lost"), black - 5 + 2);
   EXPECT_GE(json_number(r.slam, "frames_tracked"), 160 - black - 4);
   EXPECT_EQ(json_number(r.eval, "matched"), 160);   // a pose for every frame: the prediction went on
-  EXPECT_LE(json_number(r.eval, "ate_pct_of_length"), 6.0);  // measured 4.3 % (9.3 % without --lost-reinit)
+  EXPECT_LE(json_number(r.eval, "ate_pct_of_length"), 6.0);  // measured 4.3 % (9.1 % without --lost-reinit)
 }
 
 TEST(SlamVisualCli, BadInputIsReportedWithTheFileAndAnExitStatus) {

@@ -200,5 +200,32 @@ TEST(FswConfig, LostModeAndTrackBeforeIntegrateAreConfigurable) {
   EXPECT_NE(unknown.find("estimator.track_before_integrate.min_frames: unknown key"), std::string::npos) << unknown;
 }
 
+TEST(FswConfig, RelocalisationIsConfigurableAndItsBoundsAreChecked) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((test::source_dir() / "config" / "rover.yaml").string(), c, error)) << error;
+  const estimation::RoverSlamConfig d{};
+  // The file states the built-in defaults.
+  EXPECT_EQ(c.estimator.lost_relocalise, d.lost_relocalise);
+  EXPECT_EQ(c.estimator.lost_recover_min_matches, d.lost_recover_min_matches);
+  EXPECT_EQ(c.estimator.lost_reloc_max_depth_ratio, d.lost_reloc_max_depth_ratio);
+  EXPECT_EQ(c.estimator.relocalisation.max_distance, d.relocalisation.max_distance);
+  EXPECT_EQ(c.estimator.relocalisation.ratio, d.relocalisation.ratio);
+  EXPECT_EQ(c.estimator.relocalisation.max_hypotheses, d.relocalisation.max_hypotheses);
+  EXPECT_EQ(c.estimator.relocalisation.threshold_px, d.relocalisation.threshold_px);
+  EXPECT_EQ(c.estimator.relocalisation.min_inliers, d.relocalisation.min_inliers);
+  std::string text = edited("    relocalise: true ", "    relocalise: false ");
+  text.replace(text.find("      min_inliers: 12"), 21, "      min_inliers: 20");
+  ASSERT_TRUE(parse_fsw_config(text, "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_FALSE(c.estimator.lost_relocalise);
+  EXPECT_EQ(c.estimator.relocalisation.min_inliers, 20);
+  const std::string few = error_of(edited("      min_inliers: 12", "      min_inliers: 3"));
+  EXPECT_NE(few.find("estimator.lost.relocalisation.min_inliers: expected an integer in [4, 1000], got 3"),
+            std::string::npos)
+      << few;
+  const std::string unknown = error_of(edited("      threshold_px: 4.0", "      threshold_px: 4.0\n      seed: 1"));
+  EXPECT_NE(unknown.find("estimator.lost.relocalisation.seed: unknown key"), std::string::npos) << unknown;
+}
+
 }  // namespace
 }  // namespace cairn::app

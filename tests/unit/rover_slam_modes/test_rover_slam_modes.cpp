@@ -23,20 +23,43 @@ struct ModeRun {
   int first_lost_frame = -1;
   int first_recovered_frame = -1;
   double max_error_after_recovery = 0.0;
+  double max_heading_error_after_recovery_deg = 0.0;
+  std::uint64_t deleted_before_blank = 0;  // landmarks deleted up to the last frame before the blank frames
+  std::uint64_t deleted_after_blank = 0;   // and up to the last blank frame
 };
+
+// A fault of the odometry during the blank frames (a rover kidnapped in the dark): this yaw rate is added to
+// both the wheels' and the gyro's, so the prediction turns away from the truth with a covariance that does not
+// know it.
+struct OdometryFault {
+  double yaw_rate_offset = 0.0;  // rad/s
+};
+
+double heading_error_deg(const PointQuaternion& a, const PointQuaternion& b) {
+  const Eigen::Matrix3d r = a.rotation().transpose() * b.rotation();
+  return std::acos(std::clamp(0.5 * (r.trace() - 1.0), -1.0, 1.0)) * 180.0 / M_PI;
+}
 
 // Frames in [blank_from, blank_to) arrive with no feature (a black image gives none). With `odometry` false the
 // CAN inputs never reach the SLAM (a camera alone).
 ModeRun run(World& world, RoverSlam& slam, vision::FeatureFrame& frame, bool odometry, int blank_from = -1,
-            int blank_to = -1) {
+            int blank_to = -1, OdometryFault fault = {}) {
   ModeRun r;
   double se = 0.0;
   Eigen::Vector3d last = world.pose(0).t;
   for (int k = 0; k <= world.steps(); ++k) {
-    if (odometry) (void)slam.predict_to(world.time(k), world.input(k));
+    const bool blank = r.frames >= blank_from && r.frames < blank_to;
+    if (odometry) {
+      RoverInput u = world.input(k);
+      if (blank) {
+        u.wheel_yaw_rate += fault.yaw_rate_offset;
+        u.gyro.z() += fault.yaw_rate_offset;
+      }
+      (void)slam.predict_to(world.time(k), u);
+    }
     if (!world.is_frame(k)) continue;
     world.observe(k, frame);
-    if (r.frames >= blank_from && r.frames < blank_to) frame.count = 0;
+    if (blank) frame.count = 0;
     bool heap = false;
     {
       test::AllocGuardScope guard;
@@ -52,7 +75,13 @@ ModeRun run(World& world, RoverSlam& slam, vision::FeatureFrame& frame, bool odo
     const RoverSlamHealth& h = slam.health();
     if (h.lost && r.first_lost_frame < 0) r.first_lost_frame = r.frames;
     if (!h.lost && r.first_lost_frame >= 0 && r.first_recovered_frame < 0) r.first_recovered_frame = r.frames;
-    if (r.first_recovered_frame >= 0) r.max_error_after_recovery = std::max(r.max_error_after_recovery, e.norm());
+    if (r.first_recovered_frame >= 0) {
+      r.max_error_after_recovery = std::max(r.max_error_after_recovery, e.norm());
+      r.max_heading_error_after_recovery_deg = std::max(
+          r.max_heading_error_after_recovery_deg, heading_error_deg(slam.estimate().eta_map_body, world.pose(k)));
+    }
+    if (r.frames == blank_from - 1) r.deleted_before_blank = slam.estimator().health().deleted;
+    if (r.frames == blank_to - 1) r.deleted_after_blank = slam.estimator().health().deleted;
     r.lost_seen = r.lost_seen || h.lost;
     ++r.frames;
   }
@@ -91,34 +120,95 @@ TEST(RoverSlamConstantVelocity, CameraAloneFollowsTheDriveWithTheThirteenStateMo
   EXPECT_EQ(slam->estimator().health().faults, 0u);
 }
 
-TEST(RoverSlamLostMode, BlankFramesDeclareLostKeepPredictingAndTheMapIsRebuilt) {
+TEST(RoverSlamLostMode, BlankFramesDeclareLostKeepPredictingAndTheOldMapIsFoundAgain) {
   ASSERT_TRUE(test::alloc_guard_active());
   WorldConfig wc;
   wc.duration_s = 30.0;  // 300 frames at 10 Hz
-  auto world = std::make_unique<World>(wc);
   auto frame = std::make_unique<vision::FeatureFrame>();
-  for (const bool reinit : {false, true}) {
+  for (const bool relocalise : {true, false}) {
+    auto world = std::make_unique<World>(wc);  // the same noise for both
     auto slam = std::make_unique<RoverSlam>();
     RoverSlamConfig c = test::rover_slam_test_config();
-    c.lost_reinitialise = reinit;
+    c.lost_relocalise = relocalise;
+    c.lost_reinitialise = true;  // allowed, but not needed: the old map is still there and is found
+    c.rigid_bodies = false;      // no fusion removes points during the blackout: every deletion would be a miss
     ASSERT_EQ(slam->init(c, world->lens(), world->extrinsic()), Status::kOk);
     const ModeRun r = run(*world, *slam, *frame, /*odometry=*/true, 100, 130);
     const RoverSlamHealth& h = slam->health();
-    std::printf("reinit %d: lost at frame %d, back at %d, lost frames %llu, reinitialisations %llu, ATE %.3f m, "
-                "max error after recovery %.3f m\n",
-                reinit ? 1 : 0, r.first_lost_frame, r.first_recovered_frame, (unsigned long long)h.frames_lost,
-                (unsigned long long)h.map_reinitialisations, r.ate, r.max_error_after_recovery);
-    // Lost after lost_after_frames blank frames; the flag is reported whether or not the map is rebuilt.
+    std::printf("relocalise %d: lost at frame %d, back at %d, lost frames %llu, relocalisations %llu, confirmed %llu "
+                "(inliers %u of %u matches, %u map points), reinitialisations %llu, deleted %llu -> %llu, ATE %.3f m, max error after "
+                "recovery %.3f m\n",
+                relocalise ? 1 : 0, r.first_lost_frame, r.first_recovered_frame, (unsigned long long)h.frames_lost,
+                (unsigned long long)h.relocalisations, (unsigned long long)h.relocalisations_confirmed,
+                h.last_relocalisation_inliers, h.last_relocalisation_matches, h.last_relocalisation_points,
+                (unsigned long long)h.map_reinitialisations,
+                (unsigned long long)r.deleted_before_blank, (unsigned long long)r.deleted_after_blank, r.ate, r.max_error_after_recovery);
+    // Lost after lost_after_frames blank frames; back on the first frames with light.
     EXPECT_EQ(r.first_lost_frame, 100 + c.lost_after_frames - 1);
     EXPECT_EQ(h.lost_events, 1u);
     EXPECT_EQ(h.recoveries, 1u);
     EXPECT_FALSE(h.lost);
     EXPECT_GE(r.first_recovered_frame, 130);
-    EXPECT_LE(r.first_recovered_frame, 132);
-    EXPECT_EQ(h.map_reinitialisations, reinit ? 1u : 0u);
+    EXPECT_LE(r.first_recovered_frame, 131);
+    // A blank frame is no evidence that a landmark is gone: the 3 s delete nothing (delete_after_misses is 10).
+    EXPECT_EQ(r.deleted_after_blank, r.deleted_before_blank);
+    EXPECT_EQ(h.map_reinitialisations, 0u);
+    // With relocalisation on, the first light frame finds the old map where the odometry said (the prediction is
+    // confirmed, and the gated association recovers with point updates); no pose is forced on the filter.
+    EXPECT_EQ(h.relocalisations_confirmed, relocalise ? 1u : 0u);
+    EXPECT_EQ(h.relocalisations, 0u);
+    EXPECT_EQ(h.relocalisation_attempts > 0, relocalise);
     // The odometry carried the pose through the 3 s without images: tracking resumes near the truth.
     EXPECT_LT(r.max_error_after_recovery, 0.5);
     EXPECT_EQ(slam->estimator().health().faults, 0u);
+  }
+}
+
+TEST(RoverSlamLostMode, AKidnapInTheDarkIsRelocalisedOnTheOldMap) {
+  ASSERT_TRUE(test::alloc_guard_active());
+  WorldConfig wc;
+  wc.duration_s = 20.0;
+  auto frame = std::make_unique<vision::FeatureFrame>();
+  // 2 s of blank frames while the odometry turns 0.2 rad/s the wrong way: 23° off, with a covariance that says
+  // a fraction of a degree. The χ² gates are then far from the features.
+  const OdometryFault fault{0.2};
+  struct Case {
+    bool relocalise;
+    bool reinitialise;
+  };
+  for (const Case k : {Case{true, false}, Case{false, false}, Case{false, true}}) {
+    auto world = std::make_unique<World>(wc);
+    auto slam = std::make_unique<RoverSlam>();
+    RoverSlamConfig c = test::rover_slam_test_config();
+    c.lost_relocalise = k.relocalise;
+    c.lost_reinitialise = k.reinitialise;
+    ASSERT_EQ(slam->init(c, world->lens(), world->extrinsic()), Status::kOk);
+    const ModeRun r = run(*world, *slam, *frame, /*odometry=*/true, 100, 120, fault);
+    const RoverSlamHealth& h = slam->health();
+    std::printf("kidnap, relocalise %d reinitialise %d: back at %d, relocalisations %llu (confirmed %llu, gated %llu; "
+                "inliers %u of %u matches, %u map points), reinitialisations %llu, refused %llu, max error after "
+                "recovery %.3f m %.2f deg, final %.3f m\n",
+                k.relocalise ? 1 : 0, k.reinitialise ? 1 : 0, r.first_recovered_frame,
+                (unsigned long long)h.relocalisations, (unsigned long long)h.relocalisations_confirmed,
+                (unsigned long long)h.relocalisations_gated, h.last_relocalisation_inliers,
+                h.last_relocalisation_matches, h.last_relocalisation_points,
+                (unsigned long long)h.map_reinitialisations, (unsigned long long)h.lost_matches_refused,
+                r.max_error_after_recovery, r.max_heading_error_after_recovery_deg, r.final_error);
+    EXPECT_EQ(h.lost_events, 1u);
+    EXPECT_EQ(slam->estimator().health().faults, 0u);
+    if (k.relocalise) {
+      EXPECT_GE(r.first_recovered_frame, 120);
+      EXPECT_LE(r.first_recovered_frame, 121);
+      EXPECT_EQ(h.relocalisations, 1u);  // outside the gate: the covariance was relaxed and the pose applied
+      EXPECT_EQ(h.relocalisations_gated, 0u);
+      EXPECT_EQ(h.map_reinitialisations, 0u);
+      EXPECT_LT(r.max_error_after_recovery, 0.1);            // measured 0.007 m (0.176 m just before)
+      EXPECT_LT(r.max_heading_error_after_recovery_deg, 1.0);  // measured 0.07° (21.8° just before)
+    } else {
+      // Without it the old map is out of reach of the gates: lost for good, or rebuilt around the wrong pose.
+      EXPECT_EQ(h.relocalisations, 0u);
+      EXPECT_TRUE(r.first_recovered_frame < 0 || r.max_heading_error_after_recovery_deg > 10.0);
+    }
   }
 }
 

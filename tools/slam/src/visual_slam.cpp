@@ -43,7 +43,7 @@ constexpr const char* kUsage =
     "camera mode (a recording with camera0/):\n"
     "  cairn-slam RECORDING_DIR --out TRAJ.tum [--config FILE] [--camera-from-config]\n"
     "             [--motion auto|odometry|gyro|cv] [--dead-reckoning] [--frames N]\n"
-    "             [--black START_S:DURATION_S]... [--lost-reinit] [--rho0 INV_M]\n"
+    "             [--black START_S:DURATION_S]... [--lost-reinit] [--no-relocalise] [--rho0 INV_M]\n"
     "             [--track-before-integrate FRAMES]\n"
     "             [--no-rigid] [--no-ransac] [--json] [--quiet]\n"
     "  (--recording DIR is the same as the positional RECORDING_DIR; --tum is the same as --out)\n";
@@ -65,6 +65,7 @@ struct Args {
   long frames = -1;
   std::vector<fault::Window> black;
   bool lost_reinit = false;
+  bool no_relocalise = false;
   double rho0 = 0.0;  // 0: the configuration's
   int tbi_frames = -1;  // -1: the configuration's (off)
   bool rigid = true;
@@ -136,6 +137,8 @@ Args parse_args(const std::vector<std::string>& args) {
       a.tbi_frames = static_cast<int>(n);
     } else if (k == "--lost-reinit") {
       a.lost_reinit = true;
+    } else if (k == "--no-relocalise") {
+      a.no_relocalise = true;
     } else if (k == "--no-rigid") {
       a.rigid = false;
     } else if (k == "--no-ransac") {
@@ -451,6 +454,7 @@ int run(const Args& a) {
   cfg.rigid_bodies = cfg.rigid_bodies && a.rigid;
   cfg.ransac = cfg.ransac && a.ransac;
   cfg.lost_reinitialise = cfg.lost_reinitialise || a.lost_reinit;
+  cfg.lost_relocalise = cfg.lost_relocalise && !a.no_relocalise;
   if (a.tbi_frames >= 0) cfg.tbi_frames = a.tbi_frames;
 
   // Start pose: the ground truth's first pose when there is one (the map frame is the start; alignment follows).
@@ -583,6 +587,9 @@ int run(const Args& a) {
                 "\"rigid_bodies_created\": %llu, \"virtual_observations\": %llu, \"ransac_rejected\": %llu, "
                 "\"gated\": %llu, \"evicted\": %llu, \"faults\": %llu, \"nis_mean\": %.3f, \"lost\": %s, "
                 "\"frames_lost\": %llu, \"lost_events\": %llu, \"recoveries\": %llu, \"map_reinitialisations\": %llu, "
+                "\"relocalisation_attempts\": %llu, \"relocalisations\": %llu, \"relocalisations_confirmed\": %llu, "
+                "\"lost_matches_refused\": %llu, \"last_relocalisation_points\": %u, "
+                "\"last_relocalisation_matches\": %u, \"last_relocalisation_inliers\": %u, "
                 "\"black_frames\": %llu, \"skipped_frames\": %llu, \"predicted_in_view\": %llu, \"empty_gates\": %llu, "
                 "\"ambiguous\": %llu, \"conflicts\": %llu, \"candidates_started\": %llu, \"candidates_promoted\": %llu}",
                 out.size(), (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
@@ -595,6 +602,9 @@ int run(const Args& a) {
                 (unsigned long long)h.gated, (unsigned long long)h.evicted, (unsigned long long)eh.faults, eh.nis_mean,
                 h.lost ? "true" : "false", (unsigned long long)h.frames_lost, (unsigned long long)h.lost_events,
                 (unsigned long long)h.recoveries, (unsigned long long)h.map_reinitialisations,
+                (unsigned long long)h.relocalisation_attempts, (unsigned long long)h.relocalisations,
+                (unsigned long long)h.relocalisations_confirmed, (unsigned long long)h.lost_matches_refused,
+                h.last_relocalisation_points, h.last_relocalisation_matches, h.last_relocalisation_inliers,
                 (unsigned long long)camera.fault_counters().black, (unsigned long long)skipped,
                 (unsigned long long)h.predicted_in_view, (unsigned long long)h.association.empty_gates,
                 (unsigned long long)h.association.ambiguous, (unsigned long long)h.association.conflicts,
@@ -612,6 +622,13 @@ int run(const Args& a) {
                 static_cast<double>(h.associations) / n, match_rate);
     std::printf("landmarks     : %d ID, %d XYZ, %d rigid bodies at the end; %llu created\n", eh.landmarks_by_type[0],
                 eh.landmarks_by_type[1], eh.landmarks_by_type[2], (unsigned long long)h.landmarks_created);
+    if (h.lost_events > 0) {
+      std::printf("lost mode     : %llu lost, %llu recovered; relocalisation %llu tried, %llu pose set, %llu confirmed "
+                  "the prediction; %llu map rebuilds\n",
+                  (unsigned long long)h.lost_events, (unsigned long long)h.recoveries,
+                  (unsigned long long)h.relocalisation_attempts, (unsigned long long)h.relocalisations,
+                  (unsigned long long)h.relocalisations_confirmed, (unsigned long long)h.map_reinitialisations);
+    }
     std::printf("written       : %s\n", a.out.string().c_str());
   }
   return 0;

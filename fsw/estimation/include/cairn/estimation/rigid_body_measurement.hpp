@@ -54,6 +54,8 @@ struct BodyPointExpectation {
                                          double min_depth, BodyPointExpectation& expectation) noexcept;
 
 // One virtual-observation block. Applies the sign fix (Eqs. 46–47) to `observation` in place first.
+// landmark_offset < 0: the observed frame is not in the state (fixed; relocalisation observes the map frame
+// itself), so the block depends on the robot pose alone.
 [[nodiscard]] Status virtual_observation_block(VirtualObservation& observation, const RigidBodyExpectation& expected,
                                                int robot_offset, int landmark_offset, LandmarkId id,
                                                VirtualObservationForm form, MeasurementBlock& block) noexcept;

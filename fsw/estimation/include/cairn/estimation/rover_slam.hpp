@@ -13,7 +13,7 @@
 //   estimate() is the pose the telemetry task sends.
 //
 // One frame (rover_slam.cpp; spec §6.5 with §9.9's order, prediction first):
-//   1. predict to t (sub-steps of at most max_step_s);
+//   1. predict to t (sub-steps of at most max_step_s); if lost, relocalise against the map first (lost_* below);
 //   2. predict every landmark in view: points (XYZ, ID) and every body point of every rigid body, pixel and S;
 //   3. gated descriptor association (vision::associate, binary descriptors kept here per landmark id);
 //   4. 1-point RANSAC (Civera et al. 2010) over the matches, hypotheses from a seeded PRNG (repeatable);
@@ -36,6 +36,7 @@
 #include "cairn/estimation/constant_velocity_model.hpp"
 #include "cairn/estimation/estimator.hpp"
 #include "cairn/estimation/lens_projection.hpp"
+#include "cairn/estimation/relocalisation.hpp"
 #include "cairn/estimation/rigid_body_lifecycle.hpp"
 #include "cairn/estimation/rover_motion_model.hpp"
 #include "cairn/vision/association.hpp"
@@ -116,6 +117,19 @@ struct RoverSlamConfig {
   int lost_after_frames = 5;
   bool lost_reinitialise = false;
   int lost_reinit_min_features = 40;
+  // Relocalisation while lost (the paper's "relaxed when lost"; on by default). A lost SLAM first drops the χ²
+  // gates for the map it had when it got lost: every map point with a usable 3-D position (XYZ points,
+  // inverse-depth points with σ_ρ/ρ ≤ lost_reloc_max_depth_ratio, rigid-body points) is matched against every
+  // feature by descriptor, P3P RANSAC finds the camera pose (relocalisation.hpp), the virtual observation's LM
+  // refines it on the inliers (the map as one fixed rigid body) and the EKF takes it as one pose measurement.
+  // If that fails, the usual gated association runs (its gates have grown with the prediction's covariance), but
+  // its matches are only used when there are at least lost_recover_min_matches of them: a few matches in grown
+  // gates are more often wrong than right. Misses are only counted on frames that tracked (≥ lost_min_matches
+  // accepted), so a blackout does not delete the map that relocalisation needs.
+  bool lost_relocalise = true;
+  RelocalisationConfig relocalisation{};
+  double lost_reloc_max_depth_ratio = 0.3;
+  int lost_recover_min_matches = 10;
 
   // Track before integrate (issue 6, seed 004's idea; opt-in, 0 = off): a feature chosen for a new landmark is
   // first a candidate outside the state, followed from frame to frame by descriptor (nearest unused feature within
@@ -173,6 +187,14 @@ struct RoverSlamHealth {
   std::uint64_t lost_events = 0;          // transitions to lost
   std::uint64_t recoveries = 0;           // transitions back to tracking
   std::uint64_t map_reinitialisations = 0;  // maps dropped and rebuilt (lost_reinitialise)
+  std::uint64_t relocalisation_attempts = 0;  // lost frames matched against the whole map (lost_relocalise)
+  std::uint64_t relocalisations = 0;          // poses found outside the prediction's gate and applied (kidnaps)
+  std::uint64_t relocalisations_confirmed = 0;  // poses found inside the gate: the prediction was right
+  std::uint64_t relocalisations_gated = 0;    // applied poses the EKF still refused (numerics; expected 0)
+  std::uint32_t last_relocalisation_points = 0;   // map points offered at the last attempt
+  std::uint32_t last_relocalisation_matches = 0;  // descriptor matches over the whole frame
+  std::uint32_t last_relocalisation_inliers = 0;  // of the best P3P hypothesis
+  std::uint64_t lost_matches_refused = 0;         // gated matches dropped while lost (< lost_recover_min_matches)
   // Track before integrate (RoverSlamConfig::tbi_*).
   std::uint64_t candidates_started = 0;
   std::uint64_t candidates_promoted = 0;  // became landmarks
@@ -203,14 +225,19 @@ class RoverSlam {
   [[nodiscard]] Timestamp time() const noexcept { return last_time_; }
 
  private:
+  // `descriptor` is the landmark's appearance when it was made, and what tracking matches (unchanged, so a track
+  // cannot drift feature by feature); `recent` is the last one it was matched with, what relocalisation matches
+  // (after a gap the latest appearance is the closer one).
   struct PointDescriptor {
     LandmarkId id = kInvalidLandmarkId;
     vision::Descriptor256 descriptor{};
+    vision::Descriptor256 recent{};
   };
   struct BodyDescriptors {
     LandmarkId id = kInvalidLandmarkId;
     int count = 0;
     std::array<vision::Descriptor256, kMaxBodyPoints> descriptors{};
+    std::array<vision::Descriptor256, kMaxBodyPoints> recent{};
   };
   // One predicted measurement (a point landmark, or one body point of a rigid body).
   struct Prediction {
@@ -246,11 +273,17 @@ class RoverSlam {
   void create_rigid_body() noexcept;
   void prune_descriptor_tables() noexcept;
   [[nodiscard]] bool update_lost_state(int accepted, int feature_count) noexcept;
+  enum class RelocalisationOutcome : std::uint8_t { kFailed, kPredictionConfirmed, kPoseUpdated };
+  [[nodiscard]] RelocalisationOutcome relocalise(const vision::FeatureFrame& features) noexcept;
+  [[nodiscard]] bool pose_outside_gate(const MeasurementBlock& block) const noexcept;
+  void inflate_pose_covariance(const PointQuaternion& relocalised) noexcept;
   void track_candidates(const vision::FeatureFrame& features) noexcept;
   [[nodiscard]] int promote_candidates(const vision::FeatureFrame& features, int budget) noexcept;
   void clear_map() noexcept;
   [[nodiscard]] const MotionModel& active_model() const noexcept;
   [[nodiscard]] const vision::Descriptor256* point_descriptor(LandmarkId id) const noexcept;
+  [[nodiscard]] int point_descriptor_index(LandmarkId id) const noexcept;
+  void remember_matched_descriptors(const vision::FeatureFrame& features, std::uint32_t frame_before) noexcept;
   [[nodiscard]] BodyDescriptors* body_descriptors(LandmarkId id) noexcept;
 
   RoverSlamConfig config_{};
@@ -295,6 +328,11 @@ class RoverSlam {
   std::array<int, kMaxCells> cell_count_{};
   RigidBodyLifecycleWorkspace rb_workspace_{};
   std::array<Candidate, kMaxCandidates> candidates_{};
+  // Relocalisation: the map it had when it got lost is the landmarks with ids up to lost_map_last_id_.
+  LandmarkId lost_map_last_id_ = kInvalidLandmarkId;
+  Relocaliser relocaliser_{};
+  std::array<RelocalisationPoint, Relocaliser::kMaxMapPoints> reloc_points_{};
+  std::array<BodyPointObservation, kMaxBodyPoints> reloc_observations_{};
   std::array<LandmarkId, kMaxLandmarks> cluster_ids_{};
   std::array<Eigen::Vector3d, kMaxLandmarks> cluster_positions_{};
   std::array<int, kMaxLandmarks> cluster_offsets_{};
