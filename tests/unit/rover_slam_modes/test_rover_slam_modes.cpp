@@ -24,6 +24,8 @@ struct ModeRun {
   int first_recovered_frame = -1;
   double max_error_after_recovery = 0.0;
   double max_heading_error_after_recovery_deg = 0.0;
+  double error_before_blank = 0.0;   // position error on the last frame before the blank frames
+  double error_at_recovery = 0.0;    // and on the first frame no longer lost
   std::uint64_t deleted_before_blank = 0;  // landmarks deleted up to the last frame before the blank frames
   std::uint64_t deleted_after_blank = 0;   // and up to the last blank frame
 };
@@ -75,6 +77,8 @@ ModeRun run(World& world, RoverSlam& slam, vision::FeatureFrame& frame, bool odo
     const RoverSlamHealth& h = slam.health();
     if (h.lost && r.first_lost_frame < 0) r.first_lost_frame = r.frames;
     if (!h.lost && r.first_lost_frame >= 0 && r.first_recovered_frame < 0) r.first_recovered_frame = r.frames;
+    if (r.first_recovered_frame == r.frames) r.error_at_recovery = e.norm();
+    if (r.frames == blank_from - 1) r.error_before_blank = e.norm();
     if (r.first_recovered_frame >= 0) {
       r.max_error_after_recovery = std::max(r.max_error_after_recovery, e.norm());
       r.max_heading_error_after_recovery_deg = std::max(
@@ -171,6 +175,15 @@ TEST(RoverSlamLostMode, AKidnapInTheDarkIsRelocalisedOnTheOldMap) {
   auto frame = std::make_unique<vision::FeatureFrame>();
   // 2 s of blank frames while the odometry turns 0.2 rad/s the wrong way: 23° off, with a covariance that says
   // a fraction of a degree. The χ² gates are then far from the features.
+  // The reference: the same blackout with sound odometry (printed beside the kidnap's figures).
+  ModeRun reference;
+  {
+    auto world = std::make_unique<World>(wc);
+    auto slam = std::make_unique<RoverSlam>();
+    ASSERT_EQ(slam->init(test::rover_slam_test_config(), world->lens(), world->extrinsic()), Status::kOk);
+    reference = run(*world, *slam, *frame, /*odometry=*/true, 100, 120);
+    EXPECT_EQ(slam->health().relocalisations, 0u);
+  }
   const OdometryFault fault{0.2};
   struct Case {
     bool relocalise;
@@ -194,6 +207,10 @@ TEST(RoverSlamLostMode, AKidnapInTheDarkIsRelocalisedOnTheOldMap) {
                 h.last_relocalisation_matches, h.last_relocalisation_points,
                 (unsigned long long)h.map_reinitialisations, (unsigned long long)h.lost_matches_refused,
                 r.max_error_after_recovery, r.max_heading_error_after_recovery_deg, r.final_error);
+    std::printf("  error before the blackout %.3f m, at recovery %.3f m; reference (sound odometry): max error after "
+                "recovery %.3f m %.2f deg\n",
+                r.error_before_blank, r.error_at_recovery, reference.max_error_after_recovery,
+                reference.max_heading_error_after_recovery_deg);
     EXPECT_EQ(h.lost_events, 1u);
     EXPECT_EQ(slam->estimator().health().faults, 0u);
     if (k.relocalise) {
@@ -202,8 +219,11 @@ TEST(RoverSlamLostMode, AKidnapInTheDarkIsRelocalisedOnTheOldMap) {
       EXPECT_EQ(h.relocalisations, 1u);  // outside the gate: the covariance was relaxed and the pose applied
       EXPECT_EQ(h.relocalisations_gated, 0u);
       EXPECT_EQ(h.map_reinitialisations, 0u);
-      EXPECT_LT(r.max_error_after_recovery, 0.1);            // measured 0.007 m (0.176 m just before)
-      EXPECT_LT(r.max_heading_error_after_recovery_deg, 1.0);  // measured 0.07° (21.8° just before)
+      // Back where the map says: the position error on the recovery frame is the one the SLAM had before the
+      // blackout (the map's own drift; measured 0.014 against 0.006 m on seed 1, within +0.03 m on world seeds
+      // 1-8), and the 22° heading error is gone (0.11°; under 0.11° on seeds 1-8).
+      EXPECT_LT(r.error_at_recovery, r.error_before_blank + 0.05);
+      EXPECT_LT(r.max_heading_error_after_recovery_deg, 1.0);
     } else {
       // Without it the old map is out of reach of the gates: lost for good, or rebuilt around the wrong pose.
       EXPECT_EQ(h.relocalisations, 0u);
