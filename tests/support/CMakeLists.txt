@@ -1,5 +1,6 @@
-# Test support: shared-data lookup, the allocation guard and fakes used across the test suites.
-add_library(cairn_test_support STATIC src/shared_data.cpp)
+# Test support: shared-data lookup, running a tool (run_command.hpp), the allocation guard and fakes used across
+# the test suites.
+add_library(cairn_test_support STATIC src/shared_data.cpp src/run_command.cpp)
 target_include_directories(cairn_test_support PUBLIC include)
 target_link_libraries(cairn_test_support PUBLIC cairn_flags cairn_source_dir GTest::gtest)
 

@@ -19,6 +19,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cairn/bench/bench_report.hpp"
+#include "cairn/test/run_command.hpp"
 #include "cairn/vision/feature_extractor.hpp"
 
 namespace {
@@ -166,26 +167,6 @@ BENCHMARK(BM_OpenCvOrb)->Unit(benchmark::kMicrosecond);
 #ifdef CAIRN_SLAM
 // The accuracy side of the KITTI figures: the ground chain the integration test runs (cairn-convert, then
 // cairn-slam camera-only, then cairn-eval with a Sim3 alignment), on the same 160 frames.
-std::string run_tool(const std::string& command, int& status) {
-  std::string out;
-  FILE* p = ::popen(command.c_str(), "r");
-  if (p == nullptr) {
-    status = -1;
-    return out;
-  }
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
-  status = ::pclose(p);
-  return out;
-}
-
-// A number of a flat one-line JSON object (the tools print one); NaN when the key is absent.
-double json_number(const std::string& json, const std::string& key) {
-  const std::regex re("\"" + key + "\": *(-?[0-9.eE+-]+)");
-  std::smatch m;
-  return std::regex_search(json, m, re) ? std::stod(m[1]) : std::nan("");
-}
-
 struct KittiTrack {
   bool ok = false;
   double ate_pct = 0.0;
@@ -203,15 +184,20 @@ KittiTrack track_kitti(const fs::path& src) {
   std::error_code ec;
   fs::remove_all(work, ec);
   fs::create_directories(work, ec);
-  int status = 0;
-  run_tool(std::string(CAIRN_CONVERT) + " kitti " + src.string() + " " + rec.string() + " --quiet 2>&1", status);
-  if (status != 0) return k;
-  const std::string slam = run_tool(std::string(CAIRN_SLAM) + " --recording " + rec.string() + " --out " +
-                                        est.string() + " --json --quiet 2>&1", status);
-  if (status != 0) return k;
-  const std::string eval = run_tool(std::string(CAIRN_EVAL) + " --gt " + (rec / "groundtruth.tum").string() +
-                                        " --est " + est.string() + " --align sim3 --max-dt 0.05 --json 2>&1", status);
-  if (status != 0) return k;
+  if (cairn::test::run_command(std::string(CAIRN_CONVERT) + " kitti " + src.string() + " " + rec.string() +
+                               " --quiet 2>&1").exit_code != 0) {
+    return k;
+  }
+  const cairn::test::CommandResult slam_run = cairn::test::run_command(
+      std::string(CAIRN_SLAM) + " --recording " + rec.string() + " --out " + est.string() + " --json --quiet 2>&1");
+  if (slam_run.exit_code != 0) return k;
+  const cairn::test::CommandResult eval_run =
+      cairn::test::run_command(std::string(CAIRN_EVAL) + " --gt " + (rec / "groundtruth.tum").string() + " --est " +
+                               est.string() + " --align sim3 --max-dt 0.05 --json 2>&1");
+  if (eval_run.exit_code != 0) return k;
+  const std::string& slam = slam_run.output;
+  const std::string& eval = eval_run.output;
+  using cairn::test::json_number;
   k.frames = json_number(slam, "frames");
   k.frames_tracked = json_number(slam, "frames_tracked");
   k.ate_pct = json_number(eval, "ate_pct_of_length");

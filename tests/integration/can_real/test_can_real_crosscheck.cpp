@@ -16,12 +16,12 @@
 #include <string>
 #include <vector>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "cairn/candump/candump.hpp"
 #include "cairn/odometry/dbc.hpp"
 #include "cairn/odometry/frame_validator.hpp"
+#include "cairn/test/run_command.hpp"
 #include "cairn/test/shared_data.hpp"
 
 namespace cairn {
@@ -43,22 +43,11 @@ CommandOutput run_script(const std::string& script, const std::vector<fs::path>&
   std::string cmd = std::string(kPython) + " '" + (test::source_dir() / "tests/integration/can_real" / script).string() + "'";
   for (const fs::path& a : args) cmd += " '" + a.string() + "'";
   cmd += " 2>/dev/null";
+  const test::CommandResult r = test::run_command(cmd);
   CommandOutput out;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return out;
-  std::string line;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe) != nullptr) {
-    line += buf;
-    if (!line.empty() && line.back() == '\n') {
-      line.pop_back();
-      out.lines.push_back(line);
-      line.clear();
-    }
-  }
-  if (!line.empty()) out.lines.push_back(line);
-  const int status = ::pclose(pipe);
-  out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  out.exit_code = r.exit_code;
+  std::istringstream text(r.output);
+  for (std::string line; std::getline(text, line);) out.lines.push_back(line);
   return out;
 }
 

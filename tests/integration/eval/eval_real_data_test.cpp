@@ -12,34 +12,17 @@
 
 #include "cairn/eval/metrics.hpp"
 #include "cairn/eval/trajectory.hpp"
+#include "cairn/test/run_command.hpp"
 #include "cairn/test/shared_data.hpp"
 
 namespace {
 
 using namespace cairn::eval;
 
-struct RunOutput {
-  int status = -1;
-  std::string text;  // stdout and stderr
-};
+using cairn::test::json_number;
 
-RunOutput run(const std::string& command) {
-  RunOutput out;
-  std::FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return out;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) out.text.append(buf, n);
-  out.status = pclose(pipe);
-  return out;
-}
-
-// The number after "key": in a flat JSON object; NaN when absent.
-double json_number(const std::string& json, const std::string& key) {
-  const std::size_t at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
-}
+// Exit status and combined output.
+cairn::test::CommandResult run(const std::string& command) { return cairn::test::run_command(command + " 2>&1"); }
 
 void expect_relative(double actual, double expected, double rel, const char* what) {
   EXPECT_NEAR(actual, expected, rel * std::max(std::fabs(expected), 1e-9)) << what;
@@ -95,16 +78,16 @@ TEST_P(RealTrajectories, AteAgreesWithAnIndependentNumpyComputation) {
 
   const auto fmt = [](TrajectoryFormat f) { return f == TrajectoryFormat::kTum ? "tum" : "kitti"; };
   const auto arg_times = [&](const char* f) { return std::string(f).empty() ? std::string("-") : path(f); };
-  const RunOutput oracle = run(std::string("/usr/bin/python3 ") + CAIRN_EVAL_ORACLE + " " + path(c.gt) + " " +
+  const cairn::test::CommandResult oracle = run(std::string("/usr/bin/python3 ") + CAIRN_EVAL_ORACLE + " " + path(c.gt) + " " +
                                fmt(c.gt_format) + " " + arg_times(c.gt_times) + " " + path(c.est) + " " +
                                fmt(c.est_format) + " " + arg_times(c.est_times) + " " + to_string(c.align) + " " +
                                std::to_string(options.max_dt.seconds_f()));
-  if (oracle.status != 0 &&
-      (oracle.text.find("No module named") != std::string::npos || oracle.text.find("not found") != std::string::npos)) {
-    GTEST_SKIP() << "/usr/bin/python3 with numpy is not available, no oracle to compare with: " << oracle.text;
+  if (oracle.exit_code != 0 &&
+      (oracle.output.find("No module named") != std::string::npos || oracle.output.find("not found") != std::string::npos)) {
+    GTEST_SKIP() << "/usr/bin/python3 with numpy is not available, no oracle to compare with: " << oracle.output;
   }
-  ASSERT_EQ(oracle.status, 0) << oracle.text;
-  const std::string& expected = oracle.text;
+  ASSERT_EQ(oracle.exit_code, 0) << oracle.output;
+  const std::string& expected = oracle.output;
   EXPECT_EQ(static_cast<double>(r.matched), json_number(expected, "matched")) << expected;
   expect_relative(r.ate_rmse_m, json_number(expected, "ate_rmse_m"), 1e-6, "ATE RMSE");
   expect_relative(r.path_length_m, json_number(expected, "path_length_m"), 1e-6, "path length");
@@ -124,15 +107,15 @@ TEST(CairnEvalCli, JsonOutputMatchesTheLibrary) {
   CAIRN_REQUIRE_SHARED_DATA(dir, "trajectories");
   const std::string gt = (dir / "freiburg1_xyz-groundtruth.txt").string();
   const std::string est = (dir / "freiburg1_xyz-ORB_kf_mono.txt").string();
-  const RunOutput out = run(std::string(CAIRN_EVAL_CLI) + " --gt " + gt + " --est " + est + " --align sim3 --json");
-  ASSERT_EQ(out.status, 0) << out.text;
+  const cairn::test::CommandResult out = run(std::string(CAIRN_EVAL_CLI) + " --gt " + gt + " --est " + est + " --align sim3 --json");
+  ASSERT_EQ(out.exit_code, 0) << out.output;
   EvalOptions options;
   options.align = AlignMode::kSim3;
   const EvalResult r = evaluate(read_tum(gt).trajectory, read_tum(est).trajectory, options);
-  EXPECT_DOUBLE_EQ(json_number(out.text, "ate_rmse_m"), r.ate_rmse_m);
-  EXPECT_DOUBLE_EQ(json_number(out.text, "scale"), r.alignment.scale);
-  EXPECT_EQ(json_number(out.text, "matched"), static_cast<double>(r.matched));
-  EXPECT_NE(out.text.find("\"align\": \"sim3\""), std::string::npos);
+  EXPECT_DOUBLE_EQ(json_number(out.output, "ate_rmse_m"), r.ate_rmse_m);
+  EXPECT_DOUBLE_EQ(json_number(out.output, "scale"), r.alignment.scale);
+  EXPECT_EQ(json_number(out.output, "matched"), static_cast<double>(r.matched));
+  EXPECT_NE(out.output.find("\"align\": \"sim3\""), std::string::npos);
 }
 
 TEST(CairnEvalCli, BadInputFailsWithFileAndLine) {
@@ -142,12 +125,12 @@ TEST(CairnEvalCli, BadInputFailsWithFileAndLine) {
   const std::string bad = (tmp / "cairn_cli_bad.tum").string();
   std::ofstream(good) << "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n";
   std::ofstream(bad) << "0 0 0 0 0 0 0 1\n1 1 0 zero 0 0 0 1\n";
-  const RunOutput out = run(std::string(CAIRN_EVAL_CLI) + " --gt " + good + " --est " + bad);
-  EXPECT_NE(out.status, 0);
-  EXPECT_NE(out.text.find(bad + ":2:"), std::string::npos) << out.text;
-  const RunOutput usage = run(std::string(CAIRN_EVAL_CLI) + " --gt " + good + " --est " + good + " --align affine");
-  EXPECT_NE(usage.status, 0);
-  EXPECT_NE(usage.text.find("expected se3, sim3 or none"), std::string::npos) << usage.text;
+  const cairn::test::CommandResult out = run(std::string(CAIRN_EVAL_CLI) + " --gt " + good + " --est " + bad);
+  EXPECT_NE(out.exit_code, 0);
+  EXPECT_NE(out.output.find(bad + ":2:"), std::string::npos) << out.output;
+  const cairn::test::CommandResult usage = run(std::string(CAIRN_EVAL_CLI) + " --gt " + good + " --est " + good + " --align affine");
+  EXPECT_NE(usage.exit_code, 0);
+  EXPECT_NE(usage.output.find("expected se3, sim3 or none"), std::string::npos) << usage.output;
 }
 
 TEST(CairnEvalCli, PlotWritesAPng) {
@@ -155,13 +138,13 @@ TEST(CairnEvalCli, PlotWritesAPng) {
   CAIRN_REQUIRE_SHARED_DATA(dir, "trajectories");
   const std::string png = (std::filesystem::path(::testing::TempDir()) / "cairn_eval_plot.png").string();
   std::filesystem::remove(png);
-  const RunOutput out = run(std::string(CAIRN_EVAL_CLI) + " --gt " + (dir / "freiburg1_xyz-groundtruth.txt").string() +
+  const cairn::test::CommandResult out = run(std::string(CAIRN_EVAL_CLI) + " --gt " + (dir / "freiburg1_xyz-groundtruth.txt").string() +
                             " --est " + (dir / "freiburg1_xyz-ORB_kf_mono.txt").string() + " --align sim3 --plot " +
                             png);
-  if (out.status != 0 && out.text.find("No module named") != std::string::npos) {
-    GTEST_SKIP() << "/usr/bin/python3 with matplotlib is not available: " << out.text;
+  if (out.exit_code != 0 && out.output.find("No module named") != std::string::npos) {
+    GTEST_SKIP() << "/usr/bin/python3 with matplotlib is not available: " << out.output;
   }
-  ASSERT_EQ(out.status, 0) << out.text;
+  ASSERT_EQ(out.exit_code, 0) << out.output;
   ASSERT_TRUE(std::filesystem::exists(png));
   std::ifstream f(png, std::ios::binary);
   char magic[4] = {};

@@ -7,43 +7,35 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include "cairn/eval/trajectory.hpp"
+#include "cairn/test/run_command.hpp"
 #include "cairn/test/shared_data.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
+using cairn::test::json_number;
+
 const fs::path kWork = fs::path(CAIRN_TEST_WORK_DIR);
 
+// A tool that must succeed: its standard output.
 std::string run(const std::string& command) {
-  std::string out;
-  FILE* p = ::popen(command.c_str(), "r");
-  if (p == nullptr) return out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
-  const int rc = ::pclose(p);
-  EXPECT_EQ(rc, 0) << command << "\n" << out;
-  return out;
+  const cairn::test::CommandResult r = cairn::test::run_command(command);
+  EXPECT_EQ(r.exit_code, 0) << command << "\n" << r.output;
+  return r.output;
 }
 
 // Exit status and combined output.
 std::pair<int, std::string> run_status(const std::string& command) {
-  std::string out;
-  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) return {-1, out};
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
-  const int rc = ::pclose(p);
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, out};
+  cairn::test::CommandResult r = cairn::test::run_command(command + " 2>&1");
+  return {r.exit_code, std::move(r.output)};
 }
 
 void write_pgm(const fs::path& file, int w, int h, unsigned seed) {
@@ -53,19 +45,6 @@ void write_pgm(const fs::path& file, int w, int h, unsigned seed) {
     seed = seed * 1103515245U + 12345U;
     o.put(static_cast<char>((seed >> 16) & 0xFF));
   }
-}
-
-// A number of a flat one-line JSON object (the tools print one).
-double json_number(const std::string& json, const std::string& key) {
-  const std::regex re("\"" + key + "\": *(-?[0-9.eE+-]+|true|false)");
-  std::smatch m;
-  if (!std::regex_search(json, m, re)) {
-    ADD_FAILURE() << "no key " << key << " in " << json;
-    return std::nan("");
-  }
-  if (m[1] == "true") return 1.0;
-  if (m[1] == "false") return 0.0;
-  return std::stod(m[1]);
 }
 
 fs::path convert(const std::string& kind, const fs::path& src, const std::string& name) {

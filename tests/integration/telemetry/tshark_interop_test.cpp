@@ -13,6 +13,7 @@
 
 #include "cairn/telemetry/encoder.hpp"
 #include "cairn/telemetry/space_packet.hpp"
+#include "cairn/test/run_command.hpp"
 #include "pcap_writer.hpp"
 
 namespace cairn::telemetry {
@@ -40,21 +41,6 @@ struct Expected {
   std::uint16_t sequence;
   std::uint16_t data_length;
 };
-
-std::string run(const std::string& command, int& exit_code) {
-  std::string output;
-  std::FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) {
-    exit_code = -1;
-    return output;
-  }
-  std::array<char, 4096> chunk{};
-  std::size_t n = 0;
-  while ((n = std::fread(chunk.data(), 1, chunk.size(), pipe)) > 0) output.append(chunk.data(), n);
-  const int status = pclose(pipe);
-  exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return output;
-}
 
 TEST(TsharkInterop, DissectsOurPacketsAsCcsdsWithOurApidSequenceCountAndLength) {
   CAIRN_SKIP_IF_EMULATED();
@@ -98,11 +84,12 @@ TEST(TsharkInterop, DissectsOurPacketsAsCcsdsWithOurApidSequenceCountAndLength) 
   const std::string errors = file + ".stderr";
   ASSERT_TRUE(pcap.write(file));
 
-  int code = 0;
-  const std::string out = run(tshark + " -n -r " + file + " -d udp.port==" + std::to_string(kPort) +
-                                  ",ccsds -T fields -E separator=, -e ccsds.version -e ccsds.type"
-                                  " -e ccsds.secheader -e ccsds.apid -e ccsds.seqnum -e ccsds.length 2>" + errors,
-                              code);
+  const std::string command = tshark + " -n -r " + file + " -d udp.port==" + std::to_string(kPort) +
+                              ",ccsds -T fields -E separator=, -e ccsds.version -e ccsds.type"
+                              " -e ccsds.secheader -e ccsds.apid -e ccsds.seqnum -e ccsds.length 2>" + errors;
+  const cairn::test::CommandResult tshark_run = cairn::test::run_command(command);
+  const int code = tshark_run.exit_code;
+  const std::string& out = tshark_run.output;
   std::ifstream err_stream(errors);
   const std::string tshark_stderr((std::istreambuf_iterator<char>(err_stream)), std::istreambuf_iterator<char>());
   std::filesystem::remove(file);
