@@ -8,9 +8,10 @@
 //   2. P3P RANSAC over those matches (solve_p3p on three random matches, every solution scored by the number of
 //      matches it reprojects within a pixel threshold through the camera's projection), with an adaptive number
 //      of hypotheses under a hard bound and a seeded PRNG (repeatable);
-//   3. the camera pose of the best hypothesis and its inliers are returned; RoverSlam refines the pose with the
-//      rigid-body virtual observation's Levenberg-Marquardt step and feeds it to the EKF as one pose measurement
-//      of the whole map (rover_slam.cpp, fsw/estimation/README.md "Lost mode").
+//   3. the camera pose of the best hypothesis and its inliers are returned. RoverSlam refines the pose with the
+//      rigid-body virtual observation's Levenberg-Marquardt step; inside the prediction's χ² gate it only
+//      confirms the prediction, outside it relaxes the robot pose covariance and applies the pose as one
+//      measurement (rover_slam.cpp, fsw/estimation/README.md "Lost mode").
 // Fixed storage (kMaxMapPoints map points, vision::kMaxFeatures matches), no heap, bounded work:
 // O(map points × features) Hamming distances, then hypotheses × 4 × matches reprojections.
 #include <array>

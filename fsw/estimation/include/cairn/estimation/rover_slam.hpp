@@ -120,9 +120,11 @@ struct RoverSlamConfig {
   // Relocalisation while lost (the paper's "relaxed when lost"; on by default). A lost SLAM first drops the χ²
   // gates for the map it had when it got lost: every map point with a usable 3-D position (XYZ points,
   // inverse-depth points with σ_ρ/ρ ≤ lost_reloc_max_depth_ratio, rigid-body points) is matched against every
-  // feature by descriptor, P3P RANSAC finds the camera pose (relocalisation.hpp), the virtual observation's LM
-  // refines it on the inliers (the map as one fixed rigid body) and the EKF takes it as one pose measurement.
-  // If that fails, the usual gated association runs (its gates have grown with the prediction's covariance), but
+  // feature by descriptor, P3P RANSAC finds the camera pose (relocalisation.hpp) and the virtual observation's LM
+  // refines it on the inliers (the map as one fixed rigid body). Inside the prediction's χ² gate it confirms the
+  // prediction and the usual association recovers; outside (a kidnap) the robot pose covariance is relaxed to
+  // cover the difference and the EKF takes the pose as one measurement of the robot pose.
+  // If relocalisation fails, the usual gated association runs (its gates have grown with the prediction's covariance), but
   // its matches are only used when there are at least lost_recover_min_matches of them: a few matches in grown
   // gates are more often wrong than right. Misses are only counted on frames that tracked (≥ lost_min_matches
   // accepted), so a blackout does not delete the map that relocalisation needs.
