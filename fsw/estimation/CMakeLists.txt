@@ -1,9 +1,8 @@
-# cairn_estimation: EKF-SLAM state storage, motion and measurement models, batched update, landmark lifecycle
-# and rigid-body landmarks, and the rover's frame pipeline (RoverSlam, over fsw/vision's lenses and features).
+# cairn_estimation: the filters (EKF-SLAM state storage, motion and measurement models, batched update, landmark
+# lifecycle and rigid-body landmarks). It knows nothing of images or features: fsw/slam drives it from those.
 # Every source in src/ joins the library, so new model files need no CMake edit.
 file(GLOB CAIRN_ESTIMATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-cairn_add_library(cairn_estimation FSW SOURCES ${CAIRN_ESTIMATION_SOURCES} DEPS cairn_core cairn_vision Eigen3::Eigen)
-
+cairn_add_library(cairn_estimation FSW SOURCES ${CAIRN_ESTIMATION_SOURCES} DEPS cairn_core Eigen3::Eigen)
 # Host-tuning flags for benchmarking only: the flight binary must run on other machines, so this is off.
 option(CAIRN_ESTIMATION_NATIVE "Build cairn_estimation with -march=native (benchmarks on this host only)" OFF)
 if(CAIRN_ESTIMATION_NATIVE)

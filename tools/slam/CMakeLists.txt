@@ -7,6 +7,6 @@ if(NOT CAIRN_HAVE_YAML OR NOT TARGET cairn_eval OR NOT TARGET cairn_fsw_config O
 endif()
 add_executable(cairn-slam src/cairn_slam.cpp src/visual_slam.cpp)
 target_include_directories(cairn-slam PRIVATE include)
-target_link_libraries(cairn-slam PRIVATE cairn_flags cairn_source_dir cairn_mrclam cairn_estimation cairn_vision
+target_link_libraries(cairn-slam PRIVATE cairn_flags cairn_source_dir cairn_mrclam cairn_slam
   cairn_replay cairn_odometry cairn_odometry_tracker cairn_eval cairn_fault cairn_fsw_config yaml-cpp)
 set_target_properties(cairn-slam PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -11,7 +11,6 @@ namespace cairn::app {
 namespace {
 
 // Pieces of the odometry timeline per estimate run: the tracker's two buffers cut it at most this often.
-constexpr int kMaxPiecesPerRun = 2 * static_cast<int>(odometry::kTrackerCapacity) + 8;
 
 std::uint32_t clamp16(int v) { return static_cast<std::uint32_t>(std::clamp(v, 0, 65535)); }
 
@@ -54,7 +53,7 @@ Status FlightSoftware::init(const FswConfig& config, const FlightHal& hal, const
     error = config_.file + ": features: the feature extractor rejects its configuration";
     return Status::kConfig;
   }
-  slam_ = std::make_unique<estimation::RoverSlam>();
+  slam_ = std::make_unique<slam::RoverSlam>();
   if (!ok(slam_->init(config_.estimator, *lens_.get(), config_.camera.eta_body_camera))) {
     error = config_.file + ": estimator: the estimator rejects its configuration (capacity, landmarks, noise)";
     return Status::kConfig;
@@ -65,6 +64,11 @@ Status FlightSoftware::init(const FswConfig& config, const FlightHal& hal, const
   }
   if (!monitor_.configure(config_.integrity, slam_->config().noise)) {
     error = config_.file + ": integrity: the monitor rejects its configuration (window, limits, periods)";
+    return Status::kConfig;
+  }
+  fusion_ = std::make_unique<slam::FusionLoop>(*slam_, tracker_, monitor_);
+  if (options_.trajectory_capacity > 0 && !ok(trajectory_.init(options_.trajectory_capacity))) {
+    error = "the trajectory log cannot be allocated";
     return Status::kConfig;
   }
   queue_ = std::make_unique<std::array<QueuedFrame, kFeatureQueueDepth>>();
@@ -103,10 +107,7 @@ Status FlightSoftware::start(std::string& error) {
   }
   // One timeline for the executive, the tracker and the estimator: it starts now.
   start_ = hal_.clock->now();
-  tracker_.reset(start_);
-  (void)slam_->predict_to(start_, estimation::RoverInput{});
-  monitor_.start(slam_->estimator(), start_);
-  last_odometry_end_ = start_;
+  fusion_->start(start_);
   if (options_.inject_decoded_faults) decoded_faults_.init(options_.decoded_faults, start_);
   return Status::kOk;
 }
@@ -165,23 +166,6 @@ void FlightSoftware::CameraRxTask::run(const exec::TickContext&) noexcept {
 
 // ---- estimate ----------------------------------------------------------------------------------------------
 
-void FlightSoftware::advance_to(Timestamp t) noexcept {
-  estimation::RoverInput u;
-  Timestamp end;
-  for (int i = 0; i < kMaxPiecesPerRun && ok(tracker_.next_input(t, u, end)); ++i) {
-    // How long the odometry has been silent when this piece starts: the motion model keeps the last velocity
-    // through a short total silence and holds the pose after it (rover_motion_model.hpp).
-    input_valid_ = u.wheels_valid || u.gyro_valid;
-    const Timestamp piece_start = slam_->time();
-    u.silence_s = input_valid_ || !piece_start.valid() || !last_odometry_end_.valid()
-                      ? 0.0
-                      : std::max(0.0, (piece_start - last_odometry_end_).seconds_f());
-    (void)slam_->predict_to(end, u);  // a rejected input is counted by the estimator
-    monitor_.observe_input(end, u);
-    if (input_valid_) last_odometry_end_ = end;
-  }
-}
-
 Timestamp FlightSoftware::data_end() const noexcept {
   Timestamp end = tracker_.newest_time();
   if (last_frame_time_.valid() && (!end.valid() || last_frame_time_ > end)) end = last_frame_time_;
@@ -195,37 +179,29 @@ void FlightSoftware::EstimateTask::run(const exec::TickContext&) noexcept {
   while (f_.queue_count_ > 0) {
     QueuedFrame& q = (*f_.queue_)[f_.queue_head_];
     if (q.time > fusion) break;
-    f_.advance_to(q.time);
-    if (f_.monitor_.vision_suspended(q.time)) {
-      ++f_.frames_suspended_;  // dead-reckoning policy after a reset: odometry only for a while
-    } else {
-      (void)f_.slam_->process_frame(q.time, q.features);
-    }
-    ++f_.frames_processed_;
+    f_.fusion_->fuse_frame(q.time, q.features);
+    if (f_.trajectory_.capacity() > 0) f_.trajectory_.push(q.time, f_.slam_->estimate().eta_map_body);
     f_.queue_head_ = (f_.queue_head_ + 1) % kFeatureQueueDepth;
     --f_.queue_count_;
   }
-  f_.advance_to(fusion);
+  f_.fusion_->advance_to(fusion);
   f_.run_integrity(fusion);
 }
 
-estimation::Estimator& FlightSoftware::mutable_estimator() noexcept { return slam_->mutable_estimator(); }
-
 void FlightSoftware::run_integrity(Timestamp now) noexcept {
-  const integrity::Divergence d = monitor_.check(slam_->estimator(), now);
-  if (d == integrity::Divergence::kNone) {
+  const slam::IntegrityOutcome o = fusion_->check_integrity(now);
+  if (o.divergence == integrity::Divergence::kNone) {
     divergence_reported_ = false;
     return;
   }
-  if (monitor_.reset_due(d, now)) {
-    (void)monitor_.apply_reset(mutable_estimator(), d, now);
-    pending_reason_ = d;
+  if (o.reset_applied) {
+    pending_reason_ = o.divergence;
     pending_reset_applied_ = true;
     ++pending_reset_events_;
     divergence_reported_ = false;
   } else if (!divergence_reported_) {
     // Report-only, or too soon after the previous reset: one event for the episode.
-    pending_reason_ = d;
+    pending_reason_ = o.divergence;
     pending_reset_applied_ = false;
     ++pending_reset_events_;
     divergence_reported_ = true;
@@ -320,7 +296,7 @@ void FlightSoftware::send_event(const telemetry::Event& event) noexcept {
 }
 
 void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
-  const estimation::RoverPoseEstimate e = slam_->estimate();
+  const slam::RoverPoseEstimate e = slam_->estimate();
   const estimation::EstimatorHealth& h = slam_->estimator().health();
   out.time = e.time.valid() ? e.time : start_;
   for (int i = 0; i < 3; ++i) {
@@ -342,7 +318,7 @@ void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
     out.mode = e.tracking ? telemetry::EstimatorMode::kTracking : telemetry::EstimatorMode::kDeadReckoning;
   }
   out.flags = 0;
-  if (input_valid_) out.flags |= telemetry::pose_flags::kOdometryUsed;
+  if (fusion_->odometry_in_use()) out.flags |= telemetry::pose_flags::kOdometryUsed;
   if (h.updates > updates_at_last_pose_) out.flags |= telemetry::pose_flags::kVisionUpdated;
   if (!e.tracking) out.flags |= telemetry::pose_flags::kStale;
   if (monitor_.counters().resets > resets_at_last_pose_) out.flags |= telemetry::pose_flags::kReset;
@@ -430,7 +406,7 @@ void FlightSoftware::send_health() noexcept {
   gated_at_last_health_ = e.gated;
 
   const odometry::OdometryTrackerCounters& t = tracker_.counters();
-  const estimation::RoverSlamHealth& s = slam_->health();
+  const slam::RoverSlamHealth& s = slam_->health();
   h.rejected_inputs = telemetry::wrap32(decode_rejects_ + hal_.can->counters().malformed + t.late_dropped +
                                         t.duplicates + t.invalid + t.overflow + s.rejected_inputs +
                                         e.rejected_inputs + extract_failures_ + gate_.counters().rejected());
@@ -470,7 +446,7 @@ void FlightSoftware::send_final_telemetry() noexcept {
 FlightSummary FlightSoftware::summary() const noexcept {
   FlightSummary s;
   s.camera_frames = camera_frames_;
-  s.frames_processed = frames_processed_;
+  s.frames_processed = fusion_->counters().frames_fused;
   s.frames_dropped = frames_dropped_;
   s.can_frames = can_frames_;
   s.poses_sent = poses_sent_;
@@ -484,13 +460,13 @@ FlightSummary FlightSoftware::summary() const noexcept {
   s.inputs_refused = gate_.counters().rejected();
   s.divergences = monitor_.counters().divergences;
   s.resets = monitor_.counters().resets;
-  s.frames_suspended = frames_suspended_;
+  s.frames_suspended = fusion_->counters().frames_suspended;
   return s;
 }
 
 // ---- map output --------------------------------------------------------------------------------------------
 
-bool write_map_csv(const estimation::RoverSlam& slam, const std::string& path) {
+bool write_map_csv(const slam::RoverSlam& slam, const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) return false;
   const estimation::Estimator& est = slam.estimator();

@@ -148,9 +148,14 @@ void read_features(ConfigNode n, FswConfig& c) {
 }
 
 void read_estimator(ConfigNode n, FswConfig& c) {
-  estimation::RoverSlamConfig& s = c.estimator;
+  slam::RoverSlamConfig& s = c.estimator;
   estimation::EstimatorConfig& e = s.estimator;
   s.vision_enabled = n.boolean_or("vision_enabled", true);
+  // odometry: wheels + gyro predict (the rover's model); constant_velocity: a camera alone (no CAN), §6.2.
+  s.motion = n.choice_or("motion", 0, {"odometry", "constant_velocity"}) == 0 ? slam::RoverMotion::kOdometry
+                                                                              : slam::RoverMotion::kConstantVelocity;
+  s.constant_velocity.sigma_v = n.number_or("cv_sigma_v", s.constant_velocity.sigma_v, 1e-6, 100.0);
+  s.constant_velocity.sigma_omega = n.number_or("cv_sigma_omega", s.constant_velocity.sigma_omega, 1e-6, 100.0);
   e.capacity = static_cast<int>(n.integer_or("state_capacity", estimation::kDefaultStateCapacity,
                                              estimation::kMaxRobotDim, estimation::kDefaultStateCapacity));
   e.max_landmarks = static_cast<int>(n.integer_or("max_landmarks", estimation::kMaxLandmarks, 1,

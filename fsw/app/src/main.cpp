@@ -1,5 +1,5 @@
 // cairn-fsw --config FILE [--replay DIR] [--realtime] [--telemetry ADDR:PORT] [--dead-reckoning]
-//           [--map-out FILE] [--max-duration S] [--faults FILE]
+//           [--map-out FILE] [--trajectory FILE] [--max-duration S] [--faults FILE]
 //
 // The flight program: reads the configuration, builds the HAL (replay drivers with --replay, the real drivers
 // otherwise), wires the tasks into the cyclic executive (flight_software.hpp) and runs until the recording is
@@ -53,13 +53,14 @@ struct Options {
   std::string telemetry;
   bool dead_reckoning = false;
   std::string map_out;
+  std::string trajectory;
   double max_duration_s = 0.0;
   std::string faults;
 };
 
 constexpr const char* kUsage =
     "usage: cairn-fsw --config FILE [--replay DIR] [--realtime] [--telemetry ADDR:PORT] [--dead-reckoning]\n"
-    "                 [--map-out FILE] [--max-duration SECONDS] [--faults FILE]\n"
+    "                 [--map-out FILE] [--trajectory FILE] [--max-duration SECONDS] [--faults FILE]\n"
     "  --config          the rover configuration (config/rover.yaml; keys: docs/configuration.md)\n"
     "  --replay          run on a recording (docs/recording-format.md) instead of the real drivers\n"
     "  --realtime        replay at wall-clock speed (default: as fast as possible, deterministic), and apply\n"
@@ -67,6 +68,8 @@ constexpr const char* kUsage =
     "  --telemetry       send telemetry to ADDR:PORT instead of the configured destination\n"
     "  --dead-reckoning  odometry only: no vision updates (the baseline of the demo)\n"
     "  --map-out         write the final map as CSV at exit (id,type,x,y,z; rigid bodies with their points)\n"
+    "  --trajectory      write the pose after every fused camera frame as TUM at exit (with --replay; the\n"
+    "                    same file cairn-slam --out writes for the same recording and configuration)\n"
     "  --max-duration    stop after this many seconds of the run's timeline\n"
     "  --faults          inject the faults of this plan between the drivers and the flight software (tests;\n"
     "                    docs/configuration.md, \"Fault injection\")\n";
@@ -90,7 +93,7 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       o.realtime = true;
     } else if (arg == "--dead-reckoning") {
       o.dead_reckoning = true;
-    } else if (arg == "--config" || arg == "--replay" || arg == "--telemetry" || arg == "--map-out" ||
+    } else if (arg == "--config" || arg == "--replay" || arg == "--telemetry" || arg == "--map-out" || arg == "--trajectory" ||
                arg == "--max-duration" || arg == "--faults") {
       const char* v = value();
       if (v == nullptr) {
@@ -101,6 +104,7 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       if (arg == "--replay") o.replay = v;
       if (arg == "--telemetry") o.telemetry = v;
       if (arg == "--map-out") o.map_out = v;
+      if (arg == "--trajectory") o.trajectory = v;
       if (arg == "--faults") o.faults = v;
       if (arg == "--max-duration") {
         char* end = nullptr;
@@ -343,6 +347,13 @@ int main(int argc, char** argv) {
 
   app::FlightOptions fo;
   fo.dead_reckoning = options->dead_reckoning;
+  if (!options->trajectory.empty()) {
+    if (rig.replay_camera == nullptr) {
+      std::fprintf(stderr, "cairn-fsw: --trajectory needs --replay with a camera recording\n");
+      return 2;
+    }
+    fo.trajectory_capacity = rig.replay_camera->frame_count();
+  }
   fo.heap_allocations = &app::heap_counter_allocations;
   // Real-time setup where time is real: the real drivers, or a replay at wall speed.
   if (!replay || options->realtime) {
@@ -487,7 +498,7 @@ int main(int argc, char** argv) {
                static_cast<unsigned long long>(s.slow_sends), app::kSlowSend.seconds_f() * 1e3);
   // The estimator's own counts, as key=value pairs for scripts (the demo's report reads them).
   const estimation::EstimatorHealth& est = g_flight->slam().estimator().health();
-  const estimation::RoverSlamHealth& sh = g_flight->slam().health();
+  const slam::RoverSlamHealth& sh = g_flight->slam().health();
   std::fprintf(stderr,
                "cairn-fsw: estimator: landmarks_created=%llu rigid_bodies_created=%llu id_to_xyz=%llu deleted=%llu "
                "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu lost_events=%llu "
@@ -521,6 +532,11 @@ int main(int argc, char** argv) {
                static_cast<unsigned long long>(g_flight->slam().motion_model().counters().hold));
   if (!options->map_out.empty() && !app::write_map_csv(g_flight->slam(), options->map_out)) {
     std::fprintf(stderr, "cairn-fsw: cannot write the map to '%s': %s\n", options->map_out.c_str(), std::strerror(errno));
+    return 1;
+  }
+  if (!options->trajectory.empty() && !g_flight->trajectory().write_tum(options->trajectory)) {
+    std::fprintf(stderr, "cairn-fsw: cannot write the trajectory to '%s': %s\n", options->trajectory.c_str(),
+                 std::strerror(errno));
     return 1;
   }
   if (!ok(run_status)) {

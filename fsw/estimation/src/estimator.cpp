@@ -38,6 +38,14 @@ void Estimator::reset_to_safe_state() noexcept {
   refresh_counts();
 }
 
+Status Estimator::restart(const double* robot_x, const ConstMatrixView& robot_p) noexcept {
+  reset_to_safe_state();
+  clear_fault();
+  if (robot_x == nullptr) return Status::kOk;
+  if (robot_p.rows() != config_.robot_dim || robot_p.cols() != config_.robot_dim) return Status::kInvalidInput;
+  return state_.reset(robot_x, robot_p);
+}
+
 PointQuaternion Estimator::robot_pose() const noexcept {
   PointQuaternion e;
   e.t = state_.segment<3>(robot::kPosition);

@@ -185,36 +185,40 @@ bool IntegrityMonitor::reset_due(Divergence d, Timestamp now) const noexcept {
   return !last_reset_.valid() || (now - last_reset_).seconds_f() >= config_.min_reset_interval_s;
 }
 
-Status IntegrityMonitor::apply_reset(estimation::Estimator& estimator, Divergence reason, Timestamp now) noexcept {
+ResetPlan IntegrityMonitor::plan_reset(const estimation::Estimator& estimator, Divergence reason) const noexcept {
   // Where to restart from: the good snapshot propagated by the odometry; without one (a divergence in the first
   // snapshot periods), the robot block as it is if that is a usable state (a NIS divergence: the map is what went
-  // wrong); else the estimator's configured safe state.
-  RoverVector x;
-  RoverMatrix p;
-  bool from_good = good_.valid;
-  if (from_good) {
-    x = good_.x;
-    p = good_.p;
+  // wrong); else the estimator's configured safe state. The map goes in every case: its landmarks are expressed
+  // relative to a diverged pose.
+  ResetPlan plan;
+  if (good_.valid) {
+    plan.from_state = true;
+    plan.x = good_.x;
+    plan.p = good_.p;
   } else if (reason == Divergence::kNisWindow && check_robot(estimator) == Divergence::kNone) {
-    x = Eigen::Map<const RoverVector>(estimator.state().mean_data());
-    p = estimator.state().cov_block<kDim, kDim>(0, 0);
-    from_good = true;
+    plan.from_state = true;
+    plan.x = Eigen::Map<const RoverVector>(estimator.state().mean_data());
+    plan.p = estimator.state().cov_block<kDim, kDim>(0, 0);
   }
-  if (from_good) p *= config_.reset_inflation;
-  estimator.reset_to_safe_state();  // the map goes: its landmarks are expressed relative to a diverged pose
-  if (from_good) {
-    const double qn = x.segment<4>(robot::kQuaternion).norm();
-    if (qn > 0.0) x.segment<4>(robot::kQuaternion) /= qn;
-    p = 0.5 * (p + p.transpose()).eval();
-    const double sp = config_.reset_min_position_sigma_m;
-    const double sq = 0.5 * config_.reset_min_attitude_sigma_rad;  // quaternion components: half the angle
-    for (int i = 0; i < 3; ++i) p(robot::kPosition + i, robot::kPosition + i) = std::max(p(robot::kPosition + i, robot::kPosition + i), sp * sp);
-    for (int i = 0; i < 4; ++i) {
-      p(robot::kQuaternion + i, robot::kQuaternion + i) = std::max(p(robot::kQuaternion + i, robot::kQuaternion + i), sq * sq);
-    }
-    if (const Status s = estimator.mutable_state().reset(x.data(), estimation::view(p)); !ok(s)) return s;
+  if (!plan.from_state) return plan;
+  plan.p *= config_.reset_inflation;
+  const double qn = plan.x.segment<4>(robot::kQuaternion).norm();
+  if (qn > 0.0) plan.x.segment<4>(robot::kQuaternion) /= qn;
+  plan.p = 0.5 * (plan.p + plan.p.transpose()).eval();
+  const double sp = config_.reset_min_position_sigma_m;
+  const double sq = 0.5 * config_.reset_min_attitude_sigma_rad;  // quaternion components: half the angle
+  for (int i = 0; i < 3; ++i) {
+    const int k = robot::kPosition + i;
+    plan.p(k, k) = std::max(plan.p(k, k), sp * sp);
   }
-  estimator.clear_fault();
+  for (int i = 0; i < 4; ++i) {
+    const int k = robot::kQuaternion + i;
+    plan.p(k, k) = std::max(plan.p(k, k), sq * sq);
+  }
+  return plan;
+}
+
+void IntegrityMonitor::reset_applied(const estimation::Estimator& estimator, Timestamp now) noexcept {
   ++counters_.resets;
   last_reset_ = now;
   // The new state is the best pose there is: it starts the snapshots again.
@@ -228,7 +232,6 @@ Status IntegrityMonitor::apply_reset(estimation::Estimator& estimator, Divergenc
   nis_sum_seen_ = h.nis_mean * static_cast<double>(h.nis_count);
   gated_seen_ = h.gated;
   faults_seen_ = h.faults;
-  return Status::kOk;
 }
 
 bool IntegrityMonitor::vision_suspended(Timestamp now) const noexcept {

@@ -206,6 +206,21 @@ void OdometryTracker::fill_gyro(Timestamp end, estimation::RoverInput& u) noexce
   u.gyro_valid = true;
 }
 
+Timestamp OdometryTracker::newest_sample_at_or_before(Timestamp t) const noexcept {
+  if (!t.valid()) return Timestamp::invalid();
+  Timestamp best = Timestamp::invalid();
+  const auto consider = [&](Timestamp candidate) {
+    if (!best.valid() || candidate > best) best = candidate;
+  };
+  const std::size_t w = covering(wheel_, t);
+  if (w < wheel_.size && wheel_.items[w].time == t) consider(t);
+  else if (w > 0) consider(wheel_.items[w - 1].time);
+  const std::size_t g = covering(gyro_, t);
+  if (g < gyro_.size && gyro_.items[g].time == t) consider(t);
+  else if (g > 0) consider(gyro_.items[g - 1].time);
+  return best;
+}
+
 Status OdometryTracker::next_input(Timestamp t_until, estimation::RoverInput& u, Timestamp& t_end) noexcept {
   if (!cursor_.valid()) {
     // No start given: the timeline starts at the first sample (there is nothing to say about before it).

@@ -81,7 +81,7 @@ TEST(FlightSoftware, ALongFastReplayTouchesNoHeapAfterInit) {
                                                             (flight->executive().health().frames % 100 > 2 ? 1 : 0));
   // The dead-reckoned yaw after 20 s at 0.1 rad/s: the prediction followed the odometry (2 rad; loose bound
   // because vision updates may pull it).
-  const estimation::RoverPoseEstimate e = flight->slam().estimate();
+  const slam::RoverPoseEstimate e = flight->slam().estimate();
   const double yaw = 2.0 * std::atan2(e.eta_map_body.q[3], e.eta_map_body.q[0]);
   EXPECT_NEAR(yaw, 2.0, 0.3);
   EXPECT_EQ(flight->last_health().heap_allocs_after_init, 0u);
@@ -188,7 +188,7 @@ TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
 
   // Runs: clean; upset with the default policy (re-initialise); upset with the dead-reckoning policy (vision off
   // for 3 s after the reset).
-  estimation::RoverPoseEstimate final_pose[3];
+  slam::RoverPoseEstimate final_pose[3];
   FlightSummary summary[3];
   std::uint64_t flight_updates_after_suspension = 0;
   std::uint64_t updates_at_reset = 0;
@@ -211,7 +211,8 @@ TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
         if (!ok(flight->step())) break;
         const double t = (rig.clock.now() - flight->start_time()).seconds_f();
         if (run > 0 && !upset && t >= 9.0) {
-          estimation::EkfState& s = flight->mutable_estimator().mutable_state();
+          // An upset behind the flight software's back, as a memory fault would be: no flight call writes the state.
+          estimation::EkfState& s = const_cast<estimation::Estimator&>(flight->slam().estimator()).mutable_state();
           x_at_upset = s.mean_data()[0];
           // The prediction recomputes the velocity from the wheels; a scaled quaternion it carries on.
           s.mean_data()[0] += 4.0;

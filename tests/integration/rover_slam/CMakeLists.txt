@@ -4,7 +4,7 @@ if(NOT TARGET cairn_eval OR NOT TARGET cairn_replay OR NOT TARGET cairn_odometry
   return()
 endif()
 add_executable(rover_slam_replay rover_slam_replay.cpp)
-target_link_libraries(rover_slam_replay PRIVATE cairn_flags cairn_source_dir cairn_estimation cairn_vision
+target_link_libraries(rover_slam_replay PRIVATE cairn_flags cairn_source_dir cairn_slam cairn_integrity
   cairn_replay cairn_odometry cairn_odometry_tracker cairn_eval yaml-cpp)
 set_target_properties(rover_slam_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

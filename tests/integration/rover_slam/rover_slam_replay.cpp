@@ -1,7 +1,7 @@
 // Test-side harness of RoverSlam on a cairn recording (e.g. `cairn-sim rover` → build/sim/default): reads
 // can.log through the rover frame decoder and the OdometryTracker, camera0/ through read_pgm and the
 // FeatureExtractor, runs RoverSlam as fast as possible and writes the body poses at the frame times as TUM.
-// Independent of cairn-fsw (which runs the same pieces under the executive): it evaluates the pipeline alone.
+// It runs the pipeline through fsw/slam's FusionLoop, as cairn-fsw's estimate task does, without the executive.
 //   rover_slam_replay --recording DIR --out FILE.tum [--dead-reckoning] [--frames N] [--no-rigid] [--no-ransac]
 // Host tool: allocates and throws freely.
 #include <yaml-cpp/yaml.h>
@@ -20,13 +20,15 @@
 #include <string>
 #include <vector>
 
-#include "cairn/estimation/rover_slam.hpp"
 #include "cairn/eval/trajectory.hpp"
+#include "cairn/integrity/integrity_monitor.hpp"
 #include "cairn/odometry/dbc.hpp"
 #include "cairn/odometry/odometry_tracker.hpp"
 #include "cairn/odometry/rover_samples.hpp"
 #include "cairn/replay/candump_reader.hpp"
 #include "cairn/replay/pgm.hpp"
+#include "cairn/slam/fusion_loop.hpp"
+#include "cairn/slam/rover_slam.hpp"
 #include "cairn/vision/feature_extractor.hpp"
 #include "cairn/vision/lens_models.hpp"
 
@@ -163,7 +165,7 @@ int main(int argc, char** argv) try {
   if (a.frames >= 0 && static_cast<std::size_t>(a.frames) < frames.size()) frames.resize(static_cast<std::size_t>(a.frames));
 
   // Start pose: the ground truth's first pose (the map frame is the rover's start; se3 alignment follows anyway).
-  estimation::RoverSlamConfig cfg;
+  slam::RoverSlamConfig cfg;
   cfg.estimator.capacity = 1200;
   cfg.estimator.rho0 = 0.1;
   cfg.estimator.sigma_rho = 0.5;
@@ -198,11 +200,15 @@ int main(int argc, char** argv) try {
   cfg.vision_enabled = !a.dead_reckoning;
   cfg.rigid_bodies = a.rigid;
   cfg.ransac = a.ransac;
-  auto slam = std::make_unique<estimation::RoverSlam>();
+  auto slam = std::make_unique<slam::RoverSlam>();
   if (const Status s = slam->init(cfg, *lens.get(), extrinsic); !ok(s)) throw std::runtime_error(std::string("RoverSlam init: ") + to_string(s));
 
   odometry::OdometryTracker tracker;
-  if (!ok(tracker.init(odometry::OdometryTrackerConfig{}))) throw std::runtime_error("tracker init");
+  const odometry::OdometryTrackerConfig tracker_config{};
+  if (!ok(tracker.init(tracker_config))) throw std::runtime_error("tracker init");
+  integrity::IntegrityMonitor monitor;
+  if (!monitor.configure(integrity::IntegrityConfig{}, slam->config().noise)) throw std::runtime_error("monitor init");
+  slam::FusionLoop fusion(*slam, tracker, monitor);
   vision::ExtractorConfig xcfg;
   xcfg.max_width = lens_params.width;
   xcfg.max_height = lens_params.height;
@@ -307,18 +313,10 @@ int main(int argc, char** argv) try {
       ++ci;
     }
   };
-  const auto predict_until = [&](Timestamp t) {
-    estimation::RoverInput u;
-    Timestamp t_end;
-    for (int guard = 0; guard < 100000; ++guard) {
-      if (tracker.next_input(t, u, t_end) != Status::kOk) break;
-      (void)slam->predict_to(t_end, u);
-    }
-  };
+  if (!frames.empty()) fusion.start(can.empty() || frames.front().t < can.front().t ? frames.front().t : can.front().t);
   for (std::size_t f = 0; f < frames.size(); ++f) {
     const Timestamp tf = frames[f].t;
-    push_until(tf + Duration::milliseconds(30));  // samples a little past the frame close its interval
-    predict_until(tf);
+    push_until(tf + tracker_config.fusion_horizon);  // what cairn-fsw's tracker holds when it fuses the frame
     replay::PgmInfo info;
     const fs::path img = a.recording / "camera0" / frames[f].file;
     if (!ok(replay::read_pgm(img.string().c_str(), lens_params.width, lens_params.height, pixels, scratch, info))) {
@@ -329,13 +327,14 @@ int main(int argc, char** argv) try {
     const hal::ImageView view{pixels.data(), info.width, info.height, info.width};
     (void)extractor->extract(view, *features);
     const auto t1 = std::chrono::steady_clock::now();
-    (void)slam->process_frame(tf, *features);
+    fusion.fuse_frame(tf, *features);
+    (void)fusion.check_integrity(tf);
     const auto t2 = std::chrono::steady_clock::now();
     extract_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
     const double ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
     slam_ms += ms;
     max_slam_ms = std::max(max_slam_ms, ms);
-    const estimation::RoverPoseEstimate e = slam->estimate();
+    const slam::RoverPoseEstimate e = slam->estimate();
     eval::StampedPose p;
     p.t = tf;
     p.position = e.eta_map_body.t;
@@ -344,7 +343,7 @@ int main(int argc, char** argv) try {
     const auto& h = slam->health();
     const auto& eh = slam->estimator().health();
     static const char* slow = std::getenv("CAIRN_SLAM_SLOW");
-    static estimation::RoverSlamHealth prev{};
+    static slam::RoverSlamHealth prev{};
     if (slow != nullptr && ms > std::atof(slow)) {
       std::fprintf(stderr, "slow frame %zu: %.1f ms dim %d assoc %u RB+%llu evicted+%llu created+%llu VO+%llu BP+%llu\n", f, ms,
                    slam->estimator().state().dim(), h.last_associations,

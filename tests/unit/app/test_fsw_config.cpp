@@ -184,7 +184,7 @@ TEST(FswConfig, LostModeAndTrackBeforeIntegrateAreConfigurable) {
   FswConfig c;
   std::string error;
   ASSERT_TRUE(load_fsw_config((test::source_dir() / "config" / "rover.yaml").string(), c, error)) << error;
-  const estimation::RoverSlamConfig defaults{};
+  const slam::RoverSlamConfig defaults{};
   EXPECT_EQ(c.estimator.lost_min_matches, defaults.lost_min_matches);  // the file states the built-in defaults
   EXPECT_EQ(c.estimator.lost_after_frames, defaults.lost_after_frames);
   EXPECT_EQ(c.estimator.lost_reinitialise, defaults.lost_reinitialise);
@@ -204,7 +204,7 @@ TEST(FswConfig, RelocalisationIsConfigurableAndItsBoundsAreChecked) {
   FswConfig c;
   std::string error;
   ASSERT_TRUE(load_fsw_config((test::source_dir() / "config" / "rover.yaml").string(), c, error)) << error;
-  const estimation::RoverSlamConfig d{};
+  const slam::RoverSlamConfig d{};
   // The file states the built-in defaults.
   EXPECT_EQ(c.estimator.lost_relocalise, d.lost_relocalise);
   EXPECT_EQ(c.estimator.lost_recover_min_matches, d.lost_recover_min_matches);

@@ -9,7 +9,7 @@
 #include <numbers>
 #include <random>
 
-#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/slam/rover_slam.hpp"
 #include "cairn/integrity/episode_limiter.hpp"
 #include "cairn/integrity/input_gate.hpp"
 #include "cairn/integrity/integrity_monitor.hpp"
@@ -409,16 +409,24 @@ class MonitorTest : public ::testing::Test {
     lp.cx = 319.5;
     lp.cy = 239.5;
     ASSERT_EQ(vision::make_lens(lp, lens_), Status::kOk);
-    estimation::RoverSlamConfig c;
+    slam::RoverSlamConfig c;
     c.estimator.capacity = 64;
     c.vision_enabled = false;
-    slam_ = std::make_unique<estimation::RoverSlam>();
+    slam_ = std::make_unique<slam::RoverSlam>();
     ASSERT_EQ(slam_->init(c, *lens_.get(), PointQuaternion{}), Status::kOk);
     ASSERT_TRUE(monitor_.configure(config_, slam_->config().noise));
     ASSERT_EQ(slam_->predict_to(Timestamp{0}, estimation::RoverInput{}), Status::kOk);
     monitor_.start(slam_->estimator(), Timestamp{0});
   }
+  // Upsets are written behind the pipeline's back, as a memory fault would be: no flight call writes the state.
   estimation::Estimator& writable() { return const_cast<estimation::Estimator&>(slam_->estimator()); }
+  // The reset as the fusion loop applies it: the monitor plans, the pipeline restarts, the monitor is told.
+  Status apply_reset(Divergence d) {
+    const integrity::ResetPlan plan = monitor_.plan_reset(slam_->estimator(), d);
+    const Status s = slam_->restart(plan.from_state ? plan.x.data() : nullptr, estimation::view(plan.p));
+    monitor_.reset_applied(slam_->estimator(), t_);
+    return s;
+  }
   // Drives straight at 0.5 m/s (wheels and gyro) for `seconds`, 10 ms pieces, a check every 20 ms; returns the
   // first divergence found (and does not reset).
   Divergence drive(double seconds) {
@@ -442,7 +450,7 @@ class MonitorTest : public ::testing::Test {
   double x() const { return slam_->estimator().state().mean_data()[0]; }
 
   vision::LensStorage lens_;
-  std::unique_ptr<estimation::RoverSlam> slam_;
+  std::unique_ptr<slam::RoverSlam> slam_;
   IntegrityConfig config_{};
   IntegrityMonitor monitor_;
   Timestamp t_{0};
@@ -460,7 +468,7 @@ TEST_F(MonitorTest, AnImpossibleSpeedIsResetToTheGoodPoseMovedOnByTheOdometry) {
   const Divergence d = monitor_.check(slam_->estimator(), t_);
   ASSERT_EQ(d, Divergence::kSpeedBound);
   ASSERT_TRUE(monitor_.reset_due(d, t_));
-  ASSERT_EQ(monitor_.apply_reset(writable(), d, t_), Status::kOk);
+  ASSERT_EQ(apply_reset(d), Status::kOk);
   // Back where the odometry says the rover is, with the covariance inflated, and the map gone.
   EXPECT_NEAR(x(), x_before, 1e-6);
   EXPECT_NEAR(slam_->estimator().state().mean_data()[estimation::robot::kVelocity], 0.5, 1e-6);
@@ -489,7 +497,7 @@ TEST_F(MonitorTest, TheEstimatorsOwnSafeResetToTheStartIsUndone) {
   const Divergence d = monitor_.check(slam_->estimator(), t_);
   ASSERT_EQ(d, Divergence::kEstimatorFault);
   ASSERT_TRUE(monitor_.reset_due(d, t_));
-  ASSERT_EQ(monitor_.apply_reset(writable(), d, t_), Status::kOk);
+  ASSERT_EQ(apply_reset(d), Status::kOk);
   EXPECT_NEAR(x(), 3.005, 1e-6);  // 6.01 s at 0.5 m/s
   EXPECT_FALSE(slam_->estimator().health().fault_latched);
 }
@@ -536,7 +544,7 @@ TEST_F(MonitorTest, DeadReckoningPolicySuspendsVisionAfterAResetAndResetsAreSpac
   writable().mutable_state().mean_data()[estimation::robot::kVelocity] = 60.0;
   Divergence d = monitor_.check(slam_->estimator(), t_);
   ASSERT_TRUE(monitor_.reset_due(d, t_));
-  ASSERT_EQ(monitor_.apply_reset(writable(), d, t_), Status::kOk);
+  ASSERT_EQ(apply_reset(d), Status::kOk);
   EXPECT_TRUE(monitor_.vision_suspended(t_ + Duration::milliseconds(2900)));
   EXPECT_FALSE(monitor_.vision_suspended(t_ + Duration::milliseconds(3100)));
   // A second divergence within min_reset_interval_s is reported, not reset.
@@ -554,7 +562,7 @@ TEST_F(MonitorTest, ChecksPropagationAndResetsTouchNoHeap) {
       (void)drive(3.0);
       writable().mutable_state().mean_data()[estimation::robot::kVelocity] = 60.0;
       const Divergence d = monitor_.check(slam_->estimator(), t_);
-      if (monitor_.reset_due(d, t_)) (void)monitor_.apply_reset(writable(), d, t_);
+      if (monitor_.reset_due(d, t_)) (void)apply_reset(d);
     }
   });
   EXPECT_EQ(monitor_.counters().resets, 5u);

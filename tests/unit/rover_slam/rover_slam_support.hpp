@@ -7,13 +7,13 @@
 #include <cstdlib>
 #include <memory>
 
-#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/slam/rover_slam.hpp"
 #include "synthetic_world.hpp"
 
 namespace cairn::test {
 
-inline estimation::RoverSlamConfig rover_slam_test_config() {
-  estimation::RoverSlamConfig c;
+inline slam::RoverSlamConfig rover_slam_test_config() {
+  slam::RoverSlamConfig c;
   c.estimator.capacity = 1024;
   c.estimator.rho0 = 0.2;
   c.estimator.sigma_rho = 0.2;
@@ -49,7 +49,7 @@ inline Eigen::Vector3d attitude_error(const Eigen::Vector4d& q_est, const Eigen:
 }
 
 // Runs steps [0, steps) (all when steps < 0). NEES every nees_every frames (0: never).
-inline RunResult run_world(World& world, estimation::RoverSlam& slam, vision::FeatureFrame& frame, int steps = -1,
+inline RunResult run_world(World& world, slam::RoverSlam& slam, vision::FeatureFrame& frame, int steps = -1,
                            int nees_every = 0) {
   RunResult r;
   const int n = steps < 0 ? world.steps() + 1 : std::min(steps, world.steps() + 1);
@@ -71,7 +71,7 @@ inline RunResult run_world(World& world, estimation::RoverSlam& slam, vision::Fe
                   (unsigned long long)h.virtual_observations, (unsigned long long)h.evicted);
     }
     r.max_frame_ms = std::max(r.max_frame_ms, ms);
-    const estimation::RoverPoseEstimate e = slam.estimate();
+    const slam::RoverPoseEstimate e = slam.estimate();
     const Eigen::Vector3d dp = e.eta_map_body.t - world.pose(k).t;
     se += dp.squaredNorm();
     r.final_error = dp.norm();

@@ -10,7 +10,8 @@
 #include "cairn/test/alloc_guard.hpp"
 #include "rover_slam_support.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;
 namespace {
 
 using test::run_world;
@@ -82,9 +83,10 @@ TEST(RoverSlamSynthetic, BeatsDeadReckoningOnAnSArcWithSlipAndGyroBias) {
 }
 
 }  // namespace
-}  // namespace cairn::estimation
+}  // namespace cairn::slam
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;
 namespace {
 
 // Pose NEES (6 dof: position, map-frame attitude error) averaged over 240 frames of 6 seeds. The samples of one
@@ -114,9 +116,10 @@ TEST(RoverSlamSynthetic, PoseNeesOverMonteCarloSeedsStaysNearItsDof) {
 }
 
 }  // namespace
-}  // namespace cairn::estimation
+}  // namespace cairn::slam
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;
 namespace {
 
 // Thousands of frames (a 150 s drive at 25 frames/s) with creation, ID→XYZ, deletion, eviction and rigid bodies,
@@ -150,4 +153,4 @@ TEST(RoverSlamSynthetic, ThousandsOfFramesTouchNoHeap) {
 }
 
 }  // namespace
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

@@ -7,7 +7,8 @@
 
 #include "rover_slam_support.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;
 namespace {
 
 using test::run_world;
@@ -141,4 +142,4 @@ TEST(LensProjection, RayJacobianIsARightInverseOfTheProjectionJacobianForEveryLe
 }
 
 }  // namespace
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

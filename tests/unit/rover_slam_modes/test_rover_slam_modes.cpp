@@ -8,7 +8,8 @@
 #include "cairn/test/alloc_guard.hpp"
 #include "rover_slam_support.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;
 namespace {
 
 using test::World;
@@ -306,4 +307,4 @@ TEST(RoverSlamTrackBeforeIntegrate, ClutterStaysOutOfTheStateAndTheTrackStillHol
 }
 
 }  // namespace
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

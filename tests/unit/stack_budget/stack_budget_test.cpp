@@ -20,7 +20,8 @@
 #include "cairn/test/shared_data.hpp"
 #include "rover_slam_support.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;
 namespace {
 
 constexpr unsigned char kPaint = 0xA5;
@@ -122,4 +123,4 @@ TEST(StackBudget, RoverSlamOnTheSyntheticYardFitsThePrefaultedStack) {
 }
 
 }  // namespace
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

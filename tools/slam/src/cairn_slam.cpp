@@ -13,7 +13,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "cairn/mrclam/slam_cli.hpp"
-#include "cairn/slam/visual_slam.hpp"
+#include "cairn/slam_cli/visual_slam.hpp"
 
 namespace {
 
@@ -37,7 +37,7 @@ bool has_detections(const fs::path& rec) {
 int usage() {
   std::cerr << "range-bearing mode (recording.yaml with a detections file: MRCLAM, Victoria Park):\n";
   cairn::mrclam::slam_usage("cairn-slam");
-  cairn::slam::visual_usage(std::cerr);
+  cairn::slam_cli::visual_usage(std::cerr);
   return 2;
 }
 
@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (has_detections(args[0])) return cairn::mrclam::slam_command(prog, args);
-    return cairn::slam::visual_command(prog, args);
+    return cairn::slam_cli::visual_command(prog, args);
   } catch (const std::exception& e) {
     std::cerr << prog << ": " << e.what() << "\n";
     return 1;

@@ -21,7 +21,10 @@
 #include <vector>
 
 #include "cairn/app/fsw_config.hpp"
-#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/integrity/integrity_monitor.hpp"
+#include "cairn/slam/fusion_loop.hpp"
+#include "cairn/slam/pose_log.hpp"
+#include "cairn/slam/rover_slam.hpp"
 #include "cairn/eval/trajectory.hpp"
 #include "cairn/fault/fault_camera.hpp"
 #include "cairn/hal/camera.hpp"
@@ -30,7 +33,8 @@
 #include "cairn/odometry/rover_samples.hpp"
 #include "cairn/replay/candump_reader.hpp"
 #include "cairn/replay/pgm.hpp"
-#include "cairn/slam/visual_slam.hpp"
+#include "cairn/replay/recording.hpp"
+#include "cairn/slam_cli/visual_slam.hpp"
 #include "cairn/vision/feature_extractor.hpp"
 #include "cairn/vision/lens_models.hpp"
 
@@ -364,6 +368,40 @@ double env_or(const char* name, double v) {
   return e != nullptr ? std::atof(e) : v;
 }
 
+// Without --config: the settings the tool's recordings were run with, and the CAIRN_SLAM_* experiment knobs.
+// With --config none of this applies: the run is cairn-fsw's, setting for setting.
+void apply_tool_defaults(Motion motion, slam::RoverSlamConfig& cfg) {
+  if (motion == Motion::kConstantVelocity) {
+    // A camera alone: nothing is known of the start velocity; the random walk carries it (σ per √s).
+    cfg.constant_velocity.sigma_v = env_or("CAIRN_SLAM_CV_SIGMA_V", 2.0);
+    cfg.constant_velocity.sigma_omega = env_or("CAIRN_SLAM_CV_SIGMA_W", 0.2);
+    // Without odometry every frame is only as good as its matches: a denser map in view (measured on KITTI 07,
+    // tools/slam/README.md; the rover's 60 / 12 / 50 lose the scale there).
+    cfg.target_in_view = 120;
+    cfg.max_new_per_frame = 25;
+    cfg.max_point_updates = 80;
+    const double sv0 = env_or("CAIRN_SLAM_CV_SIGMA_V0", 1.0);
+    for (int i = 7; i < 10; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = sv0 * sv0;
+    for (int i = 10; i < 13; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = 1e-2;
+  }
+  if (motion == Motion::kGyro) {
+    cfg.noise.fallback_speed_sigma = env_or("CAIRN_SLAM_GYRO_SPEED_SIGMA", cfg.noise.fallback_speed_sigma);
+    // An unknown IMU (EuRoC's ADIS16448 starts with biases up to 0.08 rad/s): the bias is learnt from the images.
+    const double sb = env_or("CAIRN_SLAM_GYRO_BIAS_SIGMA", 0.1);
+    for (int i = 13; i < 16; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = sb * sb;
+  }
+  cfg.estimator.rho0 = env_or("CAIRN_SLAM_RHO0", cfg.estimator.rho0);
+  cfg.estimator.sigma_rho = env_or("CAIRN_SLAM_SIGMA_RHO", cfg.estimator.sigma_rho);
+  cfg.pixel_sigma = env_or("CAIRN_SLAM_PIXEL_SIGMA", cfg.pixel_sigma);
+  cfg.association.max_distance = static_cast<std::int32_t>(env_or("CAIRN_SLAM_MAX_HAMMING", cfg.association.max_distance));
+  cfg.association.ratio = static_cast<float>(env_or("CAIRN_SLAM_RATIO", cfg.association.ratio));
+  cfg.association.chi2_gate = env_or("CAIRN_SLAM_CHI2_GATE", cfg.association.chi2_gate);
+  cfg.max_state_dim = static_cast<int>(env_or("CAIRN_SLAM_MAX_DIM", cfg.max_state_dim));
+  cfg.target_in_view = static_cast<int>(env_or("CAIRN_SLAM_TARGET", cfg.target_in_view));
+  cfg.max_new_per_frame = static_cast<int>(env_or("CAIRN_SLAM_MAX_NEW", cfg.max_new_per_frame));
+  cfg.max_point_updates = static_cast<int>(env_or("CAIRN_SLAM_MAX_POINTS", cfg.max_point_updates));
+}
+
 int run(const Args& a) {
   if (!fs::is_directory(a.recording)) throw std::runtime_error(a.recording.string() + ": not a directory");
   const fs::path rec_yaml = a.recording / "recording.yaml";
@@ -390,13 +428,16 @@ int run(const Args& a) {
   const fs::path dbc = fsw ? fs::path(fsw->can.dbc_path) : fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc";
   const CanLog can = read_can(a.recording / "can.log", dbc);
   Motion motion = a.motion;
-  if (motion == Motion::kAuto) {
+  if (motion == Motion::kAuto && fsw) {
+    // cairn-fsw's configuration says how it predicts: the same run as cairn-fsw --replay.
+    motion = fsw->estimator.motion == slam::RoverMotion::kConstantVelocity ? Motion::kConstantVelocity : Motion::kOdometry;
+  } else if (motion == Motion::kAuto) {
     motion = can.wheel > 0 ? Motion::kOdometry : can.gyro > 0 ? Motion::kGyro : Motion::kConstantVelocity;
   }
   if (motion == Motion::kOdometry && can.wheel == 0) throw std::runtime_error("--motion odometry: can.log has no wheel frames");
   if (motion == Motion::kGyro && can.gyro == 0) throw std::runtime_error("--motion gyro: can.log has no gyro frames");
 
-  estimation::RoverSlamConfig cfg;
+  slam::RoverSlamConfig cfg;
   odometry::OdometryTrackerConfig tcfg;
   vision::ExtractorConfig xcfg;
   if (fsw) {
@@ -419,37 +460,9 @@ int run(const Args& a) {
   xcfg.max_width = cal.lens.width;
   xcfg.max_height = cal.lens.height;
   if (motion == Motion::kGyro) tcfg.use_wheels = false;
-  if (motion == Motion::kConstantVelocity) {
-    cfg.motion = estimation::RoverMotion::kConstantVelocity;
-    // A camera alone: nothing is known of the start velocity; the random walk carries it (σ per √s).
-    cfg.constant_velocity.sigma_v = env_or("CAIRN_SLAM_CV_SIGMA_V", 2.0);
-    cfg.constant_velocity.sigma_omega = env_or("CAIRN_SLAM_CV_SIGMA_W", 0.2);
-    // Without odometry every frame is only as good as its matches: a denser map in view (measured on KITTI 07,
-    // tools/slam/README.md; the rover's 60 / 12 / 50 lose the scale there).
-    cfg.target_in_view = 120;
-    cfg.max_new_per_frame = 25;
-    cfg.max_point_updates = 80;
-    const double sv0 = env_or("CAIRN_SLAM_CV_SIGMA_V0", 1.0);
-    for (int i = 7; i < 10; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = sv0 * sv0;
-    for (int i = 10; i < 13; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = 1e-2;
-  }
-  if (motion == Motion::kGyro) {
-    cfg.noise.fallback_speed_sigma = env_or("CAIRN_SLAM_GYRO_SPEED_SIGMA", cfg.noise.fallback_speed_sigma);
-    // An unknown IMU (EuRoC's ADIS16448 starts with biases up to 0.08 rad/s): the bias is learnt from the images.
-    const double sb = env_or("CAIRN_SLAM_GYRO_BIAS_SIGMA", 0.1);
-    for (int i = 13; i < 16; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = sb * sb;
-  }
+  if (motion == Motion::kConstantVelocity) cfg.motion = slam::RoverMotion::kConstantVelocity;
+  if (!fsw) apply_tool_defaults(motion, cfg);
   if (a.rho0 > 0.0) cfg.estimator.rho0 = a.rho0;
-  cfg.estimator.rho0 = env_or("CAIRN_SLAM_RHO0", cfg.estimator.rho0);
-  cfg.estimator.sigma_rho = env_or("CAIRN_SLAM_SIGMA_RHO", cfg.estimator.sigma_rho);
-  cfg.pixel_sigma = env_or("CAIRN_SLAM_PIXEL_SIGMA", cfg.pixel_sigma);
-  cfg.association.max_distance = static_cast<std::int32_t>(env_or("CAIRN_SLAM_MAX_HAMMING", cfg.association.max_distance));
-  cfg.association.ratio = static_cast<float>(env_or("CAIRN_SLAM_RATIO", cfg.association.ratio));
-  cfg.association.chi2_gate = env_or("CAIRN_SLAM_CHI2_GATE", cfg.association.chi2_gate);
-  cfg.max_state_dim = static_cast<int>(env_or("CAIRN_SLAM_MAX_DIM", cfg.max_state_dim));
-  cfg.target_in_view = static_cast<int>(env_or("CAIRN_SLAM_TARGET", cfg.target_in_view));
-  cfg.max_new_per_frame = static_cast<int>(env_or("CAIRN_SLAM_MAX_NEW", cfg.max_new_per_frame));
-  cfg.max_point_updates = static_cast<int>(env_or("CAIRN_SLAM_MAX_POINTS", cfg.max_point_updates));
   cfg.vision_enabled = !a.dead_reckoning && (!fsw || fsw->estimator.vision_enabled);
   cfg.rigid_bodies = cfg.rigid_bodies && a.rigid;
   cfg.ransac = cfg.ransac && a.ransac;
@@ -459,25 +472,34 @@ int run(const Args& a) {
 
   // Start pose: the ground truth's first pose when there is one (the map frame is the start; alignment follows).
   const eval::LoadResult gt = eval::read_tum((a.recording / "groundtruth.tum").string());
-  if (gt.ok() && !gt.trajectory.empty()) {
+  if (fsw) {
+    // cairn-fsw's initial_pose, as cairn-fsw starts.
+  } else if (gt.ok() && !gt.trajectory.empty()) {
     const Eigen::Quaterniond q(gt.trajectory.front().rotation);
     for (int i = 0; i < 3; ++i) cfg.estimator.x0[static_cast<std::size_t>(i)] = gt.trajectory.front().position[i];
     cfg.estimator.x0[3] = q.w();
     cfg.estimator.x0[4] = q.x();
     cfg.estimator.x0[5] = q.y();
     cfg.estimator.x0[6] = q.z();
-  } else if (!fsw) {
+  } else {
     cfg.estimator.x0.fill(0.0);
     cfg.estimator.x0[3] = 1.0;
   }
   for (int i = 7; i < 16; ++i) cfg.estimator.x0[static_cast<std::size_t>(i)] = 0.0;
 
-  auto slam = std::make_unique<estimation::RoverSlam>();
+  auto slam = std::make_unique<slam::RoverSlam>();
   if (const Status s = slam->init(cfg, *lens.get(), cal.eta_body_camera); !ok(s)) {
     throw std::runtime_error(std::string("RoverSlam rejects the configuration: ") + to_string(s));
   }
   odometry::OdometryTracker tracker;
   if (!ok(tracker.init(tcfg))) throw std::runtime_error("odometry tracker rejects the configuration");
+  integrity::IntegrityMonitor monitor;
+  if (!monitor.configure(fsw ? fsw->integrity : integrity::IntegrityConfig{}, cfg.noise)) {
+    throw std::runtime_error("integrity monitor rejects the configuration");
+  }
+  slam::FusionLoop fusion(*slam, tracker, monitor);
+  slam::PoseLog poses;
+  if (!ok(poses.init(frames.size()))) throw std::runtime_error("the recording holds no frame");
   auto extractor = std::make_unique<vision::FeatureExtractor>();
   if (!ok(extractor->init(xcfg))) {
     throw std::runtime_error("feature extractor rejects the configuration (image " + std::to_string(xcfg.max_width) + "x" +
@@ -499,10 +521,10 @@ int run(const Args& a) {
                  cfg.vision_enabled ? "" : ", dead reckoning", can.wheel, can.gyro);
   }
 
-  eval::Trajectory out;
   std::size_t ci = 0;
   double extract_ms = 0.0, slam_ms = 0.0, max_frame_ms = 0.0, cpu_extract_ms = 0.0, cpu_slam_ms = 0.0;
   std::uint64_t feature_sum = 0, tracked_frames = 0, skipped = 0;
+  // The samples cairn-fsw's tracker holds when it fuses a frame: everything up to a fusion horizon past it.
   const auto push_until = [&](Timestamp t) {
     while (ci < can.samples.size() && can.samples[ci].t <= t) {
       if (can.samples[ci].s.kind == odometry::SampleKind::kWheel) (void)tracker.push(can.samples[ci].s.wheel);
@@ -510,14 +532,7 @@ int run(const Args& a) {
       ++ci;
     }
   };
-  const auto predict_until = [&](Timestamp t) {
-    estimation::RoverInput u;
-    Timestamp t_end;
-    for (int guard = 0; guard < 1000000; ++guard) {
-      if (tracker.next_input(t, u, t_end) != Status::kOk) break;
-      (void)slam->predict_to(t_end, u);
-    }
-  };
+  bool started = false;
   const std::size_t progress_step = std::max<std::size_t>(1, frames.size() / 20);
   const auto wall0 = std::chrono::steady_clock::now();
   for (std::size_t f = 0; f < frames.size(); ++f) {
@@ -529,16 +544,20 @@ int run(const Args& a) {
       continue;
     }
     const Timestamp tf = frame.time;
-    if (motion != Motion::kConstantVelocity) {
-      push_until(tf + Duration::milliseconds(30));  // samples a little past the frame close its interval
-      predict_until(tf);
+    if (!started) {
+      // cairn-fsw's timeline starts where its replay clock does: the recording's first line, CAN or camera.
+      const Result<Timestamp> t0 = replay::recording_start(a.recording.string());
+      fusion.start(t0.ok() ? t0.value() : tf);
+      started = true;
     }
+    if (motion != Motion::kConstantVelocity) push_until(tf + tcfg.fusion_horizon);
     const double c0 = cpu_ms();
     const auto t0 = std::chrono::steady_clock::now();
     (void)extractor->extract(frame.image, *features);
     const auto t1 = std::chrono::steady_clock::now();
     const double c1 = cpu_ms();
-    (void)slam->process_frame(tf, *features);
+    fusion.fuse_frame(tf, *features);
+    (void)fusion.check_integrity(tf);
     const auto t2 = std::chrono::steady_clock::now();
     const double c2 = cpu_ms();
     cpu_extract_ms += c1 - c0;
@@ -550,32 +569,28 @@ int run(const Args& a) {
     slam_ms += sm;
     max_frame_ms = std::max(max_frame_ms, xm + sm);
     feature_sum += static_cast<std::uint64_t>(features->count);
-    const estimation::RoverPoseEstimate e = slam->estimate();
-    const estimation::RoverSlamHealth& h = slam->health();
+    const slam::RoverPoseEstimate e = slam->estimate();
+    const slam::RoverSlamHealth& h = slam->health();
     tracked_frames += (cfg.vision_enabled && !h.lost && h.last_accepted >= static_cast<std::uint32_t>(cfg.lost_min_matches)) ? 1 : 0;
-    eval::StampedPose p;
-    p.t = tf;
-    p.position = e.eta_map_body.t;
-    p.rotation = to_eigen_quaternion(e.eta_map_body.q).toRotationMatrix();
-    out.push_back(p);
+    poses.push(tf, e.eta_map_body);
     if (!a.quiet && (f % progress_step == 0 || f + 1 == frames.size())) {
       const auto& eh = slam->estimator().health();
       std::fprintf(stderr,
                    "frame %zu/%zu (%3.0f%%) t %.2f s  pos %.2f %.2f %.2f  %s  features %d matched %u accepted %u  "
                    "landmarks ID %d XYZ %d RB %d  %.1f ms\n",
                    f + 1, frames.size(), 100.0 * static_cast<double>(f + 1) / static_cast<double>(frames.size()),
-                   (tf - frames.front().t).seconds_f(), p.position.x(), p.position.y(), p.position.z(),
+                   (tf - frames.front().t).seconds_f(), e.eta_map_body.t.x(), e.eta_map_body.t.y(), e.eta_map_body.t.z(),
                    h.lost ? "LOST" : "ok  ", features->count, h.last_associations, h.last_accepted,
                    eh.landmarks_by_type[0], eh.landmarks_by_type[1], eh.landmarks_by_type[2], xm + sm);
     }
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (out.empty()) throw std::runtime_error("no frame was processed");
-  if (!eval::write_tum(a.out.string(), out)) throw std::runtime_error("cannot write " + a.out.string());
+  if (poses.size() == 0) throw std::runtime_error("no frame was processed");
+  if (!poses.write_tum(a.out.string())) throw std::runtime_error("cannot write " + a.out.string());
 
   const auto& h = slam->health();
   const auto& eh = slam->estimator().health();
-  const double n = static_cast<double>(out.size());
+  const double n = static_cast<double>(poses.size());
   const double match_rate = h.predicted_in_view > 0 ? static_cast<double>(h.associations) / static_cast<double>(h.predicted_in_view) : 0.0;
   char buf[4096];
   std::snprintf(buf, sizeof buf,
@@ -592,7 +607,7 @@ int run(const Args& a) {
                 "\"last_relocalisation_matches\": %u, \"last_relocalisation_inliers\": %u, "
                 "\"black_frames\": %llu, \"skipped_frames\": %llu, \"predicted_in_view\": %llu, \"empty_gates\": %llu, "
                 "\"ambiguous\": %llu, \"conflicts\": %llu, \"candidates_started\": %llu, \"candidates_promoted\": %llu}",
-                out.size(), (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
+                poses.size(), (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
                 extract_ms / n, slam_ms / n, (extract_ms + slam_ms) / n, max_frame_ms, cpu_extract_ms / n,
                 cpu_slam_ms / n, (cpu_extract_ms + cpu_slam_ms) / n, wall_s,
                 static_cast<double>(feature_sum) / n, static_cast<double>(h.associations) / n, match_rate,
@@ -612,7 +627,7 @@ int run(const Args& a) {
   if (a.json) {
     std::printf("%s\n", buf);
   } else {
-    std::printf("frames        : %zu (%llu tracked, %llu lost, %llu black)\n", out.size(), (unsigned long long)tracked_frames,
+    std::printf("frames        : %zu (%llu tracked, %llu lost, %llu black)\n", poses.size(), (unsigned long long)tracked_frames,
                 (unsigned long long)h.frames_lost, (unsigned long long)camera.fault_counters().black);
     std::printf("motion        : %s%s\n", motion_name(motion), cfg.vision_enabled ? "" : " (dead reckoning)");
     std::printf("time per frame: %.2f ms wall (extract %.2f + slam %.2f, max %.1f); %.2f ms thread CPU (%.2f + %.2f)\n",
@@ -636,7 +651,7 @@ int run(const Args& a) {
 
 }  // namespace
 
-namespace cairn::slam {
+namespace cairn::slam_cli {
 
 int visual_usage(std::ostream& out) {
   out << kUsage;
@@ -655,4 +670,4 @@ int visual_command(const char* prog, const std::vector<std::string>& args) {
   }
 }
 
-}  // namespace cairn::slam
+}  // namespace cairn::slam_cli

@@ -6,8 +6,8 @@
 //   can_rx    : CanBus.receive (bounded batch) -> RoverFrameDecoder -> OdometryTracker.push
 //   camera_rx : Camera.acquire_latest -> FeatureExtractor.extract -> a fixed queue of timestamped FeatureFrames
 //   estimate  : the fusion time t_f = now − horizon (the end of the data while draining); for each queued frame
-//               with time ≤ t_f in time order: RoverSlam.predict_to over the tracker's inputs up to the frame,
-//               process_frame; then predict_to over the inputs up to t_f
+//               with time ≤ t_f in time order: FusionLoop.fuse_frame (odometry up to the frame, then the frame
+//               pipeline); then FusionLoop.advance_to(t_f) and the integrity check (fsw/slam fusion_loop.hpp)
 //   telemetry : executive events -> event packets; every k-th run a pose packet (configured rate)
 //   health    : the health packet (executive timing, drivers, landmarks by type, NIS, heap, faults)
 // The heartbeat GPIO is the executive's: it toggles once per major frame in which every task met its budget.
@@ -23,7 +23,6 @@
 #include "cairn/app/decoded_faults.hpp"
 #include "cairn/app/fsw_config.hpp"
 #include "cairn/core/status.hpp"
-#include "cairn/estimation/rover_slam.hpp"
 #include "cairn/exec/executive.hpp"
 #include "cairn/exec/realtime.hpp"
 #include "cairn/hal/camera.hpp"
@@ -37,6 +36,9 @@
 #include "cairn/odometry/dbc.hpp"
 #include "cairn/odometry/odometry_tracker.hpp"
 #include "cairn/odometry/rover_samples.hpp"
+#include "cairn/slam/fusion_loop.hpp"
+#include "cairn/slam/pose_log.hpp"
+#include "cairn/slam/rover_slam.hpp"
 #include "cairn/telemetry/encoder.hpp"
 #include "cairn/telemetry/packets.hpp"
 #include "cairn/vision/feature_extractor.hpp"
@@ -61,6 +63,8 @@ struct FlightOptions {
   // cairn-fsw --faults, section `decoded`: NaN/inf/huge values put into decoded odometry samples (tests only).
   bool inject_decoded_faults = false;
   DecodedFaultPlan decoded_faults{};
+  // cairn-fsw --trajectory: room for this many poses, one after every fused frame (0: no trajectory is kept).
+  std::size_t trajectory_capacity = 0;
 };
 
 // Figures for the one-line summary at exit.
@@ -119,7 +123,7 @@ class FlightSoftware {
 
   [[nodiscard]] FlightSummary summary() const noexcept;
   [[nodiscard]] const exec::Executive& executive() const noexcept { return *executive_; }
-  [[nodiscard]] const estimation::RoverSlam& slam() const noexcept { return *slam_; }
+  [[nodiscard]] const slam::RoverSlam& slam() const noexcept { return *slam_; }
   [[nodiscard]] const odometry::OdometryTracker& tracker() const noexcept { return tracker_; }
   [[nodiscard]] const odometry::RoverFrameDecoder& decoder() const noexcept { return decoder_; }
   [[nodiscard]] const telemetry::HealthTelemetry& last_health() const noexcept { return health_packet_; }
@@ -127,8 +131,9 @@ class FlightSoftware {
   [[nodiscard]] const integrity::IntegrityMonitor& integrity() const noexcept { return monitor_; }
   [[nodiscard]] const integrity::InputGate& input_gate() const noexcept { return gate_; }
   [[nodiscard]] const DecodedFaultInjector& decoded_faults() const noexcept { return decoded_faults_; }
-  // The estimator, writable: the integrity reset uses it, and tests inject a divergence (an upset) through it.
-  [[nodiscard]] estimation::Estimator& mutable_estimator() noexcept;
+  [[nodiscard]] const slam::FusionCounters& fusion_counters() const noexcept { return fusion_->counters(); }
+  // The pose after every fused frame (empty unless FlightOptions::trajectory_capacity is set).
+  [[nodiscard]] const slam::PoseLog& trajectory() const noexcept { return trajectory_; }
 
  private:
   class CanRxTask final : public exec::Task {
@@ -172,8 +177,6 @@ class FlightSoftware {
     vision::FeatureFrame features{};
   };
 
-  // Predicts through the tracker's inputs up to t (bounded number of pieces).
-  void advance_to(Timestamp t) noexcept;
   [[nodiscard]] Timestamp data_end() const noexcept;
   bool send(std::span<const std::uint8_t> packet) noexcept;
   void send_pose() noexcept;
@@ -194,7 +197,9 @@ class FlightSoftware {
   odometry::OdometryTracker tracker_;
   vision::LensStorage lens_;
   vision::FeatureExtractor extractor_;
-  std::unique_ptr<estimation::RoverSlam> slam_;
+  std::unique_ptr<slam::RoverSlam> slam_;
+  std::unique_ptr<slam::FusionLoop> fusion_;  // the estimate task's loop over slam_, tracker_ and monitor_
+  slam::PoseLog trajectory_;
   std::unique_ptr<std::array<QueuedFrame, kFeatureQueueDepth>> queue_;
   std::size_t queue_head_ = 0;
   std::size_t queue_count_ = 0;
@@ -215,7 +220,6 @@ class FlightSoftware {
   Timestamp last_frame_time_ = Timestamp::invalid();
   bool draining_ = false;
   bool started_event_sent_ = false;
-  bool input_valid_ = false;            // the last input had wheels or gyro
   std::uint32_t pose_divisor_ = 1;
   std::uint32_t telemetry_runs_ = 0;
   std::uint32_t estimate_runs_ = 0;
@@ -229,7 +233,6 @@ class FlightSoftware {
 
   std::uint64_t can_frames_ = 0;
   std::uint64_t camera_frames_ = 0;
-  std::uint64_t frames_processed_ = 0;
   std::uint64_t frames_dropped_ = 0;
   std::uint64_t poses_sent_ = 0;
   std::uint64_t packets_sent_ = 0;
@@ -243,11 +246,9 @@ class FlightSoftware {
   DecodedFaultInjector decoded_faults_{};
   integrity::InputGate gate_{};
   integrity::IntegrityMonitor monitor_{};
-  Timestamp last_odometry_end_ = Timestamp::invalid();  // the end of the last input with wheels or gyro
   std::uint64_t resets_at_last_pose_ = 0;
   std::uint64_t resets_at_last_health_ = 0;
   std::uint64_t lost_events_at_last_health_ = 0;
-  std::uint64_t frames_suspended_ = 0;
   std::uint64_t pending_reset_events_ = 0;              // divergences still to be reported as event 9
   integrity::Divergence pending_reason_ = integrity::Divergence::kNone;
   bool pending_reset_applied_ = false;
@@ -270,6 +271,6 @@ class FlightSoftware {
 //   id,type,x,y,z                                   (inverse_depth: its current point estimate; xyz)
 //   id,rigid_body,x,y,z,qw,qx,qy,qz,n,bx1,by1,bz1,...  (the body's pose, then its n body points in the map frame)
 // Init/exit-time only (allocates). False when the file cannot be written.
-[[nodiscard]] bool write_map_csv(const estimation::RoverSlam& slam, const std::string& path);
+[[nodiscard]] bool write_map_csv(const slam::RoverSlam& slam, const std::string& path);
 
 }  // namespace cairn::app

@@ -8,7 +8,7 @@
 
 #include "cairn/core/point_quaternion.hpp"
 #include "cairn/core/time.hpp"
-#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/slam/rover_slam.hpp"
 #include "cairn/exec/realtime.hpp"
 #include "cairn/exec/schedule.hpp"
 #include "cairn/hal/camera.hpp"
@@ -64,7 +64,7 @@ struct FswConfig {
   CanSettings can{};
   CameraSettings camera{};
   vision::ExtractorConfig features{};
-  estimation::RoverSlamConfig estimator{};
+  slam::RoverSlamConfig estimator{};
   exec::ExecutiveConfig executive{};
   std::array<exec::TaskSpec, kTaskCount> tasks{};  // indexed by TaskId; names point at kTaskNames
   TelemetrySettings telemetry{};

@@ -149,6 +149,10 @@ class Estimator {
   [[nodiscard]] bool covariance_sane() const noexcept { return state_.sane(); }
   // Resets to the configured safe state: robot x0/P0, no landmarks.
   void reset_to_safe_state() noexcept;
+  // A supervisor's restart: the map goes, the robot block restarts at (robot_x, robot_p) (robot_dim values and a
+  // robot_dim² covariance; the safe state when robot_x is null), and a latched fault clears. kInvalidInput for a
+  // covariance of the wrong size (the safe state is kept then).
+  [[nodiscard]] Status restart(const double* robot_x, const ConstMatrixView& robot_p) noexcept;
 
  private:
   [[nodiscard]] bool room_for(int w) const noexcept;

@@ -81,6 +81,13 @@ struct IntegrityStatus {
   NisVerdict nis{};             // the window at the last check
 };
 
+// A reset's restart point for the robot block (IntegrityMonitor::plan_reset).
+struct ResetPlan {
+  bool from_state = false;  // false: restart from the estimator's configured safe state
+  estimation::RoverVector x = estimation::RoverVector::Zero();
+  estimation::RoverMatrix p = estimation::RoverMatrix::Zero();
+};
+
 class IntegrityMonitor {
  public:
   // False (with nothing changed) for an invalid configuration.
@@ -94,14 +101,17 @@ class IntegrityMonitor {
   void observe_input(Timestamp end, const estimation::RoverInput& u) noexcept;
 
   // Checks the estimator at time `now` (after its updates of this cycle). Returns the divergence found (kNone if
-  // none). Does not change the estimator: see apply_reset().
+  // none). Does not change the estimator: see plan_reset().
   [[nodiscard]] Divergence check(const estimation::Estimator& estimator, Timestamp now) noexcept;
   // Whether the policy wants a reset now for the divergence check() just returned.
   [[nodiscard]] bool reset_due(Divergence d, Timestamp now) const noexcept;
-  // Drops the map, restarts the robot block from the last good snapshot propagated to now (or, without one,
-  // from the estimator's configured safe state) with the inflated covariance, and clears the estimator's fault
-  // latch. The window and the snapshots start again.
-  [[nodiscard]] Status apply_reset(estimation::Estimator& estimator, Divergence reason, Timestamp now) noexcept;
+  // Where a reset restarts the robot block: the last good snapshot propagated to now (or, without one, the robot
+  // block as it is when only the NIS window failed) with the inflated covariance and the minimum σ's; with
+  // neither, the estimator's configured safe state (from_state false). Changes nothing: the pipeline that owns
+  // the estimator applies the plan (slam::RoverSlam::restart), then calls reset_applied().
+  [[nodiscard]] ResetPlan plan_reset(const estimation::Estimator& estimator, Divergence reason) const noexcept;
+  // The reset of plan_reset() was applied at `now`: counted; the window and the snapshots start again.
+  void reset_applied(const estimation::Estimator& estimator, Timestamp now) noexcept;
 
   // kDeadReckoning: true while vision updates must stay off after a reset.
   [[nodiscard]] bool vision_suspended(Timestamp now) const noexcept;

@@ -98,6 +98,9 @@ class OdometryTracker {
   [[nodiscard]] Timestamp fusion_time() const noexcept {
     return newest_.valid() ? newest_ - config_.fusion_horizon : Timestamp::invalid();
   }
+  // The newest buffered sample time of either stream at or before t (invalid when there is none): where a
+  // prediction can end without cutting an interval that a later sample would still close.
+  [[nodiscard]] Timestamp newest_sample_at_or_before(Timestamp t) const noexcept;
   // Where the inputs handed out so far end (invalid before the first).
   [[nodiscard]] Timestamp cursor() const noexcept { return cursor_; }
   [[nodiscard]] const OdometryTrackerCounters& counters() const noexcept { return counters_; }

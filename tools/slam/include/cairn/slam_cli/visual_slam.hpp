@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-namespace cairn::slam {
+namespace cairn::slam_cli {
 
 int visual_command(const char* prog, const std::vector<std::string>& args);
 int visual_usage(std::ostream& out);
 
-}  // namespace cairn::slam
+}  // namespace cairn::slam_cli

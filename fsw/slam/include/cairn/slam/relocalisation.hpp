@@ -28,7 +28,7 @@
 #include "cairn/vision/feature_extractor.hpp"
 #include "cairn/vision/orb_descriptor.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
 
 struct RelocalisationConfig {
   std::int32_t max_distance = 40;  // Hamming cap, stricter than tracking's 50: no geometric gate protects it
@@ -47,7 +47,7 @@ struct RelocalisationPoint {
   Eigen::Vector3d p_map = Eigen::Vector3d::Zero();
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // of p_map (used by the refinement, not the RANSAC)
   vision::Descriptor256 descriptor{};
-  LandmarkId id = kInvalidLandmarkId;
+  estimation::LandmarkId id = estimation::kInvalidLandmarkId;
   int body_index = -1;  // ≥ 0 for a body point
 };
 
@@ -75,7 +75,7 @@ class Relocaliser {
   // `feature_used` marks features that must not be matched (non-finite positions, ...); it may be empty.
   // kInvalidInput: more than kMaxMapPoints points, a feature count out of range, or a bad config.
   [[nodiscard]] Status relocalise(std::span<const RelocalisationPoint> points, const vision::FeatureFrame& features,
-                                  std::span<const bool> feature_used, const CameraProjection& projection,
+                                  std::span<const bool> feature_used, const estimation::CameraProjection& projection,
                                   const RelocalisationConfig& config, core::SplitMix64& rng,
                                   RelocalisationResult& result) noexcept;
 
@@ -86,10 +86,10 @@ class Relocaliser {
 
  private:
   [[nodiscard]] int count_inliers(std::span<const RelocalisationPoint> points, const vision::FeatureFrame& features,
-                                  const CameraProjection& projection, const Eigen::Matrix3d& r_cam_map,
+                                  const estimation::CameraProjection& projection, const Eigen::Matrix3d& r_cam_map,
                                   const Eigen::Vector3d& t_cam_map, double threshold2, bool mark) noexcept;
   void match_descriptors(std::span<const RelocalisationPoint> points, const vision::FeatureFrame& features,
-                         std::span<const bool> feature_used, const CameraProjection& projection,
+                         std::span<const bool> feature_used, const estimation::CameraProjection& projection,
                          const RelocalisationConfig& config) noexcept;
 
   struct Claim {
@@ -101,4 +101,4 @@ class Relocaliser {
   int match_count_ = 0;
 };
 
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

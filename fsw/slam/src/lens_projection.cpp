@@ -1,9 +1,10 @@
 // CameraProjection adapter over vision::LensModel (see lens_projection.hpp for the choice of the ray Jacobian).
-#include "cairn/estimation/lens_projection.hpp"
+#include "cairn/slam/lens_projection.hpp"
 
 #include <Eigen/LU>
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;  // the filter this pipeline drives
 
 bool LensProjection::project(const Eigen::Vector3d& p_cam, Eigen::Vector2d& z,
                              Eigen::Matrix<double, 2, 3>* jac) const noexcept {
@@ -30,4 +31,4 @@ bool LensProjection::unproject(const Eigen::Vector2d& z, Eigen::Vector3d& ray,
   return true;
 }
 
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

@@ -1,6 +1,6 @@
 // The rover's visual EKF-SLAM frame loop (rover_slam.hpp; spec §6.5, §9.9, §9.13). Every loop below is bounded by
 // a fixed table size (landmarks, predictions, features, hypotheses); nothing allocates after init().
-#include "cairn/estimation/rover_slam.hpp"
+#include "cairn/slam/rover_slam.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;  // the filter this pipeline drives
 namespace {
 
 bool finite_input(const RoverInput& u) noexcept {
@@ -1090,6 +1091,12 @@ void RoverSlam::inflate_pose_covariance(const PointQuaternion& relocalised) noex
   }
 }
 
+Status RoverSlam::restart(const double* robot_x, const ConstMatrixView& robot_p) noexcept {
+  const Status s = estimator_.restart(robot_x, robot_p);
+  prune_descriptor_tables();
+  return s;
+}
+
 void RoverSlam::clear_map() noexcept {
   // From the back: removing the last landmark moves no other block of the state.
   for (int guard = 0; guard < kMaxLandmarks && estimator_.landmarks().size() > 0; ++guard) {
@@ -1121,4 +1128,4 @@ RoverPoseEstimate RoverSlam::estimate() const noexcept {
   return out;
 }
 
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

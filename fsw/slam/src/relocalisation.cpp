@@ -1,5 +1,5 @@
 // Relocalisation against the whole map: descriptor matching without gates, then P3P RANSAC (relocalisation.hpp).
-#include "cairn/estimation/relocalisation.hpp"
+#include "cairn/slam/relocalisation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,8 @@
 
 #include "cairn/estimation/p3p.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;  // the filter this pipeline drives
 namespace {
 
 // Rays further than this from the optical axis (about 84°) have no usable normalised (x/z, y/z) for P3P.
@@ -152,4 +153,4 @@ Status Relocaliser::relocalise(std::span<const RelocalisationPoint> points, cons
   return Status::kOk;
 }
 
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

@@ -9,9 +9,9 @@
 #include "cairn/estimation/camera_projection.hpp"
 #include "cairn/vision/lens_model.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
 
-class LensProjection final : public CameraProjection {
+class LensProjection final : public estimation::CameraProjection {
  public:
   LensProjection() noexcept = default;
   explicit LensProjection(const vision::LensModel* lens) noexcept : lens_(lens) {}
@@ -27,4 +27,4 @@ class LensProjection final : public CameraProjection {
   const vision::LensModel* lens_ = nullptr;
 };
 
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

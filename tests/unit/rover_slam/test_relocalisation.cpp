@@ -1,6 +1,6 @@
 // Relocaliser (relocalisation.hpp): whole-frame descriptor matching and P3P RANSAC on a synthetic map seen from a
 // known camera pose, with clutter, wrong-place matches and nothing to match; repeatable and heap-free.
-#include "cairn/estimation/relocalisation.hpp"
+#include "cairn/slam/relocalisation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,8 @@
 #include "cairn/core/splitmix64.hpp"
 #include "cairn/test/alloc_guard.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
+using namespace estimation;
 namespace {
 
 vision::Descriptor256 random_descriptor(core::SplitMix64& rng) {
@@ -195,4 +196,4 @@ TEST(Relocaliser, TouchesNoHeap) {
 }
 
 }  // namespace
-}  // namespace cairn::estimation
+}  // namespace cairn::slam

@@ -35,26 +35,26 @@
 #include "cairn/core/time.hpp"
 #include "cairn/estimation/constant_velocity_model.hpp"
 #include "cairn/estimation/estimator.hpp"
-#include "cairn/estimation/lens_projection.hpp"
-#include "cairn/estimation/relocalisation.hpp"
+#include "cairn/slam/lens_projection.hpp"
+#include "cairn/slam/relocalisation.hpp"
 #include "cairn/estimation/rigid_body_lifecycle.hpp"
 #include "cairn/estimation/rover_motion_model.hpp"
 #include "cairn/vision/association.hpp"
 #include "cairn/vision/feature_extractor.hpp"
 #include "cairn/vision/lens_model.hpp"
 
-namespace cairn::estimation {
+namespace cairn::slam {
 
 // The rover's default rigid-body generation (§3, §9.5): windows of 6 confirmed points (at the rover's landmark
 // density a cluster around a rock seldom holds the paper's 10), scale-normalised varIndex under 0.1 (clusters of
 // the Mars-yard sim score 0.01–0.07), criterion 2 (§9.4). A body needs ≥ 6 matched points for a virtual
 // observation (§9.7); with fewer it is updated point by point.
-[[nodiscard]] inline RigidBodyLifecycleConfig default_rover_rigid_body_config() noexcept {
-  RigidBodyLifecycleConfig c;
+[[nodiscard]] inline estimation::RigidBodyLifecycleConfig default_rover_rigid_body_config() noexcept {
+  estimation::RigidBodyLifecycleConfig c;
   c.generation.window = 6;
   c.generation.normalised = true;
   c.generation.threshold = 0.1;
-  c.fusion.split = CovarianceSplit::kMaxBodyPointCovariance;
+  c.fusion.split = estimation::CovarianceSplit::kMaxBodyPointCovariance;
   return c;
 }
 
@@ -64,10 +64,10 @@ namespace cairn::estimation {
 enum class RoverMotion : std::uint8_t { kOdometry, kConstantVelocity };
 
 struct RoverSlamConfig {
-  EstimatorConfig estimator{};        // robot_dim is forced by `motion`; x0/p0_diag give the start pose
+  estimation::EstimatorConfig estimator{};        // robot_dim is forced by `motion`; x0/p0_diag give the start pose
   RoverMotion motion = RoverMotion::kOdometry;
-  ConstantVelocityConfig constant_velocity{};  // kConstantVelocity only
-  RoverNoise noise{};
+  estimation::ConstantVelocityConfig constant_velocity{};  // kConstantVelocity only
+  estimation::RoverNoise noise{};
   vision::AssociationConfig association{};
   double pixel_sigma = 1.0;           // px, measurement noise of a feature
   bool vision_enabled = true;         // false: odometry only (dead reckoning), frames are counted and dropped
@@ -97,13 +97,13 @@ struct RoverSlamConfig {
 
   // Rigid bodies (spec §2–§4, §6.5 steps 4 and 6).
   bool rigid_bodies = true;
-  RigidBodyLifecycleConfig rigid_body = default_rover_rigid_body_config();
-  VirtualObservationConfig virtual_observation{};
-  VirtualObservationForm form = VirtualObservationForm::kLocal6;
+  estimation::RigidBodyLifecycleConfig rigid_body = default_rover_rigid_body_config();
+  estimation::VirtualObservationConfig virtual_observation{};
+  estimation::VirtualObservationForm form = estimation::VirtualObservationForm::kLocal6;
   double cluster_radius_m = 0.6;      // confirmed XYZ points within this of a seed point form one object candidate
   int cluster_seeds_per_frame = 8;    // seeds tried per frame (rotating), bounds the creation cost
   double max_point_sigma_m = 0.5;     // only points this well known (sqrt of the largest variance) are fused
-  int max_rigid_bodies = kMaxRigidBodies;
+  int max_rigid_bodies = estimation::kMaxRigidBodies;
 
   double tracking_timeout_s = 1.0;    // `tracking` drops when no vision update was accepted for this long
 
@@ -210,18 +210,18 @@ class RoverSlam {
 
   [[nodiscard]] Status init(const RoverSlamConfig& config, const vision::LensModel& lens,
                             const PointQuaternion& eta_body_camera);
-  [[nodiscard]] Status predict_to(Timestamp t, const RoverInput& u) noexcept;
+  [[nodiscard]] Status predict_to(Timestamp t, const estimation::RoverInput& u) noexcept;
   [[nodiscard]] Status process_frame(Timestamp t, const vision::FeatureFrame& features) noexcept;
 
   [[nodiscard]] RoverPoseEstimate estimate() const noexcept;
-  [[nodiscard]] const Estimator& estimator() const noexcept;
-  // For a supervisor that restarts the estimate (fsw/integrity's reset). Safe to write through: RoverSlam's side
-  // tables are keyed by landmark ids, which the estimator never reuses, and are pruned against its landmark table
-  // on every frame, so a reset map leaves nothing stale behind.
-  [[nodiscard]] Estimator& mutable_estimator() noexcept { return estimator_; }
+  [[nodiscard]] const estimation::Estimator& estimator() const noexcept;
+  // A supervisor's restart (the integrity monitor's reset, applied by the fusion loop): the map goes with every
+  // side table of it, the robot block restarts at (robot_x, robot_p) or, when robot_x is null, at the configured
+  // safe state, and a latched estimator fault clears.
+  [[nodiscard]] Status restart(const double* robot_x, const estimation::ConstMatrixView& robot_p) noexcept;
   // A new health period: the estimator's largest NIS starts again (the health task calls it after each report).
   void restart_health_period() noexcept { estimator_.restart_nis_period(); }
-  [[nodiscard]] const RoverMotionModel& motion_model() const noexcept;
+  [[nodiscard]] const estimation::RoverMotionModel& motion_model() const noexcept;
   [[nodiscard]] const RoverSlamHealth& health() const noexcept;
   [[nodiscard]] const RoverSlamConfig& config() const noexcept { return config_; }
   [[nodiscard]] Timestamp time() const noexcept { return last_time_; }
@@ -231,19 +231,19 @@ class RoverSlam {
   // cannot drift feature by feature); `recent` is the last one it was matched with, what relocalisation matches
   // (after a gap the latest appearance is the closer one).
   struct PointDescriptor {
-    LandmarkId id = kInvalidLandmarkId;
+    estimation::LandmarkId id = estimation::kInvalidLandmarkId;
     vision::Descriptor256 descriptor{};
     vision::Descriptor256 recent{};
   };
   struct BodyDescriptors {
-    LandmarkId id = kInvalidLandmarkId;
+    estimation::LandmarkId id = estimation::kInvalidLandmarkId;
     int count = 0;
-    std::array<vision::Descriptor256, kMaxBodyPoints> descriptors{};
-    std::array<vision::Descriptor256, kMaxBodyPoints> recent{};
+    std::array<vision::Descriptor256, estimation::kMaxBodyPoints> descriptors{};
+    std::array<vision::Descriptor256, estimation::kMaxBodyPoints> recent{};
   };
   // One predicted measurement (a point landmark, or one body point of a rigid body).
   struct Prediction {
-    LandmarkId id = kInvalidLandmarkId;
+    estimation::LandmarkId id = estimation::kInvalidLandmarkId;
     int table_index = -1;    // in the estimator's landmark table at prediction time
     int body_index = -1;     // ≥ 0 for a body point
     Eigen::Vector2d z = Eigen::Vector2d::Zero();
@@ -265,8 +265,8 @@ class RoverSlam {
     bool inlier = false;
   };
 
-  [[nodiscard]] Status propagate(Timestamp t, const RoverInput& u) noexcept;
-  [[nodiscard]] bool predict_measurement(const MeasurementBlock& block, Prediction& p, Eigen::Matrix2d& s) const noexcept;
+  [[nodiscard]] Status propagate(Timestamp t, const estimation::RoverInput& u) noexcept;
+  [[nodiscard]] bool predict_measurement(const estimation::MeasurementBlock& block, Prediction& p, Eigen::Matrix2d& s) const noexcept;
   void predict_landmarks() noexcept;
   void run_ransac() noexcept;
   [[nodiscard]] Status update_matches(bool inliers, const vision::FeatureFrame& features, int& accepted) noexcept;
@@ -277,27 +277,27 @@ class RoverSlam {
   [[nodiscard]] bool update_lost_state(int accepted, int feature_count) noexcept;
   enum class RelocalisationOutcome : std::uint8_t { kFailed, kPredictionConfirmed, kPoseUpdated };
   [[nodiscard]] RelocalisationOutcome relocalise(const vision::FeatureFrame& features) noexcept;
-  [[nodiscard]] bool pose_outside_gate(const MeasurementBlock& block) const noexcept;
+  [[nodiscard]] bool pose_outside_gate(const estimation::MeasurementBlock& block) const noexcept;
   void inflate_pose_covariance(const PointQuaternion& relocalised) noexcept;
   void track_candidates(const vision::FeatureFrame& features) noexcept;
   [[nodiscard]] int promote_candidates(const vision::FeatureFrame& features, int budget) noexcept;
   void clear_map() noexcept;
-  [[nodiscard]] const MotionModel& active_model() const noexcept;
-  [[nodiscard]] const vision::Descriptor256* point_descriptor(LandmarkId id) const noexcept;
-  [[nodiscard]] int point_descriptor_index(LandmarkId id) const noexcept;
+  [[nodiscard]] const estimation::MotionModel& active_model() const noexcept;
+  [[nodiscard]] const vision::Descriptor256* point_descriptor(estimation::LandmarkId id) const noexcept;
+  [[nodiscard]] int point_descriptor_index(estimation::LandmarkId id) const noexcept;
   void remember_matched_descriptors(const vision::FeatureFrame& features, std::uint32_t frame_before) noexcept;
-  [[nodiscard]] BodyDescriptors* body_descriptors(LandmarkId id) noexcept;
+  [[nodiscard]] BodyDescriptors* body_descriptors(estimation::LandmarkId id) noexcept;
 
   RoverSlamConfig config_{};
   const vision::LensModel* lens_ = nullptr;
   LensProjection projection_{};
-  RoverMotionModel model_{};
-  ConstantVelocityModel cv_model_{};
-  Estimator estimator_;
+  estimation::RoverMotionModel model_{};
+  estimation::ConstantVelocityModel cv_model_{};
+  estimation::Estimator estimator_;
   RoverSlamHealth health_{};
   Timestamp last_time_ = Timestamp::invalid();
   Timestamp last_vision_time_ = Timestamp::invalid();
-  RoverInput last_input_{};
+  estimation::RoverInput last_input_{};
   bool initialised_ = false;
   Eigen::Matrix2d r_pixel_ = Eigen::Matrix2d::Identity();
   core::SplitMix64 rng_{0x9e3779b97f4a7c15ULL};  // RANSAC hypotheses: fixed seed, restarted by reset()
@@ -305,9 +305,9 @@ class RoverSlam {
   const vision::FeatureFrame* current_features_ = nullptr;  // during process_frame only
 
   // Descriptor side tables: ids ascend in creation order, so the point table stays sorted by id.
-  std::array<PointDescriptor, kMaxLandmarks> point_descriptors_{};
+  std::array<PointDescriptor, estimation::kMaxLandmarks> point_descriptors_{};
   int point_descriptor_count_ = 0;
-  std::array<BodyDescriptors, kMaxRigidBodies> body_descriptors_{};
+  std::array<BodyDescriptors, estimation::kMaxRigidBodies> body_descriptors_{};
 
   // Per-frame scratch (fixed size).
   std::array<Prediction, kMaxPredictions> predictions_{};
@@ -316,28 +316,28 @@ class RoverSlam {
   std::array<vision::Association, kMaxPredictions> associations_{};
   std::array<Match, kMaxPredictions> matches_{};
   int match_count_ = 0;
-  std::array<bool, kMaxLandmarks> in_view_{};
+  std::array<bool, estimation::kMaxLandmarks> in_view_{};
   std::array<bool, vision::kMaxFeatures> feature_used_{};
-  std::array<PointObservation, kMaxMeasurementBlocks> observations_{};
-  std::array<MeasurementBlock, kMaxMeasurementBlocks> extra_blocks_{};
-  std::array<MeasurementBlock, kMaxBodyPoints> rb_blocks_{};
-  std::array<BodyPointMatch, kMaxBodyPoints> body_matches_{};
-  std::array<LandmarkId, kMaxLandmarks> missed_{};
+  std::array<estimation::PointObservation, estimation::kMaxMeasurementBlocks> observations_{};
+  std::array<estimation::MeasurementBlock, estimation::kMaxMeasurementBlocks> extra_blocks_{};
+  std::array<estimation::MeasurementBlock, estimation::kMaxBodyPoints> rb_blocks_{};
+  std::array<estimation::BodyPointMatch, estimation::kMaxBodyPoints> body_matches_{};
+  std::array<estimation::LandmarkId, estimation::kMaxLandmarks> missed_{};
   static constexpr int kMaxCells = 256;
   static constexpr int kMaxPerCell = 4;
   std::array<int, kMaxCells * kMaxPerCell> cell_best_{};
   std::array<Eigen::Vector2d, 64> created_z_{};
   std::array<int, kMaxCells> cell_count_{};
-  RigidBodyLifecycleWorkspace rb_workspace_{};
+  estimation::RigidBodyLifecycleWorkspace rb_workspace_{};
   std::array<Candidate, kMaxCandidates> candidates_{};
   // Relocalisation: the map it had when it got lost is the landmarks with ids up to lost_map_last_id_.
-  LandmarkId lost_map_last_id_ = kInvalidLandmarkId;
+  estimation::LandmarkId lost_map_last_id_ = estimation::kInvalidLandmarkId;
   Relocaliser relocaliser_{};
   std::array<RelocalisationPoint, Relocaliser::kMaxMapPoints> reloc_points_{};
-  std::array<BodyPointObservation, kMaxBodyPoints> reloc_observations_{};
-  std::array<LandmarkId, kMaxLandmarks> cluster_ids_{};
-  std::array<Eigen::Vector3d, kMaxLandmarks> cluster_positions_{};
-  std::array<int, kMaxLandmarks> cluster_offsets_{};
+  std::array<estimation::BodyPointObservation, estimation::kMaxBodyPoints> reloc_observations_{};
+  std::array<estimation::LandmarkId, estimation::kMaxLandmarks> cluster_ids_{};
+  std::array<Eigen::Vector3d, estimation::kMaxLandmarks> cluster_positions_{};
+  std::array<int, estimation::kMaxLandmarks> cluster_offsets_{};
 };
 
-}  // namespace cairn::estimation
+}  // namespace cairn::slam
