@@ -30,7 +30,14 @@ void FusionLoop::predict_pieces(Timestamp until) noexcept {
   }
 }
 
-void FusionLoop::advance_to(Timestamp t) noexcept { predict_pieces(tracker_.newest_sample_at_or_before(t)); }
+void FusionLoop::advance_to(Timestamp t) noexcept {
+  const Timestamp newest = tracker_.newest_sample_at_or_before(t);
+  // A bus that has spoken and then fallen silent for longer than the fusion horizon: no sample will cut this
+  // stretch, so the prediction goes on to t and the pose keeps time (only then does the caller's schedule show in
+  // the numbers). A rover that never had odometry (a camera alone) predicts at its frames only.
+  const bool silent = tracker_.newest_time().valid() && (!newest.valid() || t - newest > tracker_.config().fusion_horizon);
+  predict_pieces(silent ? t : newest);
+}
 
 void FusionLoop::fuse_frame(Timestamp t, const vision::FeatureFrame& features) noexcept {
   predict_pieces(t);

@@ -33,3 +33,13 @@ if(TARGET cairn_fsw_test AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # known false positive); the test's own code is still checked by every other warning.
   target_compile_options(cairn_fsw_test PRIVATE -Wno-maybe-uninitialized)
 endif()
+
+# cairn-slam and cairn-fsw --replay over one recording and configuration: byte-identical trajectories (one fusion
+# loop, fsw/slam). cairn-slam is a ground tool: built where the tools are (not in the cross builds).
+if(TARGET cairn-slam AND NOT CMAKE_CROSSCOMPILING_EMULATOR)
+  cairn_add_test(fsw_replay_identity_test SOURCES fsw_replay_identity_test.cpp
+    DEPS cairn_test_recording cairn_test_support LABELS integration)
+  add_dependencies(fsw_replay_identity_test cairn-fsw cairn-slam)
+  target_compile_definitions(fsw_replay_identity_test PRIVATE
+    CAIRN_FSW_EXE="$<TARGET_FILE:cairn-fsw>" CAIRN_SLAM_EXE="$<TARGET_FILE:cairn-slam>")
+endif()

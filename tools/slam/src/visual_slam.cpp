@@ -414,7 +414,8 @@ int run(const Args& a) {
     std::string error;
     if (!app::load_fsw_config(a.config.string(), *fsw, error)) throw std::runtime_error(error);
   }
-  Calibration cal = read_calibration(rec_yaml);
+  // With --camera-from-config the recording's own calibration is neither needed nor read.
+  Calibration cal = fsw && a.camera_from_config ? Calibration{} : read_calibration(rec_yaml);
   if (fsw && a.camera_from_config) {
     cal.lens = fsw->camera.lens;
     cal.eta_body_camera = fsw->camera.eta_body_camera;

@@ -8,7 +8,10 @@
 // the newest sample at or before t, never to t itself; fuse_frame(t) goes exactly to the frame. The estimate
 // task's own schedule (when it runs, its fusion time) therefore never changes the result, and a tool that feeds
 // the same samples and frames in the same order gets the same trajectory bit for bit. What that costs: between
-// frames the estimate lags the fusion time by up to one sample interval (5 ms at the gyro's 200 Hz).
+// frames the estimate lags the fusion time by up to one sample interval (5 ms at the gyro's 200 Hz). One
+// exception: once the bus has been silent for longer than the fusion horizon, advance_to(t) predicts on to t, so
+// that the pose keeps time through a CAN outage (the motion model coasts, then holds); a rover without any
+// odometry (a camera alone) predicts at its frames only.
 //
 // No heap, no exceptions; every loop is bounded (kMaxPiecesPerAdvance).
 #include <cstdint>
@@ -45,7 +48,8 @@ class FusionLoop {
 
   // The timeline starts at t for the tracker, the estimator and the monitor.
   void start(Timestamp t) noexcept;
-  // Predicts through the tracker's whole pieces up to the newest sample at or before t.
+  // Predicts through the tracker's whole pieces up to the newest sample at or before t (to t itself through a
+  // silence of the bus longer than the fusion horizon).
   void advance_to(Timestamp t) noexcept;
   // One camera frame, in time order: the odometry up to its time, then the frame pipeline (or, while the
   // monitor suspends vision after a reset, the prediction alone).
