@@ -205,3 +205,40 @@ TEST(SlamVisualCli, BadInputIsReportedWithTheFileAndAnExitStatus) {
   EXPECT_EQ(rc, 1) << text;
   EXPECT_NE(text.find("no wheel frames"), std::string::npos) << text;
 }
+
+namespace {
+
+// One command line for both modes of cairn-slam: --recording DIR and --out FILE work on a range-bearing (MRCLAM)
+// and on a camera (KITTI) recording, --help with a recording lists only that mode's flags, and an unknown flag is
+// an error (exit 2, naming it) in both.
+TEST(CairnSlamCommandLine, RecordingAndOutWorkInBothModesAndAnUnknownFlagIsAnErrorInBoth) {
+  CAIRN_REQUIRE_SHARED_DATA(mrclam_src, "mrclam-ds6");
+  CAIRN_REQUIRE_SHARED_DATA(kitti_src, "kitti-07-first160");
+  const std::string slam = CAIRN_SLAM;
+  const fs::path mrclam = kWork / "cli_mrclam_robot1";
+  if (!fs::exists(mrclam / "recording.yaml")) {
+    run(std::string(CAIRN_CONVERT) + " mrclam " + mrclam_src.string() + " 1 " + mrclam.string() + " 2>&1");
+  }
+  const fs::path kitti = convert("kitti", kitti_src, "kitti07_cli");
+  for (const fs::path& rec : {mrclam, kitti}) {
+    SCOPED_TRACE(rec.string());
+    const fs::path out = kWork / (rec.filename().string() + "_cli.tum");
+    fs::remove(out);
+    auto [rc, text] = run_status(slam + " --recording " + rec.string() + " --out " + out.string() + " --json");
+    EXPECT_EQ(rc, 0) << text;
+    const cairn::eval::LoadResult tum = cairn::eval::read_tum(out.string());
+    ASSERT_TRUE(tum.ok()) << tum.error;
+    EXPECT_GT(tum.trajectory.size(), 100u);
+    std::tie(rc, text) = run_status(slam + " --recording " + rec.string() + " --out " + out.string() + " --no-such-flag");
+    EXPECT_EQ(rc, 2) << text;
+    EXPECT_NE(text.find("unknown argument '--no-such-flag'"), std::string::npos) << text;
+    std::tie(rc, text) = run_status(slam + " --recording " + rec.string() + " --help");
+    EXPECT_EQ(rc, 0) << text;
+    const bool range_bearing = rec == mrclam;
+    // Each mode's own flags, and not the other's.
+    EXPECT_EQ(text.find("--set KEY=VALUE") != std::string::npos, range_bearing) << text;
+    EXPECT_EQ(text.find("--camera-from-config") != std::string::npos, !range_bearing) << text;
+  }
+}
+
+}  // namespace

@@ -27,10 +27,11 @@ void print_eval(const char* label, const eval::EvalResult& e) {
 
 int slam_usage(const char* prog) {
   std::cerr << "usage: " << prog
-            << " RECORDING_DIR [--tum OUT] [--map OUT] [--timing OUT] [--json] [--set KEY=VALUE]...\n"
+            << " --recording DIR [--out TRAJ.tum] [--map OUT] [--timing OUT] [--json] [--set KEY=VALUE]...\n"
                "  planar EKF-SLAM of a recording: its CAN motion frames (WHEEL_ENCODERS or ACKERMANN) and its\n"
                "  detections.csv as range-bearing updates, run by fsw/exec's executive on logical time; the tuned\n"
-               "  defaults follow recording.yaml's source.dataset (keys for --set: docs/real-data.md)\n";
+               "  defaults follow recording.yaml's source.dataset (keys for --set: docs/real-data.md)\n"
+               "  (DIR may also come first without --recording; --tum is the same as --out)\n";
   return 2;
 }
 
@@ -40,17 +41,24 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
   std::vector<std::string> sets;
   bool json = false;
   for (std::size_t i = 1; i < a.size(); ++i) {
-    if (a[i] == "--tum" && i + 1 < a.size()) {
+    const bool has_value = i + 1 < a.size();
+    if ((a[i] == "--out" || a[i] == "--tum") && has_value) {
       tum = a[++i];
-    } else if (a[i] == "--map" && i + 1 < a.size()) {
+    } else if (a[i] == "--map" && has_value) {
       map = a[++i];
-    } else if (a[i] == "--set" && i + 1 < a.size()) {
+    } else if (a[i] == "--set" && has_value) {
       sets.push_back(a[++i]);
-    } else if (a[i] == "--timing" && i + 1 < a.size()) {
+    } else if (a[i] == "--timing" && has_value) {
       timing = a[++i];
     } else if (a[i] == "--json") {
       json = true;
+    } else if (a[i] == "--help" || a[i] == "-h") {
+      slam_usage(prog);
+      return 0;
     } else {
+      std::cerr << prog << ": " << (a[i].starts_with("-") && !has_value ? "missing value or unknown argument '"
+                                                                          : "unknown argument '")
+                << a[i] << "' (range-bearing mode)\n";
       return slam_usage(prog);
     }
   }

@@ -1,9 +1,11 @@
-// cairn-slam RECORDING_DIR [options]: SLAM over a recording, in the mode its contents call for.
-//   - range-bearing (issue 10): recording.yaml names a detections file that exists (MRCLAM, Victoria Park):
-//     tools/mrclam's run_slam2d through the executive (slam_cli.hpp; the same code as `cairn-mrclam slam`);
-//   - camera (issue 6): anything else, normally a recording with camera0/: RoverSlam + the vision front end
-//     (visual_slam.hpp), which reports precisely what is missing from a folder that is not a camera recording.
-// The recording is the first argument, or --recording DIR anywhere.
+// cairn-slam --recording DIR --out TRAJ.tum [options]: SLAM over a recording, in the mode its contents call for.
+//   - range-bearing: recording.yaml names a detections file that exists (MRCLAM, Victoria Park): tools/mrclam's
+//     run_slam2d through the executive (slam_cli.hpp; the same code as `cairn-mrclam slam`);
+//   - camera: anything else, normally a recording with camera0/: fsw/slam's FusionLoop over RoverSlam and the
+//     vision front end (visual_slam.hpp), which reports precisely what is missing from a folder that is not a
+//     camera recording.
+// The recording is --recording DIR anywhere, or the first argument; --out (alias --tum) names the trajectory in
+// both modes; --help with a recording lists that mode's flags; an unknown flag is an error in both.
 #include <exception>
 #include <filesystem>
 #include <iostream>
@@ -34,11 +36,13 @@ bool has_detections(const fs::path& rec) {
   return fs::exists(detections);
 }
 
-int usage() {
+int usage(int code) {
+  std::cerr << "cairn-slam: SLAM over a recording, in the mode its contents call for; with --recording DIR,\n"
+               "--help lists that mode's flags only.\n\n";
   std::cerr << "range-bearing mode (recording.yaml with a detections file: MRCLAM, Victoria Park):\n";
   cairn::mrclam::slam_usage("cairn-slam");
   cairn::slam_cli::visual_usage(std::cerr);
-  return 2;
+  return code;
 }
 
 }  // namespace
@@ -46,15 +50,24 @@ int usage() {
 int main(int argc, char** argv) {
   const char* prog = "cairn-slam";
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "-h" || args[0] == "--help") return usage();
+  if (args.empty()) return usage(2);
   // Normalise to the positional form: RECORDING_DIR first.
+  bool have_recording = !args[0].starts_with("-");
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
     if (args[i] == "--recording") {
       const std::string rec = args[i + 1];
       args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
       args.insert(args.begin(), rec);
+      have_recording = true;
       break;
     }
+  }
+  if (!have_recording) {
+    for (const std::string& a : args) {
+      if (a == "-h" || a == "--help") return usage(0);
+    }
+    std::cerr << prog << ": a recording is required (--recording DIR)\n";
+    return usage(2);
   }
   try {
     if (has_detections(args[0])) return cairn::mrclam::slam_command(prog, args);

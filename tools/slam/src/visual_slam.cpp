@@ -1,7 +1,8 @@
-// cairn-slam's camera mode: fsw/estimation's RoverSlam with fsw/vision's front end over a recording, as fast as
-// the host allows, without the executive (tools/slam/README.md). For evaluation and benchmarks: it writes TUM body poses at
-// the camera frame times for cairn-eval. A ground tool: it allocates and throws; the flight pieces it drives
-// (FeatureExtractor, RoverSlam, OdometryTracker, FaultCamera) are the flight code itself.
+// cairn-slam's camera mode: fsw/slam's FusionLoop (RoverSlam, the odometry tracker, the integrity monitor) with
+// fsw/vision's front end over a recording, as fast as the host allows, without the executive
+// (tools/slam/README.md). For evaluation and benchmarks: it writes TUM body poses at the camera frame times for
+// cairn-eval. A ground tool: it allocates and throws; the flight pieces it drives (FeatureExtractor, FusionLoop,
+// RoverSlam, OdometryTracker, IntegrityMonitor, FaultCamera) are the flight code itself.
 #include <time.h>
 #include <yaml-cpp/yaml.h>
 
@@ -45,12 +46,14 @@ namespace {
 
 constexpr const char* kUsage =
     "camera mode (a recording with camera0/):\n"
-    "  cairn-slam RECORDING_DIR --out TRAJ.tum [--config FILE] [--camera-from-config]\n"
+    "  cairn-slam --recording DIR --out TRAJ.tum [--config FILE] [--camera-from-config]\n"
     "             [--motion auto|odometry|gyro|cv] [--dead-reckoning] [--frames N]\n"
     "             [--black START_S:DURATION_S]... [--lost-reinit] [--no-relocalise] [--rho0 INV_M]\n"
     "             [--track-before-integrate FRAMES]\n"
     "             [--no-rigid] [--no-ransac] [--json] [--quiet]\n"
-    "  (--recording DIR is the same as the positional RECORDING_DIR; --tum is the same as --out)\n";
+    "  (DIR may also come first without --recording; --tum is the same as --out. With --config the run is\n"
+    "  cairn-fsw's: its estimator, tracker and integrity settings, motion model and start pose, so that\n"
+    "  cairn-fsw --replay DIR --trajectory FILE writes the same file)\n";
 
 // Usage errors exit 2, input errors 1 (as cairn-eval and cairn-convert).
 struct UsageError : std::runtime_error {
