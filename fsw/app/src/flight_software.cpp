@@ -10,8 +10,6 @@
 namespace cairn::app {
 namespace {
 
-// Pieces of the odometry timeline per estimate run: the tracker's two buffers cut it at most this often.
-
 std::uint32_t clamp16(int v) { return static_cast<std::uint32_t>(std::clamp(v, 0, 65535)); }
 
 }  // namespace
