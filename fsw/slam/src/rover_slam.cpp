@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
-#include <Eigen/Cholesky>
 #include <Eigen/LU>
+
+#include "rover_slam_internal.hpp"
 
 namespace cairn::slam {
 using namespace estimation;  // the filter this pipeline drives
@@ -15,11 +15,6 @@ namespace {
 
 bool finite_input(const RoverInput& u) noexcept {
   return std::isfinite(u.forward_speed) && std::isfinite(u.wheel_yaw_rate) && u.gyro.allFinite();
-}
-
-Eigen::Vector2d feature_z(const vision::FeatureFrame& f, int i) noexcept {
-  const vision::Feature& ft = f.features[static_cast<std::size_t>(i)];
-  return {static_cast<double>(ft.x), static_cast<double>(ft.y)};
 }
 
 // Default initial variances of the 16 robot states for entries the caller left at zero: the start pose is the
@@ -46,13 +41,6 @@ bool body_point_prediction(const CameraRig& rig, const PointQuaternion& pose, co
   block.r.topLeftCorner<2, 2>() = r_pixel + h_delta * p_delta * h_delta.transpose();
   block.residual.head<2>() = -z;
   return true;
-}
-
-PointQuaternion landmark_pose(const EkfState& state, int offset) noexcept {
-  PointQuaternion land;
-  land.t = state.segment<3>(offset + rigid_body::kPosition);
-  land.q = state.segment<4>(offset + rigid_body::kQuaternion);
-  return land;
 }
 
 }  // namespace
@@ -476,334 +464,7 @@ Status RoverSlam::update_matches(bool inliers, const vision::FeatureFrame& featu
   return Status::kOk;
 }
 
-void RoverSlam::make_room(int states_needed) noexcept {
-  const int cap = std::min(config_.max_state_dim, estimator_.state().capacity());
-  const int max_lm = std::min(config_.estimator.max_landmarks, kMaxLandmarks);
-  const int new_landmarks = states_needed > 0 ? (states_needed + 5) / 6 : 0;
-  for (int iter = 0; iter < kMaxLandmarks; ++iter) {
-    const LandmarkTable& table = estimator_.landmarks();
-    if (estimator_.state().dim() + states_needed <= cap && table.size() + new_landmarks <= max_lm) return;
-    // Least recently seen landmark out of view; points before rigid bodies (bodies are the long-lived map).
-    int victim = -1;
-    bool victim_rigid = true;
-    std::uint32_t victim_frame = 0;
-    for (int i = 0; i < table.size(); ++i) {
-      if (in_view_[static_cast<std::size_t>(i)]) continue;
-      const LandmarkEntry& e = table.at(i);
-      const bool rigid = e.type == LandmarkType::kRigidBody;
-      if (victim < 0 || (victim_rigid && !rigid) || (rigid == victim_rigid && e.last_hit_frame < victim_frame)) {
-        victim = i;
-        victim_rigid = rigid;
-        victim_frame = e.last_hit_frame;
-      }
-    }
-    if (victim < 0) return;
-    if (!ok(estimator_.remove_landmark(table.at(victim).id))) return;
-    for (int i = victim; i + 1 < kMaxLandmarks; ++i) in_view_[static_cast<std::size_t>(i)] = in_view_[static_cast<std::size_t>(i + 1)];
-    ++health_.evicted;
-  }
-}
-
-void RoverSlam::track_candidates(const vision::FeatureFrame& features) noexcept {
-  // Each active candidate takes the nearest-in-descriptor unused feature around its last pixel (no EKF prediction
-  // exists for it); first come first served, in table order (bounded: candidates x features).
-  const double r2 = config_.tbi_search_radius_px * config_.tbi_search_radius_px;
-  const std::int32_t max_d = config_.association.max_distance;
-  int active = 0;
-  for (Candidate& c : candidates_) {
-    if (!c.active) continue;
-    int best = -1;
-    std::int32_t d1 = 257;
-    std::int32_t d2 = 257;
-    for (int f = 0; f < features.count; ++f) {
-      if (feature_used_[static_cast<std::size_t>(f)]) continue;
-      if ((feature_z(features, f) - c.z).squaredNorm() > r2) continue;
-      const std::int32_t d = vision::hamming(c.descriptor, features.descriptors[static_cast<std::size_t>(f)]);
-      if (d < d1) {
-        d2 = d1;
-        d1 = d;
-        best = f;
-      } else if (d < d2) {
-        d2 = d;
-      }
-    }
-    const bool found = best >= 0 && d1 <= max_d && static_cast<float>(d1) < config_.association.ratio * static_cast<float>(d2);
-    if (!found) {
-      c.feature = -1;
-      if (++c.misses > config_.tbi_max_misses) {
-        c.active = false;
-        ++health_.candidates_dropped;
-      } else {
-        ++active;
-      }
-      continue;
-    }
-    feature_used_[static_cast<std::size_t>(best)] = true;
-    c.misses = 0;
-    c.feature = best;
-    c.z = feature_z(features, best);
-    c.descriptor = features.descriptors[static_cast<std::size_t>(best)];
-    ++c.hits;
-    ++active;
-  }
-  health_.last_candidates = static_cast<std::uint32_t>(active);
-}
-
-int RoverSlam::promote_candidates(const vision::FeatureFrame& features, int budget) noexcept {
-  int created = 0;
-  const double min_d2 = config_.min_new_distance_px * config_.min_new_distance_px;
-  const double margin = config_.image_margin_px;
-  for (Candidate& c : candidates_) {
-    if (created >= budget || created >= static_cast<int>(created_z_.size())) break;
-    if (!c.active || c.feature < 0 || c.hits <= config_.tbi_frames) continue;
-    if (!lens_->in_image(c.z, margin) || point_descriptor_count_ >= kMaxLandmarks) continue;
-    bool clear = true;
-    for (int i = 0; i < prediction_count_ && clear; ++i) {
-      clear = (predictions_[static_cast<std::size_t>(i)].z - c.z).squaredNorm() >= min_d2;
-    }
-    for (int i = 0; i < created && clear; ++i) clear = (created_z_[static_cast<std::size_t>(i)] - c.z).squaredNorm() >= min_d2;
-    if (!clear) continue;  // a landmark already covers it: stays a candidate, dropped when it fades
-    const Result<LandmarkId> id = estimator_.add_inverse_depth_landmark(c.z, r_pixel_, Descriptor{});
-    if (!id.ok()) continue;
-    PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(point_descriptor_count_++)];
-    d.id = id.value();
-    d.descriptor = features.descriptors[static_cast<std::size_t>(c.feature)];
-    d.recent = d.descriptor;
-    created_z_[static_cast<std::size_t>(created++)] = c.z;
-    c.active = false;
-    ++health_.candidates_promoted;
-  }
-  return created;
-}
-
-void RoverSlam::create_landmarks(const vision::FeatureFrame& features) noexcept {
-  if (!estimator_.creation_enabled() || config_.max_new_per_frame <= 0) return;
-  const bool tbi = config_.tbi_frames > 0;
-  const int budget = std::min({config_.max_new_per_frame, config_.target_in_view - prediction_count_,
-                               static_cast<int>(created_z_.size())});
-  if (budget <= 0) return;
-  const int cols = config_.grid_cols;
-  const int rows = config_.grid_rows;
-  const int cells = cols * rows;
-  const int per_cell = std::clamp(config_.new_per_cell, 1, kMaxPerCell);
-  const double cw = static_cast<double>(lens_->params().width) / cols;
-  const double ch = static_cast<double>(lens_->params().height) / rows;
-  const auto cell_of = [&](const Eigen::Vector2d& z) {
-    const int cx = std::clamp(static_cast<int>(z.x() / cw), 0, cols - 1);
-    const int cy = std::clamp(static_cast<int>(z.y() / ch), 0, rows - 1);
-    return cy * cols + cx;
-  };
-  const auto response = [&](int f) { return features.features[static_cast<std::size_t>(f)].response; };
-  std::fill(cell_count_.begin(), cell_count_.begin() + cells, 0);
-  std::fill(cell_best_.begin(), cell_best_.begin() + cells * kMaxPerCell, -1);
-  for (int i = 0; i < prediction_count_; ++i) {
-    ++cell_count_[static_cast<std::size_t>(cell_of(predictions_[static_cast<std::size_t>(i)].z))];
-  }
-  const double margin = config_.image_margin_px;
-  const double min_d2 = config_.min_new_distance_px * config_.min_new_distance_px;
-  // Per cell, the per_cell strongest unused features that keep their distance from every predicted landmark.
-  for (int f = 0; f < features.count; ++f) {
-    if (feature_used_[static_cast<std::size_t>(f)]) continue;
-    const Eigen::Vector2d z = feature_z(features, f);
-    if (!z.allFinite() || !lens_->in_image(z, margin)) continue;
-    const int c = cell_of(z);
-    if (cell_count_[static_cast<std::size_t>(c)] >= per_cell) continue;
-    int* slot = &cell_best_[static_cast<std::size_t>(c * kMaxPerCell)];
-    if (slot[per_cell - 1] >= 0 && !(response(f) > response(slot[per_cell - 1]))) continue;
-    bool clear = true;
-    for (int i = 0; i < prediction_count_ && clear; ++i) {
-      clear = (predictions_[static_cast<std::size_t>(i)].z - z).squaredNorm() >= min_d2;
-    }
-    for (int i = 0; tbi && i < kMaxCandidates && clear; ++i) {
-      const Candidate& cd = candidates_[static_cast<std::size_t>(i)];
-      clear = !cd.active || (cd.z - z).squaredNorm() >= min_d2;
-    }
-    if (!clear) continue;
-    int j = per_cell - 1;  // insertion into the cell's sorted short list
-    while (j > 0 && (slot[j - 1] < 0 || response(f) > response(slot[j - 1]))) {
-      slot[j] = slot[j - 1];
-      --j;
-    }
-    slot[j] = f;
-  }
-  // Room for the landmarks this frame can make, not for the budget: a black frame evicts nothing.
-  int available = 0;
-  for (int c = 0; c < cells; ++c) {
-    for (int k = 0; k < per_cell; ++k) available += cell_best_[static_cast<std::size_t>(c * kMaxPerCell + k)] >= 0 ? 1 : 0;
-  }
-  for (int i = 0; tbi && i < kMaxCandidates; ++i) available += candidates_[static_cast<std::size_t>(i)].active ? 1 : 0;
-  make_room(6 * std::min(budget, available));
-  prune_descriptor_tables();
-  int created = tbi ? promote_candidates(features, budget) : 0;
-  int started = 0;
-  int free_slot = 0;
-  // With track-before-integrate the frame may start max_new_per_frame candidates besides its promotions:
-  // candidates cost no state, and most of those that fail are clutter that must not starve real features.
-  const int limit = tbi ? std::min(created + config_.max_new_per_frame, static_cast<int>(created_z_.size())) : budget;
-  // Rank by rank over the cells (every cell's best first), from a rotating cell so that a small budget does not
-  // always favour the top of the image.
-  const int start = static_cast<int>(health_.frames % static_cast<std::uint64_t>(cells));
-  for (int rank = 0; rank < per_cell && created + started < limit; ++rank) {
-    for (int ci = 0; ci < cells && created + started < limit; ++ci) {
-      const int c = (start + ci) % cells;
-      if (cell_count_[static_cast<std::size_t>(c)] + rank >= per_cell) continue;
-      const int f = cell_best_[static_cast<std::size_t>(c * kMaxPerCell + rank)];
-      if (f < 0) continue;
-      const Eigen::Vector2d z = feature_z(features, f);
-      bool clear = true;
-      for (int i = 0; i < created + started && clear; ++i) clear = (created_z_[static_cast<std::size_t>(i)] - z).squaredNorm() >= min_d2;
-      if (!clear || point_descriptor_count_ >= kMaxLandmarks) continue;
-      if (tbi) {
-        // A candidate, not yet a landmark: it counts against this frame's budget like one.
-        while (free_slot < kMaxCandidates && candidates_[static_cast<std::size_t>(free_slot)].active) ++free_slot;
-        if (free_slot >= kMaxCandidates) continue;
-        Candidate& cd = candidates_[static_cast<std::size_t>(free_slot)];
-        cd.active = true;
-        cd.hits = 1;
-        cd.misses = 0;
-        cd.feature = f;
-        cd.z = z;
-        cd.descriptor = features.descriptors[static_cast<std::size_t>(f)];
-        created_z_[static_cast<std::size_t>(created + started)] = z;
-        ++started;
-        ++health_.candidates_started;
-        continue;
-      }
-      const Result<LandmarkId> id = estimator_.add_inverse_depth_landmark(z, r_pixel_, Descriptor{});
-      if (!id.ok()) continue;
-      PointDescriptor& d = point_descriptors_[static_cast<std::size_t>(point_descriptor_count_++)];
-      d.id = id.value();
-      d.descriptor = features.descriptors[static_cast<std::size_t>(f)];
-      d.recent = d.descriptor;
-      created_z_[static_cast<std::size_t>(created++)] = z;
-    }
-  }
-  health_.landmarks_created += static_cast<std::uint64_t>(created);
-}
-
-void RoverSlam::create_rigid_body() noexcept {
-  if (!config_.rigid_bodies || !estimator_.creation_enabled()) return;
-  const LandmarkTable& table = estimator_.landmarks();
-  if (table.count(LandmarkType::kRigidBody) >= std::min(config_.max_rigid_bodies, kMaxRigidBodies)) {
-    // Full: the body seen least recently makes room if it has not been seen for a while (a rover drives on; the
-    // paper's bodies are permanent because its camera keeps coming back).
-    int oldest = -1;
-    for (int i = 0; i < table.size(); ++i) {
-      if (table.at(i).type != LandmarkType::kRigidBody) continue;
-      if (oldest < 0 || table.at(i).last_hit_frame < table.at(oldest).last_hit_frame) oldest = i;
-    }
-    const std::uint32_t stale = 2 * config_.estimator.delete_after_misses;
-    if (oldest < 0 || table.at(oldest).last_hit_frame + stale >= estimator_.frame()) return;
-    if (!ok(estimator_.remove_landmark(table.at(oldest).id))) return;
-    ++health_.evicted;
-    prune_descriptor_tables();
-  }
-  const RigidBodyGenerationConfig& gen = config_.rigid_body.generation;
-  const EkfState& state = estimator_.state();
-  const int confirmed = estimator_.confirmed_xyz_points(rb_workspace_.candidates);
-  // Candidates: confirmed XYZ points whose position is known well enough to be part of a body's shape.
-  int k = 0;
-  const double max_var = config_.max_point_sigma_m * config_.max_point_sigma_m;
-  for (int i = 0; i < confirmed; ++i) {
-    const LandmarkEntry* e = estimator_.landmark(rb_workspace_.candidates[static_cast<std::size_t>(i)]);
-    if (e == nullptr || point_descriptor(e->id) == nullptr) continue;
-    const Eigen::Matrix3d p = state.cov_block<3, 3>(e->offset, e->offset);
-    if (!(p.diagonal().maxCoeff() <= max_var)) continue;
-    cluster_ids_[static_cast<std::size_t>(k)] = e->id;
-    cluster_positions_[static_cast<std::size_t>(k)] = state.segment<3>(e->offset);
-    cluster_offsets_[static_cast<std::size_t>(k)] = e->offset;
-    ++k;
-  }
-  health_.last_rigid_body_candidates = static_cast<std::uint32_t>(k);
-  if (k < gen.window) return;
-  const CovarianceView pv = CovarianceView::lower(state.cov_data(), state.leading_dimension(), state.dim());
-  const double r2 = config_.cluster_radius_m * config_.cluster_radius_m;
-  const int seeds = std::min(config_.cluster_seeds_per_frame, k);
-  RigidBodyLifecycleWorkspace& ws = rb_workspace_;
-  for (int sd = 0; sd < seeds; ++sd) {
-    const int seed = (cluster_cursor_ + sd) % k;
-    const Eigen::Vector3d centre = cluster_positions_[static_cast<std::size_t>(seed)];
-    int n = 0;
-    for (int i = 0; i < k; ++i) {
-      if ((cluster_positions_[static_cast<std::size_t>(i)] - centre).squaredNorm() > r2) continue;
-      ws.candidates[static_cast<std::size_t>(n)] = cluster_ids_[static_cast<std::size_t>(i)];
-      ws.positions[static_cast<std::size_t>(n)] = cluster_positions_[static_cast<std::size_t>(i)];
-      ws.offsets[static_cast<std::size_t>(n)] = cluster_offsets_[static_cast<std::size_t>(i)];
-      ++n;
-    }
-    if (n < gen.window) continue;
-    ++health_.rigid_body_clusters;
-    // The best window of the cluster whatever its index (telemetry shows how close clusters come), then the
-    // threshold test of §3.
-    RigidBodyGenerationConfig any = gen;
-    any.threshold = std::numeric_limits<double>::max();
-    if (!ok(select_rigid_body_group(std::span<const Eigen::Vector3d>(ws.positions.data(), static_cast<std::size_t>(n)),
-                                    std::span<const int>(ws.offsets.data(), static_cast<std::size_t>(n)), pv, any,
-                                    ws.group))) {
-      ++health_.rigid_body_rejected;
-      continue;
-    }
-    health_.last_rigid_body_var_index = ws.group.var_index;
-    if (!(ws.group.var_index < gen.threshold)) {
-      ++health_.rigid_body_rejected;
-      continue;
-    }
-    BodyDescriptors* slot = nullptr;
-    for (BodyDescriptors& bd : body_descriptors_) {
-      if (bd.id == kInvalidLandmarkId) {
-        slot = &bd;
-        break;
-      }
-    }
-    if (slot == nullptr) return;
-    // The members' binary descriptors (this side table's, the estimator's entries hold none) become the body's.
-    const int m = ws.group.count;
-    BodyDescriptors descriptors;
-    descriptors.count = m;
-    for (int w = 0; w < m; ++w) {
-      const int i =
-          point_descriptor_index(ws.candidates[static_cast<std::size_t>(ws.group.members[static_cast<std::size_t>(w)])]);
-      const PointDescriptor none{};
-      const PointDescriptor& d = i >= 0 ? point_descriptors_[static_cast<std::size_t>(i)] : none;
-      descriptors.descriptors[static_cast<std::size_t>(w)] = d.descriptor;
-      descriptors.recent[static_cast<std::size_t>(w)] = d.recent;
-    }
-    const Result<LandmarkId> id = fuse_group_into_rigid_body(estimator_, config_.rigid_body.fusion, pv, ws);
-    if (!id.ok()) {
-      ++health_.rigid_body_rejected;
-      continue;
-    }
-    *slot = descriptors;
-    slot->id = id.value();
-    ++health_.rigid_bodies_created;
-    cluster_cursor_ = (seed + 1) % k;
-    prune_descriptor_tables();
-    return;
-  }
-  cluster_cursor_ = (cluster_cursor_ + seeds) % k;
-}
-
-Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& features) noexcept {
-  ++health_.frames;
-  if (!initialised_) {
-    ++health_.frames_dropped;
-    return Status::kInvalidInput;
-  }
-  if (!t.valid() || (last_time_.valid() && t < last_time_) || features.count < 0 ||
-      features.count > vision::kMaxFeatures) {
-    ++health_.rejected_inputs;
-    ++health_.frames_dropped;
-    return Status::kInvalidInput;
-  }
-  if (const Status s = propagate(t, last_input_); !ok(s)) {
-    ++health_.frames_dropped;
-    return s;
-  }
-  if (!config_.vision_enabled) {
-    ++health_.frames_dropped;
-    return Status::kOk;
-  }
-  current_features_ = &features;
+void RoverSlam::reject_non_finite_features(const vision::FeatureFrame& features) noexcept {
   // Features with a non-finite position never take part (the gate would reject them; creation must too).
   std::fill(feature_used_.begin(), feature_used_.begin() + features.count, false);
   for (int f = 0; f < features.count; ++f) {
@@ -812,10 +473,9 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
       ++health_.rejected_features;
     }
   }
-  // Lost: the map it had first, through relocalisation. Confirmed, the gated association below recovers at the
-  // predicted pose; applied, it runs at the corrected pose, with the relocalisation's inlier features used.
-  const RelocalisationOutcome relocalised =
-      health_.lost && config_.lost_relocalise ? relocalise(features) : RelocalisationOutcome::kFailed;
+}
+
+void RoverSlam::associate_with_map(const vision::FeatureFrame& features, RelocalisationOutcome relocalised) noexcept {
   predict_landmarks();
   health_.predicted_in_view += static_cast<std::uint64_t>(prediction_count_);
   health_.last_in_view = static_cast<std::uint32_t>(prediction_count_);
@@ -842,6 +502,49 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
     health_.lost_matches_refused += static_cast<std::uint64_t>(match_count_);
     match_count_ = 0;
   }
+}
+
+void RoverSlam::mark_missed_landmarks(int accepted, std::uint32_t frame_before) noexcept {
+  // Expected in view but not seen (or not accepted) this frame: a miss (spec §6.5 step 8).
+  int nm = 0;
+  const LandmarkTable& table = estimator_.landmarks();
+  // Only a frame that tracked says a landmark is absent: a black or unmatched frame is no evidence.
+  const int miss_scan = accepted >= config_.lost_min_matches ? table.size() : 0;
+  for (int i = 0; i < miss_scan; ++i) {
+    if (!in_view_[static_cast<std::size_t>(i)]) continue;
+    const LandmarkEntry& e = table.at(i);
+    if (e.last_hit_frame <= frame_before) missed_[static_cast<std::size_t>(nm++)] = e.id;
+  }
+  estimator_.mark_missed(std::span<const LandmarkId>(missed_.data(), static_cast<std::size_t>(nm)));
+}
+
+Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& features) noexcept {
+  ++health_.frames;
+  if (!initialised_) {
+    ++health_.frames_dropped;
+    return Status::kInvalidInput;
+  }
+  if (!t.valid() || (last_time_.valid() && t < last_time_) || features.count < 0 ||
+      features.count > vision::kMaxFeatures) {
+    ++health_.rejected_inputs;
+    ++health_.frames_dropped;
+    return Status::kInvalidInput;
+  }
+  if (const Status s = propagate(t, last_input_); !ok(s)) {
+    ++health_.frames_dropped;
+    return s;
+  }
+  if (!config_.vision_enabled) {
+    ++health_.frames_dropped;
+    return Status::kOk;
+  }
+  current_features_ = &features;
+  reject_non_finite_features(features);
+  // Lost: the map it had first, through relocalisation. Confirmed, the gated association below recovers at the
+  // predicted pose; applied, it runs at the corrected pose, with the relocalisation's inlier features used.
+  const RelocalisationOutcome relocalised =
+      health_.lost && config_.lost_relocalise ? relocalise(features) : RelocalisationOutcome::kFailed;
+  associate_with_map(features, relocalised);
   run_ransac();
 
   const std::uint32_t frame_before = estimator_.frame();
@@ -857,17 +560,7 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
   if (accepted > 0) last_vision_time_ = t;
   const bool reinitialise = update_lost_state(accepted, features.count);
 
-  // Expected in view but not seen (or not accepted) this frame: a miss (spec §6.5 step 8).
-  int nm = 0;
-  const LandmarkTable& table = estimator_.landmarks();
-  // Only a frame that tracked says a landmark is absent: a black or unmatched frame is no evidence.
-  const int miss_scan = accepted >= config_.lost_min_matches ? table.size() : 0;
-  for (int i = 0; i < miss_scan; ++i) {
-    if (!in_view_[static_cast<std::size_t>(i)]) continue;
-    const LandmarkEntry& e = table.at(i);
-    if (e.last_hit_frame <= frame_before) missed_[static_cast<std::size_t>(nm++)] = e.id;
-  }
-  estimator_.mark_missed(std::span<const LandmarkId>(missed_.data(), static_cast<std::size_t>(nm)));
+  mark_missed_landmarks(accepted, frame_before);
   if (reinitialise) {
     // The frame's features all become candidates of the new map (none of the old predictions stays in the way).
     clear_map();
@@ -885,226 +578,10 @@ Status RoverSlam::process_frame(Timestamp t, const vision::FeatureFrame& feature
   return s3;
 }
 
-bool RoverSlam::update_lost_state(int accepted, int feature_count) noexcept {
-  health_.last_accepted = static_cast<std::uint32_t>(accepted > 0 ? accepted : 0);
-  const bool poor = accepted < config_.lost_min_matches;
-  if (!poor) {
-    health_.poor_frames = 0;
-  } else if (health_.poor_frames < std::numeric_limits<std::uint32_t>::max()) {
-    ++health_.poor_frames;
-  }
-  if (!health_.lost && health_.poor_frames >= static_cast<std::uint32_t>(config_.lost_after_frames)) {
-    health_.lost = true;
-    ++health_.lost_events;
-    // The map it had when it got lost (ids ascend in creation order).
-    lost_map_last_id_ = kInvalidLandmarkId;
-    for (const LandmarkEntry& e : estimator_.landmarks().entries()) lost_map_last_id_ = std::max(lost_map_last_id_, e.id);
-  } else if (health_.lost && !poor) {
-    health_.lost = false;
-    ++health_.recoveries;
-  }
-  if (health_.lost) ++health_.frames_lost;
-  return health_.lost && poor && config_.lost_reinitialise && feature_count >= config_.lost_reinit_min_features;
-}
-
-RoverSlam::RelocalisationOutcome RoverSlam::relocalise(const vision::FeatureFrame& features) noexcept {
-  ++health_.relocalisation_attempts;
-  health_.last_relocalisation_points = 0;
-  health_.last_relocalisation_matches = 0;
-  health_.last_relocalisation_inliers = 0;
-  // The map it had when it got lost, as 3-D points with descriptors.
-  const EkfState& state = estimator_.state();
-  int n = 0;
-  const auto add = [&](const Eigen::Vector3d& p, const Eigen::Matrix3d& cov, const vision::Descriptor256& d,
-                       LandmarkId id, int body_index) {
-    if (n >= Relocaliser::kMaxMapPoints || !p.allFinite() || !cov.allFinite()) return;
-    reloc_points_[static_cast<std::size_t>(n++)] = RelocalisationPoint{p, cov, d, id, body_index};
-  };
-  for (const LandmarkEntry& e : estimator_.landmarks().entries()) {
-    if (e.id > lost_map_last_id_) continue;
-    const int di = e.type == LandmarkType::kRigidBody ? -1 : point_descriptor_index(e.id);
-    const vision::Descriptor256* d = di >= 0 ? &point_descriptors_[static_cast<std::size_t>(di)].recent : nullptr;
-    if (e.type == LandmarkType::kXyz) {
-      if (d != nullptr) add(state.segment<3>(e.offset), state.cov_block<3, 3>(e.offset, e.offset), *d, e.id, -1);
-    } else if (e.type == LandmarkType::kInverseDepth) {
-      const Vector6d x = state.segment<6>(e.offset);
-      const double rho = x(inverse_depth::kInverseDistance);
-      const int ir = e.offset + inverse_depth::kInverseDistance;
-      // Only points whose depth is known: a point anywhere along its ray would mislead P3P.
-      if (d == nullptr || !(rho > 0.0) || !(std::sqrt(state.cov(ir, ir)) <= config_.lost_reloc_max_depth_ratio * rho)) {
-        continue;
-      }
-      const Matrix36d j = d_inverse_depth_point(x);
-      add(inverse_depth_point(x), j * state.cov_block<6, 6>(e.offset, e.offset) * j.transpose(), *d, e.id, -1);
-    } else {
-      const BodyDescriptors* bd = body_descriptors(e.id);
-      const RigidBodyShape* shape = estimator_.rigid_body_shape(e.id);
-      if (bd == nullptr || shape == nullptr) continue;
-      const PointQuaternion land = landmark_pose(state, e.offset);
-      const Eigen::Matrix3d r = land.rotation();
-      const Eigen::Matrix3d p_cov = state.cov_block<3, 3>(e.offset, e.offset);
-      const int nb = std::min(shape->point_count, bd->count);
-      for (int b = 0; b < nb; ++b) {
-        const auto bi = static_cast<std::size_t>(b);
-        add(land.transop(shape->body_points[bi]), p_cov + r * shape->body_point_covariances[bi] * r.transpose(),
-            bd->recent[bi], e.id, b);
-      }
-    }
-  }
-  health_.last_relocalisation_points = static_cast<std::uint32_t>(n);
-  const CameraRig& rig = estimator_.rig();
-  RelocalisationResult found;
-  const std::span<const RelocalisationPoint> points(reloc_points_.data(), static_cast<std::size_t>(n));
-  if (!ok(relocaliser_.relocalise(points, features,
-                                  std::span<const bool>(feature_used_.data(), static_cast<std::size_t>(features.count)),
-                                  *rig.projection, config_.relocalisation, rng_, found))) {
-    return RelocalisationOutcome::kFailed;
-  }
-  health_.last_relocalisation_matches = static_cast<std::uint32_t>(found.matches);
-  health_.last_relocalisation_inliers = static_cast<std::uint32_t>(found.inliers);
-  if (!found.found) return RelocalisationOutcome::kFailed;
-
-  // Refinement: the inliers as the body points of one rigid body, the map, at identity (the virtual
-  // observation's LM from the RANSAC pose, and its R from the pixel noise and the map points' covariances).
-  // More inliers than a body holds: an even subsample over the (feature-ordered) inliers.
-  const std::span<const RelocalisationMatch> matches = relocaliser_.matches();
-  int inlier_total = 0;
-  for (const RelocalisationMatch& m : matches) inlier_total += m.inlier ? 1 : 0;
-  const int keep = std::min(inlier_total, kMaxBodyPoints);
-  int no = 0;
-  int seen = 0;
-  for (const RelocalisationMatch& m : matches) {
-    if (!m.inlier) continue;
-    const int slot = static_cast<int>(static_cast<std::int64_t>(seen) * keep / inlier_total);
-    ++seen;
-    if (slot < no || no >= keep) continue;  // this slot is taken
-    const vision::Feature& ft = features.features[static_cast<std::size_t>(m.feature)];
-    Eigen::Vector3d ray;
-    Eigen::Matrix<double, 3, 2> d_ray;
-    if (!rig.projection->unproject(Eigen::Vector2d(ft.x, ft.y), ray, &d_ray) || !(ray.z() > 0.0)) continue;
-    Eigen::Matrix<double, 2, 3> d_uv;
-    d_uv << 1.0 / ray.z(), 0.0, -ray.x() / (ray.z() * ray.z()), 0.0, 1.0 / ray.z(), -ray.y() / (ray.z() * ray.z());
-    const Eigen::Matrix2d j = d_uv * d_ray;
-    const RelocalisationPoint& p = reloc_points_[static_cast<std::size_t>(m.point)];
-    // The map point's uncertainty goes into the residual's weight (projected at the RANSAC pose), so the LM
-    // leans on the well-known points; it is then not given again as a body-point covariance.
-    const Eigen::Vector3d p_cam = found.eta_cam_map.transop(p.p_map);
-    if (!(p_cam.z() > 0.0)) continue;
-    Eigen::Matrix<double, 2, 3> d_proj;
-    d_proj << 1.0 / p_cam.z(), 0.0, -p_cam.x() / (p_cam.z() * p_cam.z()), 0.0, 1.0 / p_cam.z(),
-        -p_cam.y() / (p_cam.z() * p_cam.z());
-    const Eigen::Matrix<double, 2, 3> d_map = d_proj * found.eta_cam_map.rotation();
-    BodyPointObservation& o = reloc_observations_[static_cast<std::size_t>(no++)];
-    o.body_point = p.p_map;
-    o.body_point_covariance.setZero();
-    o.uv = m.uv;
-    o.uv_covariance = j * r_pixel_ * j.transpose() + d_map * p.covariance * d_map.transpose();
-  }
-  VirtualObservation vo;
-  const std::uint64_t seed = (static_cast<std::uint64_t>(estimator_.frame()) << 32) ^ 0x5245'4c4fULL;
-  if (!ok(compute_virtual_observation(std::span<const BodyPointObservation>(reloc_observations_.data(),
-                                                                            static_cast<std::size_t>(no)),
-                                      &found.eta_cam_map, nullptr, config_.virtual_observation, seed, vo))) {
-    return RelocalisationOutcome::kFailed;
-  }
-  // The measurement is the robot pose in the map that this camera pose implies, not eta_cam_map itself: h is
-  // then the robot pose block (H = I), linear in position, where eta_cam_map puts the map origin in the camera
-  // and turns every heading error into a lever arm (a 23° kidnap left 0.2 m behind that way).
-  const PointQuaternion map_cam = vo.eta_cam_land.inverse();
-  const PointQuaternion cam_robot = rig.eta_robot_cam.inverse();
-  VirtualObservation robot_obs = vo;
-  robot_obs.eta_cam_land = compose(map_cam, cam_robot);
-  const Matrix7d j = d_compose_d_left(map_cam, cam_robot) * d_inverse(vo.eta_cam_land);
-  robot_obs.covariance = j * vo.covariance * j.transpose();
-  RigidBodyExpectation expected;
-  expected.eta_cam_land = estimator_.robot_pose();
-  expected.d_robot_pose.setIdentity();
-  MeasurementBlock& block = extra_blocks_[0];
-  if (!ok(virtual_observation_block(robot_obs, expected, robot::kPosition, -1, kInvalidLandmarkId, config_.form,
-                                    block))) {
-    return RelocalisationOutcome::kFailed;
-  }
-  if (!pose_outside_gate(block)) {
-    // The prediction holds: the map is where the gates are, and the usual association (with its point updates,
-    // which keep the map's correlations) recovers. A pose measurement here would treat the map points' common
-    // error as independent: on the synthetic drive it moved a 0.08-m prediction to 0.12 m.
-    ++health_.relocalisations_confirmed;
-    return RelocalisationOutcome::kPredictionConfirmed;
-  }
-  inflate_pose_covariance(robot_obs.eta_cam_land);
-  UpdateResult result;
-  if (!ok(estimator_.update({}, std::span<const MeasurementBlock>(&block, 1), &result))) {
-    ++health_.update_failures;
-    return RelocalisationOutcome::kFailed;
-  }
-  if (result.accepted == 0) {
-    ++health_.relocalisations_gated;
-    return RelocalisationOutcome::kFailed;
-  }
-  ++health_.relocalisations;
-  for (const RelocalisationMatch& m : matches) {
-    if (m.inlier) feature_used_[static_cast<std::size_t>(m.feature)] = true;
-  }
-  return RelocalisationOutcome::kPoseUpdated;
-}
-
-bool RoverSlam::pose_outside_gate(const MeasurementBlock& block) const noexcept {
-  // The relocalised pose against the prediction's gate: NIS = νᵀ (H P Hᵀ + R)⁻¹ ν over the robot pose block.
-  const int rows = block.dim;
-  const Matrix7d p = estimator_.state().cov_block<7, 7>(robot::kPosition, robot::kPosition);
-  Matrix7d s = Matrix7d::Identity();  // rows past `rows` stay identity (ν is 0 there)
-  const Matrix7d h = block.h.block<7, 7>(0, 0);  // the block's only segment: the robot pose, columns 0-6
-  const Matrix7d full = h * p * h.transpose() + block.r;
-  s.topLeftCorner(rows, rows) = full.topLeftCorner(rows, rows);
-  s.diagonal().head(rows).array() += block.s_regularization;
-  Vector7d nu = Vector7d::Zero();
-  nu.head(rows) = block.residual.head(rows);
-  const Eigen::LDLT<Matrix7d> ldlt(s);
-  const double nis = nu.dot(ldlt.solve(nu));
-  const double gate = config_.estimator.update.chi2_gate[static_cast<std::size_t>(std::clamp(block.chi2_dof, 0, 7))];
-  return !(ldlt.info() == Eigen::Success && std::isfinite(nis) && nis <= gate);
-}
-
-void RoverSlam::inflate_pose_covariance(const PointQuaternion& relocalised) noexcept {
-  const Matrix7d p = estimator_.state().cov_block<7, 7>(robot::kPosition, robot::kPosition);
-  // Outside the gate: the prediction was over-confident while lost (odometry that kept integrating a fault
-  // through a blackout, a kidnapped rover). The gate is relaxed by growing the robot pose covariance to cover
-  // the difference, one σ per axis: P_t += diag(Δt²), P_q += G diag(Δθ²) Gᵀ with G = ∂q/∂δθ (q = exp(δθ)·q̂).
-  // Adding a positive semi-definite term keeps P valid; the relocalisation then sets the pose.
-  const PointQuaternion robot = estimator_.robot_pose();
-  const Eigen::Vector3d dt = relocalised.t - robot.t;
-  Eigen::Vector4d dq = quat_multiply(quat_normalized(relocalised.q), quat_inverse(robot.q));
-  if (dq[0] < 0.0) dq = -dq;
-  const Eigen::Vector3d dtheta = 2.0 * dq.tail<3>();
-  constexpr double kMinPositionVariance = 1e-4;  // m², (1 cm)²
-  constexpr double kMinAttitudeVariance = 1e-6;  // rad², (1 mrad)²
-  const Eigen::Vector3d var_t = dt.cwiseProduct(dt).array() + kMinPositionVariance;
-  const Eigen::Vector3d var_theta = dtheta.cwiseProduct(dtheta).array() + kMinAttitudeVariance;
-  const Eigen::Matrix<double, 4, 3> g = 0.5 * quat_right_matrix(robot.q).rightCols<3>();
-  const Eigen::Matrix4d add_q = g * var_theta.asDiagonal() * g.transpose();
-  EkfState& m = estimator_.mutable_state();
-  for (int i = 0; i < 3; ++i) m.set_cov(robot::kPosition + i, robot::kPosition + i, p(i, i) + var_t[i]);
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      m.set_cov(robot::kQuaternion + i, robot::kQuaternion + j, p(3 + i, 3 + j) + add_q(i, j));
-    }
-  }
-}
-
 Status RoverSlam::restart(const double* robot_x, const ConstMatrixView& robot_p) noexcept {
   const Status s = estimator_.restart(robot_x, robot_p);
   prune_descriptor_tables();
   return s;
-}
-
-void RoverSlam::clear_map() noexcept {
-  // From the back: removing the last landmark moves no other block of the state.
-  for (int guard = 0; guard < kMaxLandmarks && estimator_.landmarks().size() > 0; ++guard) {
-    const LandmarkTable& table = estimator_.landmarks();
-    if (!ok(estimator_.remove_landmark(table.at(table.size() - 1).id))) break;
-  }
-  prune_descriptor_tables();
-  ++health_.map_reinitialisations;
 }
 
 RoverPoseEstimate RoverSlam::estimate() const noexcept {

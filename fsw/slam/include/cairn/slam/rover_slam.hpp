@@ -267,16 +267,22 @@ class RoverSlam {
 
   [[nodiscard]] Status propagate(Timestamp t, const estimation::RoverInput& u) noexcept;
   [[nodiscard]] bool predict_measurement(const estimation::MeasurementBlock& block, Prediction& p, Eigen::Matrix2d& s) const noexcept;
+  void reject_non_finite_features(const vision::FeatureFrame& features) noexcept;
   void predict_landmarks() noexcept;
+  enum class RelocalisationOutcome : std::uint8_t { kFailed, kPredictionConfirmed, kPoseUpdated };
+  void associate_with_map(const vision::FeatureFrame& features, RelocalisationOutcome relocalised) noexcept;
   void run_ransac() noexcept;
   [[nodiscard]] Status update_matches(bool inliers, const vision::FeatureFrame& features, int& accepted) noexcept;
+  void mark_missed_landmarks(int accepted, std::uint32_t frame_before) noexcept;
   void create_landmarks(const vision::FeatureFrame& features) noexcept;
   void make_room(int states_needed) noexcept;
   void create_rigid_body() noexcept;
   void prune_descriptor_tables() noexcept;
   [[nodiscard]] bool update_lost_state(int accepted, int feature_count) noexcept;
-  enum class RelocalisationOutcome : std::uint8_t { kFailed, kPredictionConfirmed, kPoseUpdated };
   [[nodiscard]] RelocalisationOutcome relocalise(const vision::FeatureFrame& features) noexcept;
+  [[nodiscard]] int gather_relocalisation_points() noexcept;
+  [[nodiscard]] int relocalisation_observations(const vision::FeatureFrame& features,
+                                                const RelocalisationResult& found) noexcept;
   [[nodiscard]] bool pose_outside_gate(const estimation::MeasurementBlock& block) const noexcept;
   void inflate_pose_covariance(const PointQuaternion& relocalised) noexcept;
   void track_candidates(const vision::FeatureFrame& features) noexcept;
