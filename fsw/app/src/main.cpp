@@ -310,6 +310,162 @@ bool build_real(const app::FswConfig& c, Rig& rig) {
   return true;
 }
 
+// The decorators of --faults (tests) between the drivers and the flight software, owned beside the Rig.
+struct FaultRig {
+  std::unique_ptr<fault::FaultCanBus> can;
+  std::unique_ptr<fault::FaultCamera> camera;
+  std::unique_ptr<fault::FaultClock> clock;
+  std::unique_ptr<fault::FaultLink> link;
+
+  // Loads the plan of --faults and puts a decorator in front of every driver it names; false: the plan cannot be
+  // used (the reason is printed).
+  bool wire_faults(const Options& o, const app::FswConfig& c, Rig& rig, bool replay, app::FlightHal& hal,
+                   app::FlightOptions& fo) {
+    app::FaultConfig plan;
+    std::string error;
+    if (!app::load_fault_config(o.faults, plan, error)) {
+      std::fprintf(stderr, "cairn-fsw: %s\n", error.c_str());
+      return false;
+    }
+    const Timestamp origin = replay ? rig.replay_start : rig.clock->now();
+    std::string what;
+    if (plan.can_enabled) {
+      can = std::make_unique<fault::FaultCanBus>(*rig.can, plan.can);
+      can->set_origin(origin);
+      hal.can = can.get();
+      what += " can";
+    }
+    if (plan.camera_enabled && rig.camera) {
+      camera = std::make_unique<fault::FaultCamera>(*rig.camera, plan.camera);
+      if (const Status s = camera->init(c.camera.pool_slots, c.camera.width, c.camera.height); !ok(s)) {
+        std::fprintf(stderr, "cairn-fsw: --faults: camera fault pool: %s\n", to_string(s));
+        return false;
+      }
+      camera->set_origin(origin);
+      hal.camera = camera.get();
+      what += " camera";
+    }
+    if (plan.clock_enabled) {
+      clock = std::make_unique<fault::FaultClock>(*rig.clock, plan.clock_jumps);
+      clock->set_origin(origin);
+      hal.clock = clock.get();
+      what += " clock";
+    }
+    if (plan.link_enabled) {
+      link = std::make_unique<fault::FaultLink>(*rig.link, *rig.clock, plan.link_down);
+      hal.link = link.get();
+      what += " link";
+    }
+    if (plan.decoded_enabled) {
+      fo.inject_decoded_faults = true;
+      fo.decoded_faults = plan.decoded;
+      what += " decoded";
+    }
+    std::fprintf(stderr, "cairn-fsw: warning: injecting faults from %s into:%s\n", o.faults.c_str(),
+                 what.empty() ? " nothing" : what.c_str());
+    return true;
+  }
+};
+
+// Steps the executive until the recording is exhausted and drained, --max-duration passes or a stop is requested;
+// the status is the last step's.
+Status run_flight(const Options& o, const Rig& rig, bool replay, app::FlightSummary& summary) {
+  // ---- run: from here on nothing of ours may touch the heap ----
+  app::heap_counter_arm();
+  const Timestamp start = g_flight->start_time();
+  const Duration max_duration = Duration::from_seconds(o.max_duration_s);
+  const std::uint64_t kMaxDrainFrames = 10'000;  // bounds the drain should the estimator never catch up
+  std::uint64_t drain_frames = 0;
+  Status run_status = Status::kOk;
+  for (;;) {
+    run_status = g_flight->step();
+    if (!ok(run_status) || g_flight->stop_requested()) break;
+    if (max_duration.ns > 0 && rig.clock->now() - start >= max_duration) break;
+    if (replay) {
+      const bool exhausted = (rig.replay_can == nullptr || rig.replay_can->finished()) &&
+                             (rig.replay_camera == nullptr || rig.replay_camera->finished());
+      if (exhausted && drain_frames == 0) g_flight->end_of_input();
+      if (exhausted && (++drain_frames > kMaxDrainFrames || g_flight->drained())) break;
+    }
+  }
+  g_flight->send_final_telemetry();
+  summary = g_flight->summary();
+  app::heap_counter_disarm();
+  // ---- end of run ----
+  return run_status;
+}
+
+// The exit report on stderr: the run's counts, the tasks' timing, and the estimator's and integrity monitor's
+// counts as key=value pairs.
+void report_run(const app::FlightSoftware& flight, const app::FlightSummary& s) {
+  const exec::ExecutiveHealth& eh = flight.executive().health();
+  Duration max_task{};
+  std::string tasks;
+  for (std::size_t i = 0; i < eh.task_count; ++i) {
+    const exec::TaskHealth& t = eh.tasks[i];
+    if (t.max > max_task) max_task = t.max;
+    char item[224];
+    std::snprintf(item, sizeof item, "%s%s max %.3f mean %.3f ms (budget %.3f, %llu overruns)", i == 0 ? "" : ", ",
+                  t.name.data(), t.max.seconds_f() * 1e3, t.mean().seconds_f() * 1e3, t.budget.seconds_f() * 1e3,
+                  static_cast<unsigned long long>(t.overruns));
+    tasks += item;
+    // On a wall clock, the task's own CPU time beside it: an overrun within the CPU budget was time off the CPU.
+    if (t.cpu_runs > 0) {
+      std::snprintf(item, sizeof item, " [cpu max %.3f mean %.3f ms, %llu overruns off-CPU]", t.cpu_max.seconds_f() * 1e3,
+                    t.cpu_mean().seconds_f() * 1e3, static_cast<unsigned long long>(t.off_cpu_overruns));
+      tasks += item;
+    }
+  }
+  std::fprintf(stderr,
+               "cairn-fsw: done: %llu camera frames (%llu estimated, %llu dropped), %llu CAN frames, %llu poses sent "
+               "(%llu packets, %llu send failures), %llu overruns, %llu slips, max task %.3f ms, %llu heap "
+               "allocations after init\n",
+               static_cast<unsigned long long>(s.camera_frames), static_cast<unsigned long long>(s.frames_processed),
+               static_cast<unsigned long long>(s.frames_dropped), static_cast<unsigned long long>(s.can_frames),
+               static_cast<unsigned long long>(s.poses_sent), static_cast<unsigned long long>(s.packets_sent),
+               static_cast<unsigned long long>(s.send_failures), static_cast<unsigned long long>(s.overruns),
+               static_cast<unsigned long long>(s.slips), max_task.seconds_f() * 1e3,
+               static_cast<unsigned long long>(s.heap_allocations));
+  std::fprintf(stderr, "cairn-fsw: tasks: %s; frame max %.3f ms, wake latency max %.3f ms\n", tasks.c_str(),
+               eh.frame_max.seconds_f() * 1e3, eh.wake_latency_max.seconds_f() * 1e3);
+  std::fprintf(stderr, "cairn-fsw: link: send max %.3f ms, %llu sends over %.3f ms\n", s.send_max.seconds_f() * 1e3,
+               static_cast<unsigned long long>(s.slow_sends), app::kSlowSend.seconds_f() * 1e3);
+  // The estimator's own counts, as key=value pairs for scripts (the demo's report reads them).
+  const estimation::EstimatorHealth& est = flight.slam().estimator().health();
+  const slam::RoverSlamHealth& sh = flight.slam().health();
+  std::fprintf(stderr,
+               "cairn-fsw: estimator: landmarks_created=%llu rigid_bodies_created=%llu id_to_xyz=%llu deleted=%llu "
+               "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu lost_events=%llu "
+               "recoveries=%llu frames_lost=%llu relocalisations=%llu relocalisations_confirmed=%llu\n",
+               static_cast<unsigned long long>(sh.landmarks_created),
+               static_cast<unsigned long long>(est.rigid_bodies_created), static_cast<unsigned long long>(est.id_to_xyz),
+               static_cast<unsigned long long>(est.deleted), static_cast<unsigned long long>(sh.associations),
+               static_cast<unsigned long long>(est.accepted), static_cast<unsigned long long>(est.gated), est.nis_mean,
+               static_cast<unsigned long long>(est.faults), static_cast<unsigned long long>(sh.lost_events),
+               static_cast<unsigned long long>(sh.recoveries), static_cast<unsigned long long>(sh.frames_lost),
+               static_cast<unsigned long long>(sh.relocalisations),
+               static_cast<unsigned long long>(sh.relocalisations_confirmed));
+  const integrity::IntegrityCounters& ic = flight.integrity().counters();
+  const integrity::InputGateCounters& gc = flight.input_gate().counters();
+  std::fprintf(stderr,
+               "cairn-fsw: integrity: divergences=%llu resets=%llu nis=%llu psd=%llu not_finite=%llu position=%llu "
+               "speed=%llu quaternion=%llu estimator_fault=%llu frames_suspended=%llu inputs_refused=%llu "
+               "(gyro_non_finite=%llu gyro_out_of_range=%llu wheel_out_of_range=%llu wheel_rebased=%llu "
+               "time_ahead=%llu time_behind=%llu) decoded_faults_injected=%llu silent_steps=%llu held_steps=%llu\n",
+               static_cast<unsigned long long>(ic.divergences), static_cast<unsigned long long>(ic.resets),
+               static_cast<unsigned long long>(ic.by_reason[1]), static_cast<unsigned long long>(ic.by_reason[2]),
+               static_cast<unsigned long long>(ic.by_reason[3]), static_cast<unsigned long long>(ic.by_reason[4]),
+               static_cast<unsigned long long>(ic.by_reason[5]), static_cast<unsigned long long>(ic.by_reason[6]),
+               static_cast<unsigned long long>(ic.by_reason[7]), static_cast<unsigned long long>(s.frames_suspended),
+               static_cast<unsigned long long>(gc.rejected()), static_cast<unsigned long long>(gc.gyro_non_finite),
+               static_cast<unsigned long long>(gc.gyro_out_of_range),
+               static_cast<unsigned long long>(gc.wheel_out_of_range), static_cast<unsigned long long>(gc.wheel_rebased),
+               static_cast<unsigned long long>(gc.time_ahead), static_cast<unsigned long long>(gc.time_behind),
+               static_cast<unsigned long long>(flight.decoded_faults().counters().total()),
+               static_cast<unsigned long long>(flight.slam().motion_model().counters().dead),
+               static_cast<unsigned long long>(flight.slam().motion_model().counters().hold));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -372,54 +528,8 @@ int main(int argc, char** argv) {
   hal.link = rig.link.get();
   hal.heartbeat = rig.heartbeat.get();
   // Fault injection: decorators between the drivers and the flight software, timed from the run's start.
-  std::unique_ptr<fault::FaultCanBus> fault_can;
-  std::unique_ptr<fault::FaultCamera> fault_camera;
-  std::unique_ptr<fault::FaultClock> fault_clock;
-  std::unique_ptr<fault::FaultLink> fault_link;
-  if (!options->faults.empty()) {
-    app::FaultConfig faults;
-    if (!app::load_fault_config(options->faults, faults, error)) {
-      std::fprintf(stderr, "cairn-fsw: %s\n", error.c_str());
-      return 1;
-    }
-    const Timestamp origin = replay ? rig.replay_start : rig.clock->now();
-    std::string what;
-    if (faults.can_enabled) {
-      fault_can = std::make_unique<fault::FaultCanBus>(*rig.can, faults.can);
-      fault_can->set_origin(origin);
-      hal.can = fault_can.get();
-      what += " can";
-    }
-    if (faults.camera_enabled && rig.camera) {
-      fault_camera = std::make_unique<fault::FaultCamera>(*rig.camera, faults.camera);
-      if (const Status s = fault_camera->init(config.camera.pool_slots, config.camera.width, config.camera.height);
-          !ok(s)) {
-        std::fprintf(stderr, "cairn-fsw: --faults: camera fault pool: %s\n", to_string(s));
-        return 1;
-      }
-      fault_camera->set_origin(origin);
-      hal.camera = fault_camera.get();
-      what += " camera";
-    }
-    if (faults.clock_enabled) {
-      fault_clock = std::make_unique<fault::FaultClock>(*rig.clock, faults.clock_jumps);
-      fault_clock->set_origin(origin);
-      hal.clock = fault_clock.get();
-      what += " clock";
-    }
-    if (faults.link_enabled) {
-      fault_link = std::make_unique<fault::FaultLink>(*rig.link, *rig.clock, faults.link_down);
-      hal.link = fault_link.get();
-      what += " link";
-    }
-    if (faults.decoded_enabled) {
-      fo.inject_decoded_faults = true;
-      fo.decoded_faults = faults.decoded;
-      what += " decoded";
-    }
-    std::fprintf(stderr, "cairn-fsw: warning: injecting faults from %s into:%s\n", options->faults.c_str(),
-                 what.empty() ? " nothing" : what.c_str());
-  }
+  FaultRig faults;
+  if (!options->faults.empty() && !faults.wire_faults(*options, config, rig, replay, hal, fo)) return 1;
   g_flight = std::make_unique<app::FlightSoftware>();
   if (const Status s = g_flight->init(config, hal, fo, error); !ok(s)) {
     std::fprintf(stderr, "cairn-fsw: %s\n", error.c_str());
@@ -441,95 +551,10 @@ int main(int argc, char** argv) {
                options->dead_reckoning ? ", dead reckoning" : "", config.telemetry.destination.c_str());
   if (!app::heap_counter_active()) std::fprintf(stderr, "cairn-fsw: warning: the heap counter is not active\n");
 
-  // ---- run: from here on nothing of ours may touch the heap ----
-  app::heap_counter_arm();
-  const Timestamp start = g_flight->start_time();
-  const Duration max_duration = Duration::from_seconds(options->max_duration_s);
-  const std::uint64_t kMaxDrainFrames = 10'000;  // bounds the drain should the estimator never catch up
-  std::uint64_t drain_frames = 0;
-  Status run_status = Status::kOk;
-  for (;;) {
-    run_status = g_flight->step();
-    if (!ok(run_status) || g_flight->stop_requested()) break;
-    if (max_duration.ns > 0 && rig.clock->now() - start >= max_duration) break;
-    if (replay) {
-      const bool exhausted = (rig.replay_can == nullptr || rig.replay_can->finished()) &&
-                             (rig.replay_camera == nullptr || rig.replay_camera->finished());
-      if (exhausted && drain_frames == 0) g_flight->end_of_input();
-      if (exhausted && (++drain_frames > kMaxDrainFrames || g_flight->drained())) break;
-    }
-  }
-  g_flight->send_final_telemetry();
-  const app::FlightSummary s = g_flight->summary();
-  app::heap_counter_disarm();
-  // ---- end of run ----
+  app::FlightSummary summary;
+  const Status run_status = run_flight(*options, rig, replay, summary);
 
-  const exec::ExecutiveHealth& eh = g_flight->executive().health();
-  Duration max_task{};
-  std::string tasks;
-  for (std::size_t i = 0; i < eh.task_count; ++i) {
-    const exec::TaskHealth& t = eh.tasks[i];
-    if (t.max > max_task) max_task = t.max;
-    char item[224];
-    std::snprintf(item, sizeof item, "%s%s max %.3f mean %.3f ms (budget %.3f, %llu overruns)", i == 0 ? "" : ", ",
-                  t.name.data(), t.max.seconds_f() * 1e3, t.mean().seconds_f() * 1e3, t.budget.seconds_f() * 1e3,
-                  static_cast<unsigned long long>(t.overruns));
-    tasks += item;
-    // On a wall clock, the task's own CPU time beside it: an overrun within the CPU budget was time off the CPU.
-    if (t.cpu_runs > 0) {
-      std::snprintf(item, sizeof item, " [cpu max %.3f mean %.3f ms, %llu overruns off-CPU]", t.cpu_max.seconds_f() * 1e3,
-                    t.cpu_mean().seconds_f() * 1e3, static_cast<unsigned long long>(t.off_cpu_overruns));
-      tasks += item;
-    }
-  }
-  std::fprintf(stderr,
-               "cairn-fsw: done: %llu camera frames (%llu estimated, %llu dropped), %llu CAN frames, %llu poses sent "
-               "(%llu packets, %llu send failures), %llu overruns, %llu slips, max task %.3f ms, %llu heap "
-               "allocations after init\n",
-               static_cast<unsigned long long>(s.camera_frames), static_cast<unsigned long long>(s.frames_processed),
-               static_cast<unsigned long long>(s.frames_dropped), static_cast<unsigned long long>(s.can_frames),
-               static_cast<unsigned long long>(s.poses_sent), static_cast<unsigned long long>(s.packets_sent),
-               static_cast<unsigned long long>(s.send_failures), static_cast<unsigned long long>(s.overruns),
-               static_cast<unsigned long long>(s.slips), max_task.seconds_f() * 1e3,
-               static_cast<unsigned long long>(s.heap_allocations));
-  std::fprintf(stderr, "cairn-fsw: tasks: %s; frame max %.3f ms, wake latency max %.3f ms\n", tasks.c_str(),
-               eh.frame_max.seconds_f() * 1e3, eh.wake_latency_max.seconds_f() * 1e3);
-  std::fprintf(stderr, "cairn-fsw: link: send max %.3f ms, %llu sends over %.3f ms\n", s.send_max.seconds_f() * 1e3,
-               static_cast<unsigned long long>(s.slow_sends), app::kSlowSend.seconds_f() * 1e3);
-  // The estimator's own counts, as key=value pairs for scripts (the demo's report reads them).
-  const estimation::EstimatorHealth& est = g_flight->slam().estimator().health();
-  const slam::RoverSlamHealth& sh = g_flight->slam().health();
-  std::fprintf(stderr,
-               "cairn-fsw: estimator: landmarks_created=%llu rigid_bodies_created=%llu id_to_xyz=%llu deleted=%llu "
-               "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu lost_events=%llu "
-               "recoveries=%llu frames_lost=%llu relocalisations=%llu relocalisations_confirmed=%llu\n",
-               static_cast<unsigned long long>(sh.landmarks_created),
-               static_cast<unsigned long long>(est.rigid_bodies_created), static_cast<unsigned long long>(est.id_to_xyz),
-               static_cast<unsigned long long>(est.deleted), static_cast<unsigned long long>(sh.associations),
-               static_cast<unsigned long long>(est.accepted), static_cast<unsigned long long>(est.gated), est.nis_mean,
-               static_cast<unsigned long long>(est.faults), static_cast<unsigned long long>(sh.lost_events),
-               static_cast<unsigned long long>(sh.recoveries), static_cast<unsigned long long>(sh.frames_lost),
-               static_cast<unsigned long long>(sh.relocalisations),
-               static_cast<unsigned long long>(sh.relocalisations_confirmed));
-  const integrity::IntegrityCounters& ic = g_flight->integrity().counters();
-  const integrity::InputGateCounters& gc = g_flight->input_gate().counters();
-  std::fprintf(stderr,
-               "cairn-fsw: integrity: divergences=%llu resets=%llu nis=%llu psd=%llu not_finite=%llu position=%llu "
-               "speed=%llu quaternion=%llu estimator_fault=%llu frames_suspended=%llu inputs_refused=%llu "
-               "(gyro_non_finite=%llu gyro_out_of_range=%llu wheel_out_of_range=%llu wheel_rebased=%llu "
-               "time_ahead=%llu time_behind=%llu) decoded_faults_injected=%llu silent_steps=%llu held_steps=%llu\n",
-               static_cast<unsigned long long>(ic.divergences), static_cast<unsigned long long>(ic.resets),
-               static_cast<unsigned long long>(ic.by_reason[1]), static_cast<unsigned long long>(ic.by_reason[2]),
-               static_cast<unsigned long long>(ic.by_reason[3]), static_cast<unsigned long long>(ic.by_reason[4]),
-               static_cast<unsigned long long>(ic.by_reason[5]), static_cast<unsigned long long>(ic.by_reason[6]),
-               static_cast<unsigned long long>(ic.by_reason[7]), static_cast<unsigned long long>(s.frames_suspended),
-               static_cast<unsigned long long>(gc.rejected()), static_cast<unsigned long long>(gc.gyro_non_finite),
-               static_cast<unsigned long long>(gc.gyro_out_of_range),
-               static_cast<unsigned long long>(gc.wheel_out_of_range), static_cast<unsigned long long>(gc.wheel_rebased),
-               static_cast<unsigned long long>(gc.time_ahead), static_cast<unsigned long long>(gc.time_behind),
-               static_cast<unsigned long long>(g_flight->decoded_faults().counters().total()),
-               static_cast<unsigned long long>(g_flight->slam().motion_model().counters().dead),
-               static_cast<unsigned long long>(g_flight->slam().motion_model().counters().hold));
+  report_run(*g_flight, summary);
   if (!options->map_out.empty() && !app::write_map_csv(g_flight->slam(), options->map_out)) {
     std::fprintf(stderr, "cairn-fsw: cannot write the map to '%s': %s\n", options->map_out.c_str(), std::strerror(errno));
     return 1;

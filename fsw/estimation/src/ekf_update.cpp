@@ -50,28 +50,12 @@ void block_innovation_covariance(const EkfState& state, const MeasurementBlock& 
   s.diagonal().array() += b.s_regularization;
 }
 
-}  // namespace
-
-Status normalize_quaternion(EkfState& state, int offset) noexcept {
-  if (offset < 0 || offset + 4 > state.dim()) return Status::kOutOfRange;
-  const Eigen::Vector4d q = state.segment<4>(offset);
-  const double nq = q.norm();
-  if (!(nq > 1e-12) || !std::isfinite(nq)) return Status::kNumerical;
-  const Eigen::Matrix4d j = d_normalize_quat(q);
-  const Eigen::Vector4d qn = q / nq;
-  return state.transform_block(offset, 4, 4, view(j), qn.data(), nullptr);
-}
-
-Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks, std::span<const int> quaternion_offsets,
-                      const UpdateConfig& config, UpdateResult& result, std::span<BlockOutcome> outcomes) noexcept {
-  result = UpdateResult{};
+// Step 1 of batched_update: each block's χ² test alone; the accepted ones get rows from row0 on and their
+// residuals in y. Returns the rows taken.
+int gate_blocks(const EkfState& state, std::span<const MeasurementBlock> blocks, const UpdateConfig& config,
+                UpdateResult& result, std::span<BlockOutcome> outcomes, std::array<int, kMaxMeasurementBlocks>& row0,
+                std::array<bool, kMaxMeasurementBlocks>& take, std::array<double, kMaxMeasurementRows>& y) noexcept {
   const int n = state.dim();
-  if (blocks.size() > static_cast<std::size_t>(kMaxMeasurementBlocks)) return Status::kOutOfRange;
-
-  // 1. Gate each block alone; assign rows to the accepted ones.
-  std::array<int, kMaxMeasurementBlocks> row0{};
-  std::array<bool, kMaxMeasurementBlocks> take{};
-  std::array<double, kMaxMeasurementRows> y{};
   int m = 0;
   for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
     const MeasurementBlock& b = blocks[bi];
@@ -111,27 +95,14 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
     result.nis_sum += nis;
     result.nis_dof += b.chi2_dof;
   }
-  result.rows = m;
-  if (m == 0) return Status::kOk;
+  return m;
+}
 
-  // 2. P Hᵀ (n × m), one segment at a time (Eq. 61: only the observed columns of P are read). The first segment
-  // of each block writes its n × dim columns (every row), so the workspace needs no clearing.
-  double* pht = state.workspace_pht();
-  for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
-    if (!take[bi]) continue;
-    const MeasurementBlock& b = blocks[bi];
-    int col = 0;
-    for (int s = 0; s < b.segment_count; ++s) {
-      const auto& seg = b.segments[static_cast<std::size_t>(s)];
-      state.accumulate_p_ht(seg, b.h.data() + static_cast<std::ptrdiff_t>(col) * kMaxDim, kMaxDim, b.dim,
-                            pht + static_cast<std::ptrdiff_t>(row0[bi]) * n, n, s == 0);
-      col += seg.width;
-    }
-  }
-
-  // 3. S = H (P Hᵀ) + R (m × m, lower triangle used).
-  double* s = state.workspace_s();
-  const int lds = kMaxMeasurementRows;
+// Step 3 of batched_update into s (leading dimension lds), from the accepted blocks (take) only.
+void build_innovation_covariance(std::span<const MeasurementBlock> blocks,
+                                 const std::array<bool, kMaxMeasurementBlocks>& take,
+                                 const std::array<int, kMaxMeasurementBlocks>& row0, const double* pht, int n, int m,
+                                 double* s, int lds) noexcept {
   for (int j = 0; j < m; ++j) std::memset(s + static_cast<std::ptrdiff_t>(j) * lds, 0, sizeof(double) * static_cast<std::size_t>(m));
   for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
     if (!take[bi]) continue;
@@ -157,6 +128,53 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
       lo = 0.5 * (lo + s[j + static_cast<std::ptrdiff_t>(i) * lds]);
     }
   }
+}
+
+}  // namespace
+
+Status normalize_quaternion(EkfState& state, int offset) noexcept {
+  if (offset < 0 || offset + 4 > state.dim()) return Status::kOutOfRange;
+  const Eigen::Vector4d q = state.segment<4>(offset);
+  const double nq = q.norm();
+  if (!(nq > 1e-12) || !std::isfinite(nq)) return Status::kNumerical;
+  const Eigen::Matrix4d j = d_normalize_quat(q);
+  const Eigen::Vector4d qn = q / nq;
+  return state.transform_block(offset, 4, 4, view(j), qn.data(), nullptr);
+}
+
+Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks, std::span<const int> quaternion_offsets,
+                      const UpdateConfig& config, UpdateResult& result, std::span<BlockOutcome> outcomes) noexcept {
+  result = UpdateResult{};
+  const int n = state.dim();
+  if (blocks.size() > static_cast<std::size_t>(kMaxMeasurementBlocks)) return Status::kOutOfRange;
+
+  // 1. Gate each block alone; assign rows to the accepted ones.
+  std::array<int, kMaxMeasurementBlocks> row0{};
+  std::array<bool, kMaxMeasurementBlocks> take{};
+  std::array<double, kMaxMeasurementRows> y{};
+  const int m = gate_blocks(state, blocks, config, result, outcomes, row0, take, y);
+  result.rows = m;
+  if (m == 0) return Status::kOk;
+
+  // 2. P Hᵀ (n × m), one segment at a time (Eq. 61: only the observed columns of P are read). The first segment
+  // of each block writes its n × dim columns (every row), so the workspace needs no clearing.
+  double* pht = state.workspace_pht();
+  for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
+    if (!take[bi]) continue;
+    const MeasurementBlock& b = blocks[bi];
+    int col = 0;
+    for (int s = 0; s < b.segment_count; ++s) {
+      const auto& seg = b.segments[static_cast<std::size_t>(s)];
+      state.accumulate_p_ht(seg, b.h.data() + static_cast<std::ptrdiff_t>(col) * kMaxDim, kMaxDim, b.dim,
+                            pht + static_cast<std::ptrdiff_t>(row0[bi]) * n, n, s == 0);
+      col += seg.width;
+    }
+  }
+
+  // 3. S = H (P Hᵀ) + R (m × m, lower triangle used).
+  double* s = state.workspace_s();
+  const int lds = kMaxMeasurementRows;
+  build_innovation_covariance(blocks, take, row0, pht, n, m, s, lds);
 
   // 4. S = L Lᵀ.
   if (!kernels::cholesky_lower(s, m, lds)) return Status::kNumerical;
