@@ -136,110 +136,46 @@ class FunctionTask final : public exec::Task {
   F& f_;
 };
 
-}  // namespace
+// What a recording holds, read and decoded before the filter runs: its configuration (wheels or Ackermann
+// geometry, the range-bearing sensor, the association), the DBC decoder, every CAN frame and sighting, the
+// ground truth when there is one, and the start pose.
+struct Slam2dRecording {
+  bool ackermann = false;
+  WheelParameters wheels;
+  est::AckermannGeometry geometry;
+  est::RangeBearingSensor sensor;
+  Association association = Association::kKnown;
+  std::unique_ptr<odometry::DbcTables> tables;
+  std::unique_ptr<odometry::RoverFrameDecoder> decoder;
+  std::vector<hal::CanFrame> frames;
+  std::vector<Detection> dets;
+  eval::Trajectory gt;
+  bool gt_has_heading = true;
+  std::vector<GtLandmark> gt_landmarks;
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();  // x, y, yaw
+};
 
-Slam2dOptions mrclam_slam_options() {
-  // Tuned on all five robots together (docs/real-data.md): densities from the odometry's 1 s heading and
-  // distance errors against Vicon, R from the barcode residuals against the surveyed landmarks (bearing MAD
-  // ≈ 0.011 rad, range MAD growing from 0.05 m near to 0.2 m at 5 m), the turn-per-metre bias state for the
-  // robots' systematic veer (0.15-0.3 rad per metre on three of them), and a Huber-like down-weighting of
-  // large innovations for the heavy-tailed ranges.
-  Slam2dOptions o;
-  o.motion.speed_sigma = 0.03;
-  o.motion.speed_sigma_per_mps = 0.0;
-  o.motion.yaw_rate_sigma = 0.02;
-  o.motion.yaw_rate_sigma_per_radps = 0.0;
-  o.motion.yaw_rate_sigma_per_mps = 0.0;
-  o.motion.lateral_sigma = 0.005;
-  o.motion.yaw_per_metre_random_walk = 0.01;
-  o.estimate_yaw_bias = true;
-  o.yaw_bias_sigma0 = 0.2;
-  // σ_r after the depth correction below: 0.05 + 0.05 r, 1.5-3x the robust spread of the corrected ranges
-  // (1.48 MAD 0.05-0.12 m at 1-7 m), so that their heavy tail does not pull (0.03-0.08 per metre measured).
-  o.range_sigma = 0.05;
-  o.range_sigma_per_m = 0.05;
-  o.bearing_sigma = 0.02;
-  // The barcode ranges are depths along the camera axis (r cos b, from the barcode's apparent size): against
-  // Vicon and the surveyed landmarks, all five robots pooled, r_meas = 0.118 + 1.005 r cos b (residual MAD
-  // 0.046 m, against 0.067-0.134 m for r_meas = r). One calibration for every robot.
-  o.range_is_depth = true;
-  o.range_offset = 0.118;
-  o.range_scale = 1.005;
-  // The odometry over-reports turns: a least-squares fit of the 1 s heading changes against Vicon gives
-  // ω_true ≈ (0.87-0.94) ω_odometry on all five robots (pooled 0.897); 0.95 is the common value used, chosen by
-  // running the SLAM on all five. Left out of that choice, robot 2 gets 1.0 and 0.26 m (docs/real-data.md).
-  o.yaw_rate_scale = 0.95;
-  o.gate_chi2 = 9.21;
-  // Heavy-tailed barcode ranges: down-weight beyond 1σ (Mahalanobis) rather than accept-or-reject, drop
-  // beyond NIS 60 (about 7.7σ).
-  o.huber_chi2 = 1.0;
-  o.huber_reject_chi2 = 60.0;
-  o.capacity = 8 + 3 * 20 + 8;
-  return o;
-}
-
-Slam2dOptions victoria_slam_options() {
-  Slam2dOptions o;
-  o.motion.speed_sigma = 0.05;
-  o.motion.speed_sigma_per_mps = 0.05;
-  o.motion.yaw_rate_sigma = 0.005;
-  o.motion.yaw_rate_sigma_per_radps = 0.0;
-  o.motion.yaw_rate_sigma_per_mps = 0.0;
-  o.motion.lateral_sigma = 0.1;
-  o.steering_sigma = 0.02;
-  o.range_sigma = 0.5;
-  o.bearing_sigma = 0.02;
-  o.gate_chi2 = 9.21;
-  o.new_landmark_chi2 = 40.0;
-  o.max_range = 30.0;
-  o.min_range = 1.0;
-  o.probation_scans = 20;
-  o.probation_hits = 3;
-  o.capacity = 7 + 3 * 512;
-  return o;
-}
-
-bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
-  const std::size_t eq = kv.find('=');
-  if (eq == std::string::npos) return false;
-  const std::string k = kv.substr(0, eq);
-  double v = 0.0;
-  try {
-    v = std::stod(kv.substr(eq + 1));
-  } catch (const std::exception&) {
-    return false;
+// The CAN frames of can.log (at most options.max_frames when it is set).
+std::vector<hal::CanFrame> read_can_frames(const std::filesystem::path& recording, const Slam2dOptions& options) {
+  std::vector<hal::CanFrame> frames;
+  replay::CandumpReader reader;
+  const std::filesystem::path log = recording / "can.log";
+  if (!ok(reader.open(log.string().c_str()))) throw std::runtime_error(log.string() + ": cannot open");
+  hal::CanFrame f;
+  candump::IfaceName iface;
+  for (;;) {
+    const Status st = reader.next(f, iface, 4096);
+    if (st == Status::kWouldBlock) continue;
+    if (st == Status::kEmpty) break;
+    if (!ok(st)) throw std::runtime_error(log.string() + ": read error");
+    frames.push_back(f);
+    if (options.max_frames != 0 && frames.size() >= options.max_frames) break;
   }
-  if (k == "speed_sigma") o.motion.speed_sigma = v;
-  else if (k == "speed_sigma_per_mps") o.motion.speed_sigma_per_mps = v;
-  else if (k == "yaw_rate_sigma") o.motion.yaw_rate_sigma = v;
-  else if (k == "yaw_rate_sigma_per_radps") o.motion.yaw_rate_sigma_per_radps = v;
-  else if (k == "yaw_rate_sigma_per_mps") o.motion.yaw_rate_sigma_per_mps = v;
-  else if (k == "lateral_sigma") o.motion.lateral_sigma = v;
-  else if (k == "steering_sigma") o.steering_sigma = v;
-  else if (k == "range_sigma") o.range_sigma = v;
-  else if (k == "range_sigma_per_m") o.range_sigma_per_m = v;
-  else if (k == "bearing_sigma") o.bearing_sigma = v;
-  else if (k == "gate_chi2") o.gate_chi2 = v;
-  else if (k == "new_landmark_chi2") o.new_landmark_chi2 = v;
-  else if (k == "min_range") o.min_range = v;
-  else if (k == "max_range") o.max_range = v;
-  else if (k == "probation_scans") o.probation_scans = static_cast<int>(v);
-  else if (k == "probation_hits") o.probation_hits = static_cast<int>(v);
-  else if (k == "capacity") o.capacity = static_cast<int>(v);
-  else if (k == "yaw_rate_scale") o.yaw_rate_scale = v;
-  else if (k == "range_is_depth") o.range_is_depth = v != 0.0;
-  else if (k == "range_offset") o.range_offset = v;
-  else if (k == "range_scale") o.range_scale = v;
-  else if (k == "huber_chi2") o.huber_chi2 = v;
-  else if (k == "huber_reject_chi2") o.huber_reject_chi2 = v;
-  else if (k == "estimate_yaw_bias") o.estimate_yaw_bias = v != 0.0;
-  else if (k == "yaw_bias_sigma0") o.yaw_bias_sigma0 = v;
-  else if (k == "yaw_per_metre_random_walk") o.motion.yaw_per_metre_random_walk = v;
-  else return false;
-  return true;
+  return frames;
 }
 
-Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOptions& options) {
+Slam2dRecording load_recording(const std::filesystem::path& recording, const Slam2dOptions& options) {
+  Slam2dRecording rec;
   const std::filesystem::path yaml_path = recording / "recording.yaml";
   YAML::Node root;
   try {
@@ -248,99 +184,100 @@ Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOpti
     throw std::runtime_error(yaml_path.string() + ": " + e.what());
   }
   // ---- configuration ----
-  bool ackermann = false;
   if (root["can"] && root["can"]["messages"]) {
-    for (const auto& m : root["can"]["messages"]) ackermann = ackermann || m.as<std::string>() == "ACKERMANN";
+    for (const auto& m : root["can"]["messages"]) rec.ackermann = rec.ackermann || m.as<std::string>() == "ACKERMANN";
   }
-  WheelParameters wheels;
-  if (!ackermann) wheels = read_wheel_parameters(recording);
-  est::AckermannGeometry geometry;
-  if (ackermann) {
+  if (!rec.ackermann) rec.wheels = read_wheel_parameters(recording);
+  if (rec.ackermann) {
     const YAML::Node a = root["ackermann"];
     if (!a) throw std::runtime_error(yaml_path.string() + ": ACKERMANN log without an 'ackermann' section");
-    geometry.wheelbase_m = a["wheelbase_m"].as<double>();
-    geometry.encoder_offset_m = a["encoder_offset_m"].as<double>();
-    if (options.steering_sigma > 0.0) geometry.steering_sigma = options.steering_sigma;
+    rec.geometry.wheelbase_m = a["wheelbase_m"].as<double>();
+    rec.geometry.encoder_offset_m = a["encoder_offset_m"].as<double>();
+    if (options.steering_sigma > 0.0) rec.geometry.steering_sigma = options.steering_sigma;
   }
   const YAML::Node dn = root["detections"];
   if (!dn || !dn["file"]) throw std::runtime_error(yaml_path.string() + ": no 'detections' section");
-  est::RangeBearingSensor sensor;
-  sensor.planar = dn["planar"] ? dn["planar"].as<bool>() : true;
+  rec.sensor.planar = dn["planar"] ? dn["planar"].as<bool>() : true;
   if (const YAML::Node s = dn["sensor"]) {
-    sensor.eta_body_sensor.t = Eigen::Vector3d(s["x"].as<double>(), s["y"].as<double>(), s["z"].as<double>());
+    rec.sensor.eta_body_sensor.t = Eigen::Vector3d(s["x"].as<double>(), s["y"].as<double>(), s["z"].as<double>());
     const double yaw = s["yaw"].as<double>();
-    sensor.eta_body_sensor.q = Eigen::Vector4d(std::cos(0.5 * yaw), 0.0, 0.0, std::sin(0.5 * yaw));
+    rec.sensor.eta_body_sensor.q = Eigen::Vector4d(std::cos(0.5 * yaw), 0.0, 0.0, std::sin(0.5 * yaw));
   }
   const std::string assoc = dn["association"] ? dn["association"].as<std::string>() : "known";
-  const Association association = assoc == "known" ? Association::kKnown : Association::kNearestNeighbour;
+  rec.association = assoc == "known" ? Association::kKnown : Association::kNearestNeighbour;
 
   std::filesystem::path dbc = options.dbc;
   if (dbc.empty() && root["can"] && root["can"]["dbc"]) dbc = root["can"]["dbc"].as<std::string>();
   if (dbc.empty() || !std::filesystem::exists(dbc)) dbc = default_dbc();
-  auto tables = std::make_unique<odometry::DbcTables>();
+  rec.tables = std::make_unique<odometry::DbcTables>();
   odometry::DbcParseError error;
-  if (!ok(odometry::load_dbc(dbc.string().c_str(), *tables, error))) {
+  if (!ok(odometry::load_dbc(dbc.string().c_str(), *rec.tables, error))) {
     throw std::runtime_error(dbc.string() + ":" + std::to_string(error.line) + ": " + error.message.data());
   }
-  auto decoder = std::make_unique<odometry::RoverFrameDecoder>();
-  if (!ok(decoder->init(*tables))) throw std::runtime_error(dbc.string() + ": rover decoder rejects the DBC");
+  rec.decoder = std::make_unique<odometry::RoverFrameDecoder>();
+  if (!ok(rec.decoder->init(*rec.tables))) throw std::runtime_error(dbc.string() + ": rover decoder rejects the DBC");
 
   // ---- inputs, all read before the replay loop ----
-  std::vector<hal::CanFrame> frames;
-  {
-    replay::CandumpReader reader;
-    const std::filesystem::path log = recording / "can.log";
-    if (!ok(reader.open(log.string().c_str()))) throw std::runtime_error(log.string() + ": cannot open");
-    hal::CanFrame f;
-    candump::IfaceName iface;
-    for (;;) {
-      const Status st = reader.next(f, iface, 4096);
-      if (st == Status::kWouldBlock) continue;
-      if (st == Status::kEmpty) break;
-      if (!ok(st)) throw std::runtime_error(log.string() + ": read error");
-      frames.push_back(f);
-      if (options.max_frames != 0 && frames.size() >= options.max_frames) break;
-    }
-  }
-  if (frames.empty()) throw std::runtime_error("no CAN frames");
-  std::vector<Detection> dets = read_detections(recording / dn["file"].as<std::string>());
+  rec.frames = read_can_frames(recording, options);
+  if (rec.frames.empty()) throw std::runtime_error("no CAN frames");
+  rec.dets = read_detections(recording / dn["file"].as<std::string>());
   if (options.range_is_depth) {
     // The barcode detector reports the distance along the camera axis (from the barcode's apparent size), not
     // the Euclidean range: r_meas = offset + scale · r cos(b) (docs/real-data.md). Undone once, before the loop.
-    for (Detection& d : dets) {
+    for (Detection& d : rec.dets) {
       const double c = std::cos(d.bearing);
       if (c > 0.1) d.range = (d.range - options.range_offset) / (options.range_scale * c);
     }
   }
-  eval::Trajectory gt;
   if (std::filesystem::exists(recording / "groundtruth.tum")) {
     const eval::LoadResult g = eval::read_tum((recording / "groundtruth.tum").string());
     if (!g.ok()) throw std::runtime_error(g.error);
-    gt = g.trajectory;
+    rec.gt = g.trajectory;
   }
-  const bool gt_has_heading = !(root["groundtruth"] && root["groundtruth"]["pose_of"] &&
-                                root["groundtruth"]["pose_of"].as<std::string>() == "gps");
-  std::vector<GtLandmark> gt_landmarks;
+  rec.gt_has_heading = !(root["groundtruth"] && root["groundtruth"]["pose_of"] &&
+                         root["groundtruth"]["pose_of"].as<std::string>() == "gps");
   if (dn["landmarks_groundtruth"] && std::filesystem::exists(recording / dn["landmarks_groundtruth"].as<std::string>())) {
-    gt_landmarks = read_gt_landmarks(recording / dn["landmarks_groundtruth"].as<std::string>());
+    rec.gt_landmarks = read_gt_landmarks(recording / dn["landmarks_groundtruth"].as<std::string>());
   }
+  if (root["initial_pose"]) {
+    rec.start = Eigen::Vector3d(root["initial_pose"]["x"].as<double>(), root["initial_pose"]["y"].as<double>(),
+                                root["initial_pose"]["yaw"].as<double>());
+  } else if (rec.gt_has_heading && !rec.gt.empty()) {
+    // The start pose is known (as in the dead-reckoning baseline): the ground truth nearest the first frame.
+    const eval::StampedPose* p = nearest_pose(rec.gt, rec.frames.front().time, Duration::milliseconds(200));
+    if (p == nullptr) throw std::runtime_error("no ground truth near the first frame");
+    rec.start = Eigen::Vector3d(p->position.x(), p->position.y(), yaw_of(p->rotation));
+  }
+  return rec;
+}
+
+// The filter after the run, for the score (the estimator's camera rig points at `projection`, unused here).
+struct Slam2dRun {
+  est::PinholeProjection projection;
+  std::unique_ptr<est::Estimator> estimator;
+  double nees_sum = 0.0;
+};
+
+// The replay of a loaded recording through the planar EKF-SLAM on fsw/exec's executive into `run`; fills the
+// run's counts, the estimated trajectory and the timing of r.
+void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& run, Slam2dResult& r) {
+  const bool ackermann = rec.ackermann;
+  const WheelParameters& wheels = rec.wheels;
+  const est::RangeBearingSensor& sensor = rec.sensor;
+  const Association association = rec.association;
+  odometry::RoverFrameDecoder* const decoder = rec.decoder.get();
+  const std::vector<hal::CanFrame>& frames = rec.frames;
+  const std::vector<Detection>& dets = rec.dets;
+  const eval::Trajectory& gt = rec.gt;
+  const bool gt_has_heading = rec.gt_has_heading;
+  const Eigen::Vector3d& start = rec.start;
 
   // ---- estimator ----
   const Timestamp t_first = frames.front().time;
-  Eigen::Vector3d start(0.0, 0.0, 0.0);  // x, y, yaw
-  if (root["initial_pose"]) {
-    start = Eigen::Vector3d(root["initial_pose"]["x"].as<double>(), root["initial_pose"]["y"].as<double>(),
-                            root["initial_pose"]["yaw"].as<double>());
-  } else if (gt_has_heading && !gt.empty()) {
-    // The start pose is known (as in the dead-reckoning baseline): the ground truth nearest the first frame.
-    const eval::StampedPose* p = nearest_pose(gt, t_first, Duration::milliseconds(200));
-    if (p == nullptr) throw std::runtime_error("no ground truth near the first frame");
-    start = Eigen::Vector3d(p->position.x(), p->position.y(), yaw_of(p->rotation));
-  }
-  est::PinholeProjection projection;  // the estimator's camera rig is unused here
-  est::CameraRig rig;
-  rig.projection = &projection;
-  auto estimator = std::make_unique<est::Estimator>();
+  est::CameraRig rig;  // the estimator's camera rig is unused here
+  rig.projection = &run.projection;
+  run.estimator = std::make_unique<est::Estimator>();
+  est::Estimator* const estimator = run.estimator.get();
   est::EstimatorConfig config;
   config.capacity = options.capacity;
   const bool yaw_bias = options.estimate_yaw_bias && !ackermann;
@@ -359,12 +296,11 @@ Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOpti
   config.delete_after_misses = 0xFFFFFFFFu;  // map management is this runner's (probation), not end_frame's
   if (!ok(estimator->init(config, rig))) throw std::runtime_error("estimator rejects its configuration");
   const est::UnicycleMotionModel unicycle(options.motion, yaw_bias);
-  const est::AckermannMotionModel ackermann_model(geometry, options.motion);
+  const est::AckermannMotionModel ackermann_model(rec.geometry, options.motion);
   const est::MotionModel& model = ackermann ? static_cast<const est::MotionModel&>(ackermann_model)
                                             : static_cast<const est::MotionModel&>(unicycle);
 
   // ---- outputs and work space, sized before the loop ----
-  Slam2dResult r;
   r.estimate.reserve(frames.size() + 1);
   r.timing.reserve(dets.size() + 1);
   std::int64_t max_known_id = 0;
@@ -414,7 +350,7 @@ Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOpti
     p.rotation = Eigen::AngleAxisd(est::quat_yaw(pose.q), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     if (r.estimate.empty() || r.estimate.back().t < t) r.estimate.push_back(p);
   };
-  double nees_sum = 0.0;
+  double& nees_sum = run.nees_sum;
   auto accumulate_nees = [&](Timestamp t) {
     if (!gt_has_heading) return;
     const eval::StampedPose* g = nearest_pose(gt, t, options.max_dt);
@@ -710,18 +646,28 @@ Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOpti
   if (options.heap_disarm != nullptr) options.heap_disarm();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
+}
+
+// The score of a run against the recording's ground truth (when it has one): the map, NEES, and the ATE of the
+// trajectory, aligned and unaligned, and the landmark RMS after alignment.
+void score_run(const Slam2dRecording& rec, const Slam2dRun& run, const Slam2dOptions& options, Slam2dResult& r) {
+  const est::Estimator& estimator = *run.estimator;
+  const Association association = rec.association;
+  const eval::Trajectory& gt = rec.gt;
+  const std::vector<GtLandmark>& gt_landmarks = rec.gt_landmarks;
+  const double nees_sum = run.nees_sum;
   // ---- results ----
-  r.faults = estimator->health().faults;
-  r.landmarks = estimator->landmarks().size();
+  r.faults = estimator.health().faults;
+  r.landmarks = estimator.landmarks().size();
   r.nees_mean = r.nees_count > 0 ? nees_sum / static_cast<double>(r.nees_count) : 0.0;
-  for (const est::LandmarkEntry& e : estimator->landmarks().entries()) {
+  for (const est::LandmarkEntry& e : estimator.landmarks().entries()) {
     MapPoint m;
     m.source_id = association == Association::kKnown ? static_cast<std::int64_t>(e.descriptor.feature_id)
                                                       : static_cast<std::int64_t>(e.id);
-    m.x = estimator->state().mean()(e.offset);
-    m.y = estimator->state().mean()(e.offset + 1);
-    m.var_x = estimator->state().cov(e.offset, e.offset);
-    m.var_y = estimator->state().cov(e.offset + 1, e.offset + 1);
+    m.x = estimator.state().mean()(e.offset);
+    m.y = estimator.state().mean()(e.offset + 1);
+    m.var_x = estimator.state().cov(e.offset, e.offset);
+    m.var_y = estimator.state().cov(e.offset + 1, e.offset + 1);
     r.map.push_back(m);
   }
   if (!gt.empty()) {
@@ -744,6 +690,117 @@ Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOpti
       if (r.landmarks_compared > 0) r.landmark_rms_m = std::sqrt(sum / static_cast<double>(r.landmarks_compared));
     }
   }
+}
+
+}  // namespace
+
+Slam2dOptions mrclam_slam_options() {
+  // Tuned on all five robots together (docs/real-data.md): densities from the odometry's 1 s heading and
+  // distance errors against Vicon, R from the barcode residuals against the surveyed landmarks (bearing MAD
+  // ≈ 0.011 rad, range MAD growing from 0.05 m near to 0.2 m at 5 m), the turn-per-metre bias state for the
+  // robots' systematic veer (0.15-0.3 rad per metre on three of them), and a Huber-like down-weighting of
+  // large innovations for the heavy-tailed ranges.
+  Slam2dOptions o;
+  o.motion.speed_sigma = 0.03;
+  o.motion.speed_sigma_per_mps = 0.0;
+  o.motion.yaw_rate_sigma = 0.02;
+  o.motion.yaw_rate_sigma_per_radps = 0.0;
+  o.motion.yaw_rate_sigma_per_mps = 0.0;
+  o.motion.lateral_sigma = 0.005;
+  o.motion.yaw_per_metre_random_walk = 0.01;
+  o.estimate_yaw_bias = true;
+  o.yaw_bias_sigma0 = 0.2;
+  // σ_r after the depth correction below: 0.05 + 0.05 r, 1.5-3x the robust spread of the corrected ranges
+  // (1.48 MAD 0.05-0.12 m at 1-7 m), so that their heavy tail does not pull (0.03-0.08 per metre measured).
+  o.range_sigma = 0.05;
+  o.range_sigma_per_m = 0.05;
+  o.bearing_sigma = 0.02;
+  // The barcode ranges are depths along the camera axis (r cos b, from the barcode's apparent size): against
+  // Vicon and the surveyed landmarks, all five robots pooled, r_meas = 0.118 + 1.005 r cos b (residual MAD
+  // 0.046 m, against 0.067-0.134 m for r_meas = r). One calibration for every robot.
+  o.range_is_depth = true;
+  o.range_offset = 0.118;
+  o.range_scale = 1.005;
+  // The odometry over-reports turns: a least-squares fit of the 1 s heading changes against Vicon gives
+  // ω_true ≈ (0.87-0.94) ω_odometry on all five robots (pooled 0.897); 0.95 is the common value used, chosen by
+  // running the SLAM on all five. Left out of that choice, robot 2 gets 1.0 and 0.26 m (docs/real-data.md).
+  o.yaw_rate_scale = 0.95;
+  o.gate_chi2 = 9.21;
+  // Heavy-tailed barcode ranges: down-weight beyond 1σ (Mahalanobis) rather than accept-or-reject, drop
+  // beyond NIS 60 (about 7.7σ).
+  o.huber_chi2 = 1.0;
+  o.huber_reject_chi2 = 60.0;
+  o.capacity = 8 + 3 * 20 + 8;
+  return o;
+}
+
+Slam2dOptions victoria_slam_options() {
+  Slam2dOptions o;
+  o.motion.speed_sigma = 0.05;
+  o.motion.speed_sigma_per_mps = 0.05;
+  o.motion.yaw_rate_sigma = 0.005;
+  o.motion.yaw_rate_sigma_per_radps = 0.0;
+  o.motion.yaw_rate_sigma_per_mps = 0.0;
+  o.motion.lateral_sigma = 0.1;
+  o.steering_sigma = 0.02;
+  o.range_sigma = 0.5;
+  o.bearing_sigma = 0.02;
+  o.gate_chi2 = 9.21;
+  o.new_landmark_chi2 = 40.0;
+  o.max_range = 30.0;
+  o.min_range = 1.0;
+  o.probation_scans = 20;
+  o.probation_hits = 3;
+  o.capacity = 7 + 3 * 512;
+  return o;
+}
+
+bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
+  const std::size_t eq = kv.find('=');
+  if (eq == std::string::npos) return false;
+  const std::string k = kv.substr(0, eq);
+  double v = 0.0;
+  try {
+    v = std::stod(kv.substr(eq + 1));
+  } catch (const std::exception&) {
+    return false;
+  }
+  if (k == "speed_sigma") o.motion.speed_sigma = v;
+  else if (k == "speed_sigma_per_mps") o.motion.speed_sigma_per_mps = v;
+  else if (k == "yaw_rate_sigma") o.motion.yaw_rate_sigma = v;
+  else if (k == "yaw_rate_sigma_per_radps") o.motion.yaw_rate_sigma_per_radps = v;
+  else if (k == "yaw_rate_sigma_per_mps") o.motion.yaw_rate_sigma_per_mps = v;
+  else if (k == "lateral_sigma") o.motion.lateral_sigma = v;
+  else if (k == "steering_sigma") o.steering_sigma = v;
+  else if (k == "range_sigma") o.range_sigma = v;
+  else if (k == "range_sigma_per_m") o.range_sigma_per_m = v;
+  else if (k == "bearing_sigma") o.bearing_sigma = v;
+  else if (k == "gate_chi2") o.gate_chi2 = v;
+  else if (k == "new_landmark_chi2") o.new_landmark_chi2 = v;
+  else if (k == "min_range") o.min_range = v;
+  else if (k == "max_range") o.max_range = v;
+  else if (k == "probation_scans") o.probation_scans = static_cast<int>(v);
+  else if (k == "probation_hits") o.probation_hits = static_cast<int>(v);
+  else if (k == "capacity") o.capacity = static_cast<int>(v);
+  else if (k == "yaw_rate_scale") o.yaw_rate_scale = v;
+  else if (k == "range_is_depth") o.range_is_depth = v != 0.0;
+  else if (k == "range_offset") o.range_offset = v;
+  else if (k == "range_scale") o.range_scale = v;
+  else if (k == "huber_chi2") o.huber_chi2 = v;
+  else if (k == "huber_reject_chi2") o.huber_reject_chi2 = v;
+  else if (k == "estimate_yaw_bias") o.estimate_yaw_bias = v != 0.0;
+  else if (k == "yaw_bias_sigma0") o.yaw_bias_sigma0 = v;
+  else if (k == "yaw_per_metre_random_walk") o.motion.yaw_per_metre_random_walk = v;
+  else return false;
+  return true;
+}
+
+Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOptions& options) {
+  Slam2dRecording rec = load_recording(recording, options);
+  Slam2dResult r;
+  Slam2dRun run;
+  run_filter(rec, options, run, r);
+  score_run(rec, run, options, r);
   return r;
 }
 
