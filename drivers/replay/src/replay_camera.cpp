@@ -31,6 +31,11 @@ void ReplayCamera::stop_reader() noexcept {
   reader_.join();
 }
 
+std::string ReplayCamera::frame_file(std::size_t i) const {
+  if (i >= index_.size()) return {};
+  return directory_ + "/" + std::string(names_.data() + index_[i].name_offset, index_[i].name_length);
+}
+
 const char* ReplayCamera::path_of(std::size_t i, std::vector<char>& path) const noexcept {
   const Entry& e = index_[i];
   std::memcpy(path.data() + directory_.size() + 1, names_.data() + e.name_offset, e.name_length);
@@ -187,6 +192,7 @@ Status ReplayCamera::acquire_latest(hal::CameraFrame& out) noexcept {
   if (!ok(read)) {
     pool_.abandon(slot);
     ++counters_.incomplete;
+    if (first_bad_frame_ == kNoFrame) first_bad_frame_ = newest;
     return Status::kInvalidInput;
   }
   ++counters_.frames;

@@ -145,8 +145,9 @@ void FlightSoftware::CameraRxTask::run(const exec::TickContext&) noexcept {
   if (!ok(f_.hal_.camera->acquire_latest(frame))) return;  // empty, or counted by the driver
   ++f_.camera_frames_;
   f_.last_sequence_ = frame.sequence;
-  const bool usable = f_.config_.estimator.vision_enabled && frame.time.valid() &&
-                      (!f_.last_frame_time_.valid() || frame.time > f_.last_frame_time_);
+  const bool in_order = frame.time.valid() && (!f_.last_frame_time_.valid() || frame.time > f_.last_frame_time_);
+  if (!in_order) ++f_.frame_time_refusals_;  // no time, or not after the last one queued: its place is unknown
+  const bool usable = f_.config_.estimator.vision_enabled && in_order;
   if (usable && f_.queue_count_ == kFeatureQueueDepth) {
     ++f_.frames_dropped_;  // the estimator is behind: keep the frames it already has, in order
   } else if (usable) {
@@ -375,14 +376,52 @@ void FlightSoftware::TelemetryTask::run(const exec::TickContext& context) noexce
 
 // ---- health ------------------------------------------------------------------------------------------------
 
+InputDrops FlightSoftware::input_drops() const noexcept {
+  const hal::CameraCounters camera = hal_.camera != nullptr ? hal_.camera->counters() : hal::CameraCounters{};
+  const hal::CanBusCounters can = hal_.can->counters();
+  const odometry::FrameValidatorCounters& v = decoder_.validator().counters();
+  const integrity::InputGateCounters& g = gate_.counters();
+  const odometry::OdometryTrackerCounters& t = tracker_.counters();
+  InputDrops d;
+  // Frames the feature queue could not take are drops too, as much as the driver's.
+  d.camera_drops = camera.drops + frames_dropped_;
+  d.camera_bad_frames = camera.incomplete + extract_failures_;
+  d.camera_time_errors = camera.timestamp_errors + frame_time_refusals_;
+  d.camera_pool_exhausted = camera.pool_exhausted;
+  d.can_malformed = can.malformed;
+  d.can_unknown_id = v.unknown_id;
+  d.can_wrong_length = v.wrong_length + v.not_data;
+  d.can_refused = v.bad_checksum + v.repeated_counter + v.counter_jumps + g.gyro_non_finite + g.gyro_out_of_range +
+                  g.wheel_out_of_range + t.invalid + t.overflow;
+  d.can_time_jumps = g.time_faults() + t.late_dropped + t.duplicates;
+  // Every component's refusals in one number (an unknown id is other traffic on the bus, not a bad input).
+  d.rejected_inputs = d.camera_bad_frames + d.camera_time_errors + d.can_malformed + d.can_wrong_length +
+                      d.can_refused + d.can_time_jumps + slam_->health().rejected_inputs +
+                      slam_->estimator().health().rejected_inputs;
+  return d;
+}
+
+void FlightSoftware::fill_input_drops(telemetry::HealthTelemetry& h) const noexcept {
+  using telemetry::wrap32;
+  const InputDrops d = input_drops();
+  h.camera_drops = wrap32(d.camera_drops);
+  h.camera_bad_frames = wrap32(d.camera_bad_frames);
+  h.camera_time_errors = wrap32(d.camera_time_errors);
+  h.camera_pool_exhausted = wrap32(d.camera_pool_exhausted);
+  h.can_malformed = wrap32(d.can_malformed);
+  h.can_unknown_id = wrap32(d.can_unknown_id);
+  h.can_wrong_length = wrap32(d.can_wrong_length);
+  h.can_refused = wrap32(d.can_refused);
+  h.can_time_jumps = wrap32(d.can_time_jumps);
+  h.rejected_inputs = wrap32(d.rejected_inputs);
+}
+
 void FlightSoftware::send_health() noexcept {
   telemetry::HealthTelemetry& h = health_packet_;
   h.time = hal_.clock->now();
   telemetry::fill_executive(executive_->health(), h);
   telemetry::fill_can(hal_.can->counters(), hal_.can->state(), h);
   if (hal_.camera != nullptr) telemetry::fill_camera(hal_.camera->counters(), h);
-  // Frames the feature queue could not take are drops too, as much as the driver's.
-  h.camera_drops += telemetry::wrap32(frames_dropped_);
   telemetry::fill_udp(hal_.link->counters(), h);
 
   const estimation::EstimatorHealth& e = slam_->estimator().health();
@@ -403,11 +442,7 @@ void FlightSoftware::send_health() noexcept {
   nis_sum_at_last_health_ = nis_sum;
   gated_at_last_health_ = e.gated;
 
-  const odometry::OdometryTrackerCounters& t = tracker_.counters();
-  const slam::RoverSlamHealth& s = slam_->health();
-  h.rejected_inputs = telemetry::wrap32(decode_rejects_ + hal_.can->counters().malformed + t.late_dropped +
-                                        t.duplicates + t.invalid + t.overflow + s.rejected_inputs +
-                                        e.rejected_inputs + extract_failures_ + gate_.counters().rejected());
+  fill_input_drops(h);
 
   const std::uint64_t heap = options_.heap_allocations != nullptr ? options_.heap_allocations() : 0;
   h.heap_allocs_after_init = telemetry::wrap32(heap);
@@ -424,6 +459,7 @@ void FlightSoftware::send_health() noexcept {
   const std::uint64_t frames = camera_frames_;
   flag(telemetry::fault_flags::kCameraLost, hal_.camera != nullptr && frames == frames_at_last_health_);
   // Lost now, or at some time in this period: a lost spell shorter than the 1-s health period still shows.
+  const slam::RoverSlamHealth& s = slam_->health();
   flag(telemetry::fault_flags::kVisionLost, s.lost || s.lost_events > lost_events_at_last_health_);
   lost_events_at_last_health_ = s.lost_events;
   frames_at_last_health_ = frames;

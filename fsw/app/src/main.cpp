@@ -167,6 +167,7 @@ struct Rig {
   std::unique_ptr<gpiod::LibgpiodChip> chip;
 #endif
   replay::ReplayCanBus* replay_can = nullptr;
+  std::string can_log;  // the replayed can.log's path, for the exit report
   replay::ReplayCamera* replay_camera = nullptr;
   Timestamp replay_start{};
 };
@@ -207,6 +208,7 @@ bool build_replay(const Options& o, const app::FswConfig& c, Rig& rig) {
       return false;
     }
     rig.replay_can = bus.get();
+    rig.can_log = rc.log_path;
     rig.can = std::move(bus);
   } else {
     rig.can = std::make_unique<SilentCanBus>();
@@ -367,6 +369,46 @@ struct FaultRig {
   }
 };
 
+// A run that dropped inputs says so in words, once per kind, with where the first one was (the replay drivers
+// know the file and line; the real ones only count).
+void warn_about_drops(const app::FlightSoftware& flight, const Rig& rig) {
+  const app::InputDrops d = flight.input_drops();
+  if (d.camera_bad_frames > 0) {
+    std::string first;
+    if (rig.replay_camera != nullptr && rig.replay_camera->first_bad_frame() != replay::ReplayCamera::kNoFrame) {
+      const std::size_t i = rig.replay_camera->first_bad_frame();
+      first = " (the first: frame " + std::to_string(i) + ", " + rig.replay_camera->frame_file(i) + ")";
+    }
+    std::fprintf(stderr, "cairn-fsw: warning: %llu camera frames could not be read or used and were left out%s\n",
+                 static_cast<unsigned long long>(d.camera_bad_frames), first.c_str());
+  }
+  if (d.camera_time_errors > 0) {
+    std::fprintf(stderr, "cairn-fsw: warning: %llu camera frames had no time or one not after the previous frame's\n",
+                 static_cast<unsigned long long>(d.camera_time_errors));
+  }
+  if (d.camera_drops > 0 || d.camera_pool_exhausted > 0) {
+    std::fprintf(stderr, "cairn-fsw: warning: %llu camera frames were dropped (%llu due while every buffer was held)\n",
+                 static_cast<unsigned long long>(d.camera_drops), static_cast<unsigned long long>(d.camera_pool_exhausted));
+  }
+  if (d.can_malformed > 0) {
+    std::string first;
+    if (rig.replay_can != nullptr && rig.replay_can->malformed_lines().count > 0) {
+      first = " (the first: " + rig.can_log + ":" + std::to_string(rig.replay_can->malformed_lines().reported()[0]) + ")";
+    }
+    std::fprintf(stderr, "cairn-fsw: warning: %llu CAN frames were malformed and left out%s\n",
+                 static_cast<unsigned long long>(d.can_malformed), first.c_str());
+  }
+  if (d.can_wrong_length + d.can_refused > 0) {
+    std::fprintf(stderr, "cairn-fsw: warning: %llu CAN frames had a wrong length and %llu were refused (checksum, "
+                 "rolling counter, implausible value, full buffer)\n",
+                 static_cast<unsigned long long>(d.can_wrong_length), static_cast<unsigned long long>(d.can_refused));
+  }
+  if (d.can_time_jumps > 0) {
+    std::fprintf(stderr, "cairn-fsw: warning: %llu CAN samples had times out of place (a jump, late or duplicate)\n",
+                 static_cast<unsigned long long>(d.can_time_jumps));
+  }
+}
+
 // Steps the executive until the recording is exhausted and drained, --max-duration passes or a stop is requested;
 // the status is the last step's.
 Status run_flight(const Options& o, const Rig& rig, bool replay, app::FlightSummary& summary) {
@@ -445,6 +487,17 @@ void report_run(const app::FlightSoftware& flight, const app::FlightSummary& s) 
                static_cast<unsigned long long>(sh.recoveries), static_cast<unsigned long long>(sh.frames_lost),
                static_cast<unsigned long long>(sh.relocalisations),
                static_cast<unsigned long long>(sh.relocalisations_confirmed));
+  const app::InputDrops d = flight.input_drops();
+  std::fprintf(stderr,
+               "cairn-fsw: inputs: camera_drops=%llu camera_bad_frames=%llu can_rejected=%llu rejected_inputs=%llu "
+               "(camera_time_errors=%llu camera_pool_exhausted=%llu can_malformed=%llu can_wrong_length=%llu "
+               "can_refused=%llu can_time_jumps=%llu can_unknown_id=%llu)\n",
+               static_cast<unsigned long long>(d.camera_drops), static_cast<unsigned long long>(d.camera_bad_frames),
+               static_cast<unsigned long long>(d.can_rejected()), static_cast<unsigned long long>(d.rejected_inputs),
+               static_cast<unsigned long long>(d.camera_time_errors),
+               static_cast<unsigned long long>(d.camera_pool_exhausted), static_cast<unsigned long long>(d.can_malformed),
+               static_cast<unsigned long long>(d.can_wrong_length), static_cast<unsigned long long>(d.can_refused),
+               static_cast<unsigned long long>(d.can_time_jumps), static_cast<unsigned long long>(d.can_unknown_id));
   const integrity::IntegrityCounters& ic = flight.integrity().counters();
   const integrity::InputGateCounters& gc = flight.input_gate().counters();
   std::fprintf(stderr,
@@ -555,6 +608,7 @@ int main(int argc, char** argv) {
   const Status run_status = run_flight(*options, rig, replay, summary);
 
   report_run(*g_flight, summary);
+  warn_about_drops(*g_flight, rig);
   if (!options->map_out.empty() && !app::write_map_csv(g_flight->slam(), options->map_out)) {
     std::fprintf(stderr, "cairn-fsw: cannot write the map to '%s': %s\n", options->map_out.c_str(), std::strerror(errno));
     return 1;

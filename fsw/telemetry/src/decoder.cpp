@@ -75,6 +75,14 @@ void read_health(ByteReader& r, HealthTelemetry& h) noexcept {
   h.rejected_inputs = r.u32();
   h.heap_allocs_after_init = r.u32();
   h.fault_flags = r.u32();
+  h.camera_bad_frames = r.u32();
+  h.camera_time_errors = r.u32();
+  h.camera_pool_exhausted = r.u32();
+  h.can_malformed = r.u32();
+  h.can_unknown_id = r.u32();
+  h.can_wrong_length = r.u32();
+  h.can_refused = r.u32();
+  h.can_time_jumps = r.u32();
 }
 
 void read_event(ByteReader& r, Event& e) noexcept {

@@ -87,6 +87,14 @@ Result<std::size_t> PacketEncoder::encode(const HealthTelemetry& h, std::span<st
                  w.u32(h.rejected_inputs);
                  w.u32(h.heap_allocs_after_init);
                  w.u32(h.fault_flags);
+                 w.u32(h.camera_bad_frames);
+                 w.u32(h.camera_time_errors);
+                 w.u32(h.camera_pool_exhausted);
+                 w.u32(h.can_malformed);
+                 w.u32(h.can_unknown_id);
+                 w.u32(h.can_wrong_length);
+                 w.u32(h.can_refused);
+                 w.u32(h.can_time_jumps);
                });
 }
 

@@ -43,6 +43,7 @@ void fill_can(const hal::CanBusCounters& c, hal::CanBusState state, HealthTeleme
   out.can_frames = wrap32(c.frames_received);
   out.can_error_frames = wrap32(c.error_frames);
   out.can_rx_overflows = wrap32(c.rx_overflows);
+  out.can_malformed = wrap32(c.malformed);
   out.can_bus_state = static_cast<std::uint8_t>(state);
   if (state == hal::CanBusState::kBusOff) {
     out.fault_flags |= fault_flags::kCanBusOff;
@@ -54,6 +55,9 @@ void fill_can(const hal::CanBusCounters& c, hal::CanBusState state, HealthTeleme
 void fill_camera(const hal::CameraCounters& c, HealthTelemetry& out) noexcept {
   out.camera_frames = wrap32(c.frames);
   out.camera_drops = wrap32(c.drops);
+  out.camera_bad_frames = wrap32(c.incomplete);
+  out.camera_time_errors = wrap32(c.timestamp_errors);
+  out.camera_pool_exhausted = wrap32(c.pool_exhausted);
 }
 
 void fill_udp(const hal::DatagramCounters& c, HealthTelemetry& out) noexcept {

@@ -657,3 +657,107 @@ TEST_F(CairnFsw, ABadFaultPlanStopsTheStartWithItsLine) {
 
 }  // namespace
 }  // namespace cairn::test
+
+namespace cairn::test {
+namespace {
+
+// Nothing vanishes uncounted: a recording with corrupted CAN lines, a truncated PGM and a PGM of random bytes is
+// replayed to the end; every corruption is counted by its reason in health, in cairn-ground's summary and in
+// the exit line, stderr says so once per kind with where the first one was, and the run equals the clean one up
+// to the first corrupted input, with as many poses.
+TEST_F(CairnFsw, EveryCorruptedInputIsCountedByReasonAndTheRestOfTheRunIsTheCleanOne) {
+  const fs::path c = config();
+  TestRecordingOptions o;
+  o.duration_s = 8.0;
+  o.camera_rate_hz = 10.0;
+  const fs::path clean_rec = recording(o);
+  const fs::path bad_rec = dir_ / "corrupted";
+  fs::copy(clean_rec, bad_rec, fs::copy_options::recursive);
+  // 50 CAN lines from 4 s on, every 7th (so that no two frames of one message in a row are lost: the rolling
+  // counter's gap stays one the validator accepts), become lines no candump parser reads.
+  const double first_corruption_s = 4.0;
+  constexpr int kCorruptLines = 50;
+  {
+    std::ifstream in(bad_rec / "can.log");
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    std::size_t first = 0;
+    while (first < lines.size() && std::stod(lines[first].substr(1, 17)) < 1.0 + first_corruption_s) ++first;
+    ASSERT_LT(first + 7 * kCorruptLines, lines.size());
+    for (int k = 0; k < kCorruptLines; ++k) lines[first + 7 * static_cast<std::size_t>(k)] = "corrupted #" + std::to_string(k);
+    std::ofstream out(bad_rec / "can.log");
+    for (const auto& l : lines) out << l << "\n";
+  }
+  // Frames 45 (t = 4.5 s) and 50: one truncated to 100 bytes, one replaced by random bytes of the same size.
+  const fs::path truncated = bad_rec / "camera0" / "000045.pgm";
+  const fs::path random = bad_rec / "camera0" / "000050.pgm";
+  ASSERT_TRUE(fs::exists(truncated) && fs::exists(random));
+  fs::resize_file(truncated, 100);
+  {
+    const auto size = fs::file_size(random);
+    std::ofstream out(random, std::ios::binary | std::ios::trunc);
+    unsigned s = 12345;
+    for (std::uintmax_t i = 0; i < size; ++i) {
+      s = s * 1103515245U + 12345U;
+      out.put(static_cast<char>((s >> 16) & 0xFF));
+    }
+  }
+
+  const FlightRun clean = fly("clean", c, clean_rec);
+  const FlightRun bad = fly("corrupted", c, bad_rec);
+  // Health: the last packet's counts by reason, nothing in the clean run.
+  const auto last_health = [](const FlightRun& run) {
+    telemetry::HealthTelemetry h{};
+    for (const auto& p : run.packets) {
+      if (p.apid == telemetry::Apid::kHealth) h = p.health;
+    }
+    return h;
+  };
+  const telemetry::HealthTelemetry hc = last_health(clean), hb = last_health(bad);
+  EXPECT_EQ(hc.rejected_inputs, 0u);
+  EXPECT_EQ(hc.camera_bad_frames + hc.can_malformed + hc.can_refused + hc.can_time_jumps, 0u);
+  EXPECT_EQ(hb.camera_bad_frames, 2u) << "a truncated and a random-bytes PGM";
+  EXPECT_EQ(hb.camera_drops, 0u) << "nothing was dropped: the two frames were bad, and are counted as such";
+  EXPECT_EQ(hb.can_malformed, static_cast<std::uint32_t>(kCorruptLines));
+  EXPECT_EQ(hb.can_wrong_length + hb.can_refused + hb.can_time_jumps + hb.can_unknown_id, 0u);
+  EXPECT_EQ(hb.rejected_inputs, static_cast<std::uint32_t>(kCorruptLines + 2));
+  // cairn-ground's summary and cairn-fsw's exit line say the same.
+  EXPECT_EQ(bad.summary["camera_bad_frames"], 2) << bad.summary.dump();
+  EXPECT_EQ(bad.summary["camera_drops"], 0);
+  EXPECT_EQ(bad.summary["can_rejected"], kCorruptLines);
+  EXPECT_EQ(bad.summary["rejected_inputs"], kCorruptLines + 2);
+  EXPECT_EQ(clean.summary["can_rejected"], 0);
+  EXPECT_NE(bad.err.find("camera_drops=0 camera_bad_frames=2 can_rejected=50 rejected_inputs=52"), std::string::npos)
+      << bad.err;
+  EXPECT_NE(clean.err.find("camera_drops=0 camera_bad_frames=0 can_rejected=0 rejected_inputs=0"), std::string::npos)
+      << clean.err;
+  // In words, once per kind, with the first place.
+  const auto count = [](const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count(bad.err, "cairn-fsw: warning: 2 camera frames could not be read"), 1u) << bad.err;
+  EXPECT_NE(bad.err.find("000045.pgm"), std::string::npos) << bad.err;
+  EXPECT_EQ(count(bad.err, "cairn-fsw: warning: 50 CAN frames were malformed"), 1u) << bad.err;
+  EXPECT_NE(bad.err.find("can.log:"), std::string::npos) << bad.err;
+  EXPECT_EQ(clean.err.find("cairn-fsw: warning:"), std::string::npos) << clean.err;
+  // The rest is the clean run: as many poses, and the same ones up to the first corrupted input.
+  EXPECT_EQ(bad.poses, clean.poses);
+  std::vector<const telemetry::PoseTelemetry*> pc, pb;
+  for (const auto& p : clean.packets) if (p.apid == telemetry::Apid::kPose) pc.push_back(&p.pose);
+  for (const auto& p : bad.packets) if (p.apid == telemetry::Apid::kPose) pb.push_back(&p.pose);
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < std::min(pc.size(), pb.size()); ++i) {
+    if (pc[i]->time.seconds_f() - 1.0 >= first_corruption_s - 0.1) break;  // the fusion horizon holds poses back
+    ASSERT_EQ(pc[i]->time.ns, pb[i]->time.ns) << i;
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(pc[i]->position[static_cast<std::size_t>(k)], pb[i]->position[static_cast<std::size_t>(k)]) << i;
+    for (int k = 0; k < 4; ++k) ASSERT_EQ(pc[i]->quaternion[static_cast<std::size_t>(k)], pb[i]->quaternion[static_cast<std::size_t>(k)]) << i;
+    ++compared;
+  }
+  EXPECT_GT(compared, 30u) << "poses up to the first corrupted input";
+  std::printf("corrupted run: %zu poses compared equal before the first corruption; stderr:\n%s", compared, bad.err.c_str());
+}
+
+}  // namespace
+}  // namespace cairn::test

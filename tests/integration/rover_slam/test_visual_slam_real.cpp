@@ -189,9 +189,14 @@ TEST(SlamVisualCli, BadInputIsReportedWithTheFileAndAnExitStatus) {
   write_pgm(dir / "camera0" / "a.pgm", 640, 480, 1);
   write_pgm(dir / "camera0" / "b.pgm", 640, 480, 1);
   write_pgm(dir / "camera0" / "c.pgm", 600, 480, 1);  // not the size recording.yaml says
-  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out + " --quiet");
-  EXPECT_EQ(rc, 1) << text;
+  // A frame that cannot be used is counted and named once, and the run goes on without it (as cairn-fsw's).
+  std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out + " --quiet --json");
+  EXPECT_EQ(rc, 0) << text;
+  EXPECT_NE(text.find("1 camera frames could not be read"), std::string::npos) << text;
   EXPECT_NE(text.find("c.pgm: size differs"), std::string::npos) << text;
+  EXPECT_EQ(json_number(text, "frames"), 2);
+  EXPECT_EQ(json_number(text, "camera_bad_frames"), 1);
+  EXPECT_EQ(json_number(text, "rejected_inputs"), 1);
 
   write_pgm(dir / "camera0" / "c.pgm", 640, 480, 1);
   std::tie(rc, text) = run_status(slam + " --recording " + dir.string() + " --out " + out + " --json --quiet");

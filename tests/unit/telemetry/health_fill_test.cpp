@@ -50,7 +50,9 @@ TEST(HealthFill, CopiesDriverCountersAndFlagsBusOff) {
   can.frames_received = 1000;
   can.error_frames = 3;
   can.rx_overflows = 1;
+  can.malformed = 6;
   fill_can(can, hal::CanBusState::kBusOff, h);
+  EXPECT_EQ(h.can_malformed, 6u);
   EXPECT_EQ(h.can_frames, 1000u);
   EXPECT_EQ(h.can_error_frames, 3u);
   EXPECT_EQ(h.can_bus_state, 3);
@@ -60,9 +62,15 @@ TEST(HealthFill, CopiesDriverCountersAndFlagsBusOff) {
   hal::CameraCounters cam;
   cam.frames = 50;
   cam.drops = 2;
+  cam.incomplete = 3;
+  cam.timestamp_errors = 4;
+  cam.pool_exhausted = 5;
   fill_camera(cam, h);
   EXPECT_EQ(h.camera_frames, 50u);
   EXPECT_EQ(h.camera_drops, 2u);
+  EXPECT_EQ(h.camera_bad_frames, 3u);
+  EXPECT_EQ(h.camera_time_errors, 4u);
+  EXPECT_EQ(h.camera_pool_exhausted, 5u);
   hal::DatagramCounters udp;
   udp.sent = 77;
   udp.send_failures = 5;

@@ -71,6 +71,14 @@ HealthTelemetry sample_health() {
   h.rejected_inputs = 5;
   h.heap_allocs_after_init = 0x01020304;
   h.fault_flags = fault_flags::kCameraLost | fault_flags::kUdpFailing;
+  h.camera_bad_frames = 21;
+  h.camera_time_errors = 22;
+  h.camera_pool_exhausted = 23;
+  h.can_malformed = 24;
+  h.can_unknown_id = 25;
+  h.can_wrong_length = 26;
+  h.can_refused = 27;
+  h.can_time_jumps = 28;
   return h;
 }
 
@@ -111,9 +119,9 @@ TEST(PacketLayout, PoseFieldsSitAtTheirIcdOffsets) {
 TEST(PacketLayout, HealthAndEventFieldsSitAtTheirIcdOffsets) {
   PacketEncoder encoder;
   Buffer b{};
-  ASSERT_EQ(encoder.encode(sample_health(), b).value_or(0), 434u);
+  ASSERT_EQ(encoder.encode(sample_health(), b).value_or(0), 466u);
   EXPECT_EQ(be(b, 0, 2), 0x0800u | 0x102u);
-  EXPECT_EQ(be(b, 4, 2), 434u - 7u);
+  EXPECT_EQ(be(b, 4, 2), 466u - 7u);
   EXPECT_EQ(be(b, 14, 4), 4200u);     // frames
   EXPECT_EQ(be(b, 18, 4), 3u);        // cycle slips
   EXPECT_EQ(be(b, 26, 4), 11u);       // total overruns
@@ -126,6 +134,8 @@ TEST(PacketLayout, HealthAndEventFieldsSitAtTheirIcdOffsets) {
   EXPECT_EQ(be(b, 408, 4), std::bit_cast<std::uint32_t>(1.93f));
   EXPECT_EQ(be(b, 424, 4), 0x01020304u);  // heap allocations after init
   EXPECT_EQ(be(b, 428, 4), fault_flags::kCameraLost | fault_flags::kUdpFailing);
+  for (std::uint32_t i = 0; i < 8; ++i) EXPECT_EQ(be(b, 432 + 4 * i, 4), 21u + i);  // inputs dropped, by reason
+  EXPECT_EQ(be(b, 464, 2), crc16_ccitt_false(std::span(b).first(464)));
 
   ASSERT_EQ(encoder.encode(sample_event(), b).value_or(0), 52u);
   EXPECT_EQ(be(b, 0, 2), 0x0800u | 0x103u);
@@ -188,6 +198,14 @@ TEST(PacketRoundTrip, HealthAndEventDecodeToWhatWasEncoded) {
   EXPECT_EQ(d.health.can_rx_overflows, h.can_rx_overflows);
   EXPECT_EQ(d.health.camera_frames, h.camera_frames);
   EXPECT_EQ(d.health.camera_drops, h.camera_drops);
+  EXPECT_EQ(d.health.camera_bad_frames, h.camera_bad_frames);
+  EXPECT_EQ(d.health.camera_time_errors, h.camera_time_errors);
+  EXPECT_EQ(d.health.camera_pool_exhausted, h.camera_pool_exhausted);
+  EXPECT_EQ(d.health.can_malformed, h.can_malformed);
+  EXPECT_EQ(d.health.can_unknown_id, h.can_unknown_id);
+  EXPECT_EQ(d.health.can_wrong_length, h.can_wrong_length);
+  EXPECT_EQ(d.health.can_refused, h.can_refused);
+  EXPECT_EQ(d.health.can_time_jumps, h.can_time_jumps);
   EXPECT_EQ(d.health.udp_sent, h.udp_sent);
   EXPECT_EQ(d.health.udp_send_failures, h.udp_send_failures);
   EXPECT_EQ(d.health.can_bus_state, h.can_bus_state);
@@ -289,7 +307,7 @@ TEST(PacketEncoderHeap, EncodingAndDecodingDoNotTouchTheHeap) {
     total += encoder.encode(e, b).value_or(0);
     if (ok(decode_packet(std::span(b).first(kEventPacketSize), d, why))) ++total;
   });
-  EXPECT_EQ(total, 200u * (186 + 434 + 52 + 1));
+  EXPECT_EQ(total, 200u * (186 + 466 + 52 + 1));
 }
 
 }  // namespace

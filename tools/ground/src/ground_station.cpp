@@ -92,7 +92,8 @@ std::string health_csv_header() {
       "wake_latency_max_ns,heartbeat_toggles,task_count,exec_flags,can_frames,can_error_frames,can_rx_overflows,"
       "can_bus_state,camera_frames,camera_drops,udp_sent,udp_send_failures,landmarks_inverse_depth,landmarks_xyz,"
       "landmarks_rigid_body,nis_count,nis_mean,nis_max,nis_above_gate,rejected_inputs,heap_allocs_after_init,"
-      "fault_flags";
+      "fault_flags,camera_bad_frames,camera_time_errors,camera_pool_exhausted,can_malformed,can_unknown_id,"
+      "can_wrong_length,can_refused,can_time_jumps";
   for (std::size_t i = 0; i < telemetry::kHealthTaskSlots; ++i) {
     const std::string t = ",task" + std::to_string(i) + "_";
     h += t + "runs" + t + "overruns" + t + "skipped" + t + "max_ns" + t + "mean_ns";
@@ -107,13 +108,16 @@ void GroundStation::write_csv(const telemetry::HealthTelemetry& h, std::uint16_t
     csv_header_written_ = true;
   }
   std::fprintf(csv_,
-               "%.9f,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%.6g,%.6g,%u,%u,%u,%u",
+               "%.9f,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%.6g,%.6g,%u,%u,%u,%u,"
+               "%u,%u,%u,%u,%u,%u,%u,%u",
                h.time.seconds_f(), sequence, h.frames, h.cycle_slips, h.missed_ticks, h.total_overruns,
                h.frame_max_ns, h.frame_mean_ns, h.wake_latency_max_ns, h.heartbeat_toggles, h.task_count,
                h.exec_flags, h.can_frames, h.can_error_frames, h.can_rx_overflows, h.can_bus_state, h.camera_frames,
                h.camera_drops, h.udp_sent, h.udp_send_failures, h.landmarks_inverse_depth, h.landmarks_xyz,
                h.landmarks_rigid_body, h.nis_count, static_cast<double>(h.nis_mean), static_cast<double>(h.nis_max),
-               h.nis_above_gate, h.rejected_inputs, h.heap_allocs_after_init, h.fault_flags);
+               h.nis_above_gate, h.rejected_inputs, h.heap_allocs_after_init, h.fault_flags, h.camera_bad_frames,
+               h.camera_time_errors, h.camera_pool_exhausted, h.can_malformed, h.can_unknown_id, h.can_wrong_length,
+               h.can_refused, h.can_time_jumps);
   for (const auto& t : h.tasks) std::fprintf(csv_, ",%u,%u,%u,%u,%u", t.runs, t.overruns, t.skipped, t.max_ns, t.mean_ns);
   std::fprintf(csv_, "\n");
 }
@@ -162,12 +166,28 @@ nlohmann::json GroundStation::summary_json() const {
     j["heap_allocs_after_init"] = h.heap_allocs_after_init;
     j["fault_flags"] = h.fault_flags;
     j["last_health_time_s"] = h.time.seconds_f();
+    // Inputs dropped on the way in (docs/telemetry-icd.md §5): the camera's, the CAN side's, and every component's.
+    j["camera_drops"] = h.camera_drops;
+    j["camera_bad_frames"] = h.camera_bad_frames;
+    j["camera_time_errors"] = h.camera_time_errors;
+    j["camera_pool_exhausted"] = h.camera_pool_exhausted;
+    // The CAN side's bad inputs; an unknown id is other traffic on the bus, in the breakdown only.
+    j["can_rejected"] = static_cast<std::uint64_t>(h.can_malformed) + h.can_wrong_length + h.can_refused +
+                        h.can_time_jumps;
+    j["can_rejected_by_reason"] = {{"malformed", h.can_malformed},       {"unknown_id", h.can_unknown_id},
+                                   {"wrong_length", h.can_wrong_length}, {"refused", h.can_refused},
+                                   {"time_jumps", h.can_time_jumps}};
+    j["rejected_inputs"] = h.rejected_inputs;
   } else {
     j["overruns"] = nullptr;
     j["slips"] = nullptr;
     j["missed_ticks"] = nullptr;
     j["heap_allocs_after_init"] = nullptr;
     j["fault_flags"] = nullptr;
+    for (const char* k : {"camera_drops", "camera_bad_frames", "camera_time_errors", "camera_pool_exhausted",
+                          "can_rejected", "rejected_inputs"}) {
+      j[k] = nullptr;
+    }
   }
   if (s.last_pose) {
     const auto& p = *s.last_pose;
@@ -198,6 +218,11 @@ std::string GroundStation::summary_text() const {
     o << "  last health: overruns " << h.total_overruns << ", slips " << h.cycle_slips << ", missed ticks "
       << h.missed_ticks << ", heap allocations after init " << h.heap_allocs_after_init << ", fault flags 0x"
       << std::hex << h.fault_flags << std::dec << "\n";
+    o << "  inputs dropped: camera " << h.camera_drops << " dropped, " << h.camera_bad_frames << " bad, "
+      << h.camera_time_errors << " bad times, " << h.camera_pool_exhausted << " with no buffer; CAN "
+      << h.can_malformed << " malformed, " << h.can_unknown_id << " unknown id, " << h.can_wrong_length
+      << " wrong length, " << h.can_refused << " refused, " << h.can_time_jumps << " time jumps; "
+      << h.rejected_inputs << " rejected inputs in all\n";
   } else {
     o << "  no health packet received\n";
   }

@@ -55,34 +55,56 @@ double to_double(const std::string& s, const std::string& where) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used == 0 || !std::isfinite(v)) throw std::runtime_error(where + ": expected a number, got '" + s + "'");
+  // The whole cell is the number (trailing blanks and a CR aside): "1.5x" is no 1.5.
+  const bool parsed = used > 0;
+  while (parsed && used < s.size() && (s[used] == ' ' || s[used] == '\t' || s[used] == '\r')) ++used;
+  if (!parsed || used != s.size() || !std::isfinite(v)) throw std::runtime_error(where + ": expected a number, got '" + s + "'");
   return v;
 }
 
-// detections.csv: `t_ns,landmark,range_m,bearing_rad[,size_m]`, '#' lines skipped, times non-decreasing.
-std::vector<Detection> read_detections(const std::filesystem::path& path) {
+// detections.csv: `t_ns,landmark,range_m,bearing_rad[,size_m]`, '#' lines skipped, times non-decreasing. A line
+// that does not read so (a letter where a number goes, too few fields, a negative id, a time going backwards) is
+// counted and left out, and the first one remembered with its file:line, as cairn-fsw treats a bad CAN line.
+struct DetectionLog {
+  std::vector<Detection> detections;
+  std::size_t malformed = 0;
+  std::string first_malformed;  // "file:line: what", empty when none
+};
+
+DetectionLog read_detections(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot open");
-  std::vector<Detection> out;
+  DetectionLog log;
+  std::vector<Detection>& out = log.detections;
   std::string line;
   std::size_t n = 0;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty() || line[0] == '#') continue;
     const std::string where = path.string() + ":" + std::to_string(n);
-    const std::vector<std::string> c = split_csv(line);
-    if (c.size() < 4) throw std::runtime_error(where + ": expected t_ns,landmark,range_m,bearing_rad[,size_m]");
-    Detection d;
-    d.t = Timestamp::from_ns(std::stoll(c[0]));
-    d.id = std::stoll(c[1]);
-    if (d.id < 0) throw std::runtime_error(where + ": negative landmark id");
-    d.range = to_double(c[2], where);
-    d.bearing = to_double(c[3], where);
-    d.size = c.size() > 4 ? to_double(c[4], where) : 0.0;
-    if (!out.empty() && d.t < out.back().t) throw std::runtime_error(where + ": time goes backwards");
-    out.push_back(d);
+    try {
+      const std::vector<std::string> c = split_csv(line);
+      if (c.size() < 4) throw std::runtime_error("expected t_ns,landmark,range_m,bearing_rad[,size_m]");
+      Detection d;
+      std::size_t used = 0;
+      d.t = Timestamp::from_ns(std::stoll(c[0], &used));
+      if (used != c[0].size()) throw std::runtime_error("t_ns is not an integer");
+      d.id = std::stoll(c[1], &used);
+      if (used != c[1].size()) throw std::runtime_error("the landmark id is not an integer");
+      if (d.id < 0) throw std::runtime_error("negative landmark id");
+      d.range = to_double(c[2], where);
+      d.bearing = to_double(c[3], where);
+      d.size = c.size() > 4 ? to_double(c[4], where) : 0.0;
+      if (!out.empty() && d.t < out.back().t) throw std::runtime_error("time goes backwards");
+      out.push_back(d);
+    } catch (const std::exception& e) {
+      if (log.malformed++ == 0) {
+        const std::string what = e.what();
+        log.first_malformed = what.rfind(where, 0) == 0 ? what : where + ": " + what;
+      }
+    }
   }
-  return out;
+  return log;
 }
 
 std::vector<GtLandmark> read_gt_landmarks(const std::filesystem::path& path) {
@@ -149,14 +171,20 @@ struct Slam2dRecording {
   std::unique_ptr<odometry::RoverFrameDecoder> decoder;
   std::vector<hal::CanFrame> frames;
   std::vector<Detection> dets;
+  std::size_t detections_malformed = 0;  // lines of detections.csv left out
+  std::string first_malformed_detection;
+  std::size_t can_malformed = 0;         // lines of can.log left out
+  std::string first_malformed_can_line;
   eval::Trajectory gt;
   bool gt_has_heading = true;
   std::vector<GtLandmark> gt_landmarks;
   Eigen::Vector3d start = Eigen::Vector3d::Zero();  // x, y, yaw
 };
 
-// The CAN frames of can.log (at most options.max_frames when it is set).
-std::vector<hal::CanFrame> read_can_frames(const std::filesystem::path& recording, const Slam2dOptions& options) {
+// The CAN frames of can.log (at most options.max_frames when it is set); lines no candump parser reads are
+// counted into `malformed`, the first one's file:line into `first_malformed`.
+std::vector<hal::CanFrame> read_can_frames(const std::filesystem::path& recording, const Slam2dOptions& options,
+                                           std::size_t& malformed, std::string& first_malformed) {
   std::vector<hal::CanFrame> frames;
   replay::CandumpReader reader;
   const std::filesystem::path log = recording / "can.log";
@@ -171,6 +199,8 @@ std::vector<hal::CanFrame> read_can_frames(const std::filesystem::path& recordin
     frames.push_back(f);
     if (options.max_frames != 0 && frames.size() >= options.max_frames) break;
   }
+  malformed = static_cast<std::size_t>(reader.malformed().count);
+  if (malformed > 0) first_malformed = log.string() + ":" + std::to_string(reader.malformed().reported()[0]);
   return frames;
 }
 
@@ -218,9 +248,12 @@ Slam2dRecording load_recording(const std::filesystem::path& recording, const Sla
   if (!ok(rec.decoder->init(*rec.tables))) throw std::runtime_error(dbc.string() + ": rover decoder rejects the DBC");
 
   // ---- inputs, all read before the replay loop ----
-  rec.frames = read_can_frames(recording, options);
+  rec.frames = read_can_frames(recording, options, rec.can_malformed, rec.first_malformed_can_line);
   if (rec.frames.empty()) throw std::runtime_error("no CAN frames");
-  rec.dets = read_detections(recording / dn["file"].as<std::string>());
+  DetectionLog detections = read_detections(recording / dn["file"].as<std::string>());
+  rec.dets = std::move(detections.detections);
+  rec.detections_malformed = detections.malformed;
+  rec.first_malformed_detection = std::move(detections.first_malformed);
   if (options.range_is_depth) {
     // The barcode detector reports the distance along the camera axis (from the barcode's apparent size), not
     // the Euclidean range: r_meas = offset + scale · r cos(b) (docs/real-data.md). Undone once, before the loop.
@@ -798,6 +831,10 @@ bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
 Slam2dResult run_slam2d(const std::filesystem::path& recording, const Slam2dOptions& options) {
   Slam2dRecording rec = load_recording(recording, options);
   Slam2dResult r;
+  r.detections_malformed = rec.detections_malformed;
+  r.first_malformed_detection = rec.first_malformed_detection;
+  r.can_malformed = rec.can_malformed;
+  r.first_malformed_can_line = rec.first_malformed_can_line;
   Slam2dRun run;
   run_filter(rec, options, run, r);
   score_run(rec, run, options, r);

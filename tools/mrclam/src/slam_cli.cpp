@@ -90,11 +90,26 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
     out << "# landmarks,detections,ns\n";
     for (const auto& t : r.timing) out << t.landmarks << "," << t.detections << "," << t.ns << "\n";
   }
+  // Inputs left out, in words once with the first place (the counts are in the summary and the JSON).
+  if (r.detections_malformed > 0) {
+    std::fprintf(stderr, "%s: warning: %zu detection lines were malformed and left out (the first: %s)\n", prog,
+                 r.detections_malformed, r.first_malformed_detection.c_str());
+  }
+  if (r.can_malformed > 0) {
+    std::fprintf(stderr, "%s: warning: %zu CAN lines were malformed and left out (the first: %s)\n", prog,
+                 r.can_malformed, r.first_malformed_can_line.c_str());
+  }
+  if (r.rejected_frames > 0) {
+    std::fprintf(stderr, "%s: warning: %zu CAN frames were refused by the frame validator (length, checksum or "
+                 "rolling counter)\n", prog, r.rejected_frames);
+  }
   if (json) {
     std::printf("{\"recording\":\"%s\",\"ate_m\":%.6f,\"landmark_rms_m\":%.6f,\"nees\":%.4f,\"landmarks\":%d,"
-                "\"executive_frames\":%llu,\"aligned\":%s,\"unaligned\":%s}\n",
+                "\"executive_frames\":%llu,\"camera_drops\":0,\"camera_bad_frames\":0,\"can_rejected\":%zu,"
+                "\"detections_malformed\":%zu,\"rejected_inputs\":%zu,\"aligned\":%s,\"unaligned\":%s}\n",
                 a[0].c_str(), r.aligned.ok() ? r.aligned.ate_rmse_m : -1.0, r.landmark_rms_m, r.nees_mean, r.landmarks,
-                static_cast<unsigned long long>(r.ticks), r.aligned.ok() ? eval::to_json(r.aligned).c_str() : "null",
+                static_cast<unsigned long long>(r.ticks), r.rejected_frames + r.can_malformed, r.detections_malformed,
+                r.rejected_frames + r.can_malformed + r.detections_malformed, r.aligned.ok() ? eval::to_json(r.aligned).c_str() : "null",
                 r.unaligned.ok() ? eval::to_json(r.unaligned).c_str() : "null");
   } else {
     std::printf("%s: %zu frames (%zu rejected), %zu motion samples, %zu scans, %zu detections (%zu used), "
@@ -103,6 +118,9 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
                 a[0].c_str(), r.frames, r.rejected_frames, r.motion_samples, r.scans, r.detections,
                 r.detections_used, r.accepted, r.gated, r.ambiguous, r.created, r.removed, r.landmarks,
                 static_cast<unsigned long long>(r.faults), r.seconds);
+    std::printf("  inputs dropped: can_rejected=%zu detections_malformed=%zu rejected_inputs=%zu\n",
+                r.rejected_frames + r.can_malformed, r.detections_malformed,
+                r.rejected_frames + r.can_malformed + r.detections_malformed);
     print_eval("SE(3)", r.aligned);
     print_eval("unaligned", r.unaligned);
     std::printf("  landmark RMS %.3f m over %zu, pose NEES %.2f (3 dof) over %zu\n", r.landmark_rms_m,

@@ -265,7 +265,10 @@ struct CanLog {
   std::vector<CanSample> samples;
   std::size_t wheel = 0;
   std::size_t gyro = 0;
-  std::size_t undecoded = 0;
+  std::size_t undecoded = 0;   // no rover sensor message (other traffic), or refused by the validator
+  std::size_t refused = 0;     // of those, refused by the validator (length, checksum, counter)
+  std::size_t malformed = 0;   // lines no candump parser reads
+  std::uint64_t first_malformed_line = 0;
 };
 
 CanLog read_can(const fs::path& file, const fs::path& dbc) {
@@ -286,8 +289,9 @@ CanLog read_can(const fs::path& file, const fs::path& dbc) {
     if (st == Status::kEmpty) break;
     if (!ok(st)) throw std::runtime_error(file.string() + ": read error (" + to_string(st) + ")");
     odometry::RoverSample s;
-    if (!ok(decoder->decode(frame, s))) {
+    if (const Status d = decoder->decode(frame, s); !ok(d)) {
       ++log.undecoded;
+      if (d == Status::kInvalidInput) ++log.refused;
       continue;
     }
     if (s.kind == odometry::SampleKind::kWheel) {
@@ -298,6 +302,8 @@ CanLog read_can(const fs::path& file, const fs::path& dbc) {
       ++log.gyro;
     }
   }
+  log.malformed = reader.malformed().count;
+  if (log.malformed > 0) log.first_malformed_line = reader.malformed().reported()[0];
   std::stable_sort(log.samples.begin(), log.samples.end(), [](const CanSample& x, const CanSample& y) { return x.t < y.t; });
   return log;
 }
@@ -527,7 +533,8 @@ int run(const Args& a) {
 
   std::size_t ci = 0;
   double extract_ms = 0.0, slam_ms = 0.0, max_frame_ms = 0.0, cpu_extract_ms = 0.0, cpu_slam_ms = 0.0;
-  std::uint64_t feature_sum = 0, tracked_frames = 0, skipped = 0;
+  std::uint64_t feature_sum = 0, tracked_frames = 0, skipped = 0, bad_frames = 0;
+  std::string first_bad_frame;
   // The samples cairn-fsw's tracker holds when it fuses a frame: everything up to a fusion horizon past it.
   const auto push_until = [&](Timestamp t) {
     while (ci < can.samples.size() && can.samples[ci].t <= t) {
@@ -542,7 +549,11 @@ int run(const Args& a) {
   for (std::size_t f = 0; f < frames.size(); ++f) {
     hal::CameraFrame frame;
     const Status cs = camera.acquire_latest(frame);
-    if (cs == Status::kInvalidInput) throw std::runtime_error(source.last_error());
+    if (cs == Status::kInvalidInput) {
+      // As cairn-fsw does: a frame that cannot be read is counted, the first one named, and the run goes on.
+      if (bad_frames++ == 0) first_bad_frame = source.last_error();
+      continue;
+    }
     if (!ok(cs)) {
       ++skipped;
       continue;
@@ -595,6 +606,24 @@ int run(const Args& a) {
   const auto& h = slam->health();
   const auto& eh = slam->estimator().health();
   const double n = static_cast<double>(poses.size());
+  // Inputs dropped on the way in, by reason (the names of cairn-fsw's exit line and cairn-ground's summary).
+  const std::uint64_t can_rejected = can.malformed + can.refused + tracker.counters().late_dropped +
+                                     tracker.counters().duplicates + tracker.counters().invalid +
+                                     tracker.counters().overflow;
+  const std::uint64_t rejected_inputs = can_rejected + bad_frames + h.rejected_inputs + eh.rejected_inputs;
+  if (bad_frames > 0) {
+    std::fprintf(stderr, "cairn-slam: warning: %llu camera frames could not be read and were left out (the first: %s)\n",
+                 static_cast<unsigned long long>(bad_frames), first_bad_frame.c_str());
+  }
+  if (can.malformed > 0) {
+    std::fprintf(stderr, "cairn-slam: warning: %llu CAN lines were malformed and left out (the first: %s:%llu)\n",
+                 static_cast<unsigned long long>(can.malformed), (a.recording / "can.log").string().c_str(),
+                 static_cast<unsigned long long>(can.first_malformed_line));
+  }
+  if (can.refused > 0) {
+    std::fprintf(stderr, "cairn-slam: warning: %llu CAN frames were refused by the frame validator (length, checksum "
+                 "or rolling counter)\n", static_cast<unsigned long long>(can.refused));
+  }
   const double match_rate = h.predicted_in_view > 0 ? static_cast<double>(h.associations) / static_cast<double>(h.predicted_in_view) : 0.0;
   char buf[4096];
   std::snprintf(buf, sizeof buf,
@@ -610,7 +639,8 @@ int run(const Args& a) {
                 "\"lost_matches_refused\": %llu, \"last_relocalisation_points\": %u, "
                 "\"last_relocalisation_matches\": %u, \"last_relocalisation_inliers\": %u, "
                 "\"black_frames\": %llu, \"skipped_frames\": %llu, \"predicted_in_view\": %llu, \"empty_gates\": %llu, "
-                "\"ambiguous\": %llu, \"conflicts\": %llu, \"candidates_started\": %llu, \"candidates_promoted\": %llu}",
+                "\"ambiguous\": %llu, \"conflicts\": %llu, \"candidates_started\": %llu, \"candidates_promoted\": %llu, "
+                "\"camera_drops\": 0, \"camera_bad_frames\": %llu, \"can_rejected\": %llu, \"rejected_inputs\": %llu}",
                 poses.size(), (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
                 extract_ms / n, slam_ms / n, (extract_ms + slam_ms) / n, max_frame_ms, cpu_extract_ms / n,
                 cpu_slam_ms / n, (cpu_extract_ms + cpu_slam_ms) / n, wall_s,
@@ -627,7 +657,8 @@ int run(const Args& a) {
                 (unsigned long long)camera.fault_counters().black, (unsigned long long)skipped,
                 (unsigned long long)h.predicted_in_view, (unsigned long long)h.association.empty_gates,
                 (unsigned long long)h.association.ambiguous, (unsigned long long)h.association.conflicts,
-                (unsigned long long)h.candidates_started, (unsigned long long)h.candidates_promoted);
+                (unsigned long long)h.candidates_started, (unsigned long long)h.candidates_promoted,
+                (unsigned long long)bad_frames, (unsigned long long)can_rejected, (unsigned long long)rejected_inputs);
   if (a.json) {
     std::printf("%s\n", buf);
   } else {
@@ -648,6 +679,8 @@ int run(const Args& a) {
                   (unsigned long long)h.relocalisation_attempts, (unsigned long long)h.relocalisations,
                   (unsigned long long)h.relocalisations_confirmed, (unsigned long long)h.map_reinitialisations);
     }
+    std::printf("inputs dropped: camera_drops=0 camera_bad_frames=%llu can_rejected=%llu rejected_inputs=%llu\n",
+                (unsigned long long)bad_frames, (unsigned long long)can_rejected, (unsigned long long)rejected_inputs);
     std::printf("written       : %s\n", a.out.string().c_str());
   }
   return 0;

@@ -61,6 +61,10 @@ class ReplayCamera final : public hal::Camera {
   [[nodiscard]] std::uint64_t bad_line() const noexcept { return bad_line_; }
   [[nodiscard]] std::size_t frame_count() const noexcept { return index_.size(); }
   [[nodiscard]] Timestamp frame_time(std::size_t i) const noexcept { return Timestamp::from_ns(index_[i].time_ns) + offset_; }
+  // The first frame that could not be read (its index in frames.csv, and the file's name); kNoFrame when none.
+  static constexpr std::size_t kNoFrame = static_cast<std::size_t>(-1);
+  [[nodiscard]] std::size_t first_bad_frame() const noexcept { return first_bad_frame_; }
+  [[nodiscard]] std::string frame_file(std::size_t i) const;  // init/exit only (allocates)
   // True once the last frame of the index has been handed out or skipped.
   [[nodiscard]] bool finished() const noexcept { return next_ >= index_.size(); }
 
@@ -107,6 +111,7 @@ class ReplayCamera final : public hal::Camera {
   std::int32_t max_height_ = 0;
   Duration offset_{};
   std::size_t next_ = 0;  // first index entry not yet handed out or skipped
+  std::size_t first_bad_frame_ = kNoFrame;
   bool started_ = false;
   std::uint64_t bad_line_ = 0;
   hal::CameraCounters counters_{};

@@ -87,6 +87,25 @@ struct FlightSummary {
   std::uint64_t frames_suspended = 0;   // frames not given to vision after a reset (dead-reckoning policy)
 };
 
+// Inputs dropped on the way in, by reason, since start (the health packet's fields of the same names,
+// docs/telemetry-icd.md §5; the exit line and cairn-ground's summary print the totals).
+struct InputDrops {
+  std::uint64_t camera_drops = 0;           // the driver's drops and frames the feature queue could not take
+  std::uint64_t camera_bad_frames = 0;      // unreadable, short, or of a size or format the front end refuses
+  std::uint64_t camera_time_errors = 0;     // no time, or not after the previous frame's
+  std::uint64_t camera_pool_exhausted = 0;
+  std::uint64_t can_malformed = 0;
+  std::uint64_t can_unknown_id = 0;         // other traffic: not counted in rejected_inputs
+  std::uint64_t can_wrong_length = 0;
+  std::uint64_t can_refused = 0;
+  std::uint64_t can_time_jumps = 0;
+  std::uint64_t rejected_inputs = 0;        // every component's refusals
+  // The CAN side's bad inputs (an unknown id is other traffic, reported on its own).
+  [[nodiscard]] std::uint64_t can_rejected() const noexcept {
+    return can_malformed + can_wrong_length + can_refused + can_time_jumps;
+  }
+};
+
 inline constexpr std::size_t kFeatureQueueDepth = 4;   // frames awaiting the fusion time (~0.27 s at 15 Hz)
 inline constexpr std::size_t kMaxCanBatch = 1024;
 inline constexpr Duration kSlowSend = Duration::microseconds(250);  // a link send this long is counted as slow
@@ -122,6 +141,7 @@ class FlightSoftware {
   void send_final_telemetry() noexcept;
 
   [[nodiscard]] FlightSummary summary() const noexcept;
+  [[nodiscard]] InputDrops input_drops() const noexcept;
   [[nodiscard]] const exec::Executive& executive() const noexcept { return *executive_; }
   [[nodiscard]] const slam::RoverSlam& slam() const noexcept { return *slam_; }
   [[nodiscard]] const odometry::OdometryTracker& tracker() const noexcept { return tracker_; }
@@ -181,6 +201,7 @@ class FlightSoftware {
   bool send(std::span<const std::uint8_t> packet) noexcept;
   void send_pose() noexcept;
   void send_health() noexcept;
+  void fill_input_drops(telemetry::HealthTelemetry& h) const noexcept;
   void send_event(const telemetry::Event& event) noexcept;
   void fill_pose(telemetry::PoseTelemetry& out) noexcept;
   void run_integrity(Timestamp now) noexcept;
@@ -240,6 +261,7 @@ class FlightSoftware {
   Duration send_max_{};
   std::uint64_t slow_sends_ = 0;
   std::uint64_t extract_failures_ = 0;
+  std::uint64_t frame_time_refusals_ = 0;  // camera frames with no time or one not after the last one queued
   std::uint64_t decode_rejects_ = 0;
 
   // Integrity (issue 11): decoded-value faults (tests), the plausibility gate, the divergence monitor.

@@ -115,6 +115,16 @@ struct HealthTelemetry {
   // Process
   std::uint32_t heap_allocs_after_init = 0;
   std::uint32_t fault_flags = 0;     // fault_flags
+  // Inputs dropped on the way in, by reason (totals since start; docs/telemetry-icd.md §5). rejected_inputs
+  // above is the sum over every component; these say which input and why.
+  std::uint32_t camera_bad_frames = 0;      // unreadable, short, or of the wrong size or format
+  std::uint32_t camera_time_errors = 0;     // no time, or not after the previous frame's
+  std::uint32_t camera_pool_exhausted = 0;  // a frame was due while every buffer was held
+  std::uint32_t can_malformed = 0;          // frames (or recording lines) that could not be read
+  std::uint32_t can_unknown_id = 0;         // an identifier the rover's DBC tables do not hold
+  std::uint32_t can_wrong_length = 0;       // a length its message does not have
+  std::uint32_t can_refused = 0;            // checksum, rolling counter, a value no rover can produce, no room
+  std::uint32_t can_time_jumps = 0;         // stamped ahead of the clock or behind its stream, late or duplicate
 };
 
 // ---- Events (APID 0x103): numeric only ----
@@ -144,7 +154,7 @@ struct Event {
 // Total packet sizes (headers + user data + CRC), fixed per APID.
 inline constexpr std::size_t kPoseUserDataSize = 3 * 8 + 4 * 8 + 3 * 8 + kPoseCovarianceTerms * 4 + 1 + 1 + 4;
 inline constexpr std::size_t kHealthUserDataSize =
-    8 * 4 + 2 + kHealthTaskSlots * 5 * 4 + 7 * 4 + 1 + 1 + 3 * 2 + 4 + 4 + 4 + 4 + 4 + 4 + 4;
+    8 * 4 + 2 + kHealthTaskSlots * 5 * 4 + 7 * 4 + 1 + 1 + 3 * 2 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 8 * 4;
 inline constexpr std::size_t kEventUserDataSize = 2 + 1 + 1 + kMaxEventArgs * 8;
 inline constexpr std::size_t kPosePacketSize = 14 + kPoseUserDataSize + 2;
 inline constexpr std::size_t kHealthPacketSize = 14 + kHealthUserDataSize + 2;

@@ -82,6 +82,10 @@ struct StepTiming {
 struct Slam2dResult {
   std::size_t frames = 0, rejected_frames = 0, motion_samples = 0, predictions = 0, prediction_failures = 0;
   std::size_t detections = 0, detections_used = 0, scans = 0;
+  std::size_t detections_malformed = 0;   // lines of detections.csv that did not read, left out and counted
+  std::string first_malformed_detection;  // "file:line: what" of the first of them
+  std::size_t can_malformed = 0;          // lines of can.log no candump parser reads, left out and counted
+  std::string first_malformed_can_line;   // "file:line" of the first of them
   std::size_t accepted = 0, gated = 0, ambiguous = 0, created = 0, removed = 0, update_failures = 0;
   std::uint64_t faults = 0;
   int landmarks = 0;                 // in the map at the end
