@@ -39,6 +39,8 @@ accelerometer:
 can:
   interface: can0               # SocketCAN interface (a replay reads every interface of its can.log)
   dbc: rover.dbc
+  # The DBC messages the flight program keeps: a vehicle DBC may hold hundreds more, which are read and dropped.
+  messages: [GYRO_RATES, ACCELERATION, WHEEL_ENCODERS, BODY_VELOCITY, ACKERMANN]
   bitrate_note: "500 kbit/s classic CAN, set on the interface (ip link set can0 type can bitrate 500000)"
   max_frames_per_cycle: 16      # frames read per CAN task run (bounded work, sized with can_rx's budget below):
                                 # the default drive sends 500 frames/s (5 per 10 ms), so a backlog drains at 11/frame

@@ -277,6 +277,28 @@ std::vector<double> ConfigNode::numbers(std::string_view key, int count, double 
   return out;
 }
 
+std::vector<std::string> ConfigNode::texts_or_empty(std::string_view key) {
+  std::vector<std::string> out;
+  if (!has(key)) {
+    used_.emplace_back(key);
+    return out;
+  }
+  YAML::Node v;
+  if (!fetch(key, v, true)) return out;
+  if (!v.IsSequence()) {
+    error(key, "expected a sequence of names, got " + quoted(v));
+    return out;
+  }
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!v[i].IsScalar() || v[i].Scalar().empty()) {
+      file_->record(line_of(v[i]), where(key) + "[" + std::to_string(i) + "]: expected a name, got " + quoted(v[i]));
+      continue;
+    }
+    out.push_back(v[i].Scalar());
+  }
+  return out;
+}
+
 std::string ConfigNode::path(std::string_view key) {
   std::string p = text(key);
   if (p.empty() || std::filesystem::path(p).is_absolute()) return p;

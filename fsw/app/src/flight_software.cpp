@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string_view>
+#include <vector>
 
 #include "cairn/estimation/point_measurement.hpp"
 #include "cairn/telemetry/health_fill.hpp"
@@ -21,6 +23,36 @@ FlightSoftware::FlightSoftware() noexcept = default;
 
 FlightSoftware::~FlightSoftware() = default;
 
+// Only the configured messages are kept, so the flight tables fit their maxima whatever the DBC's size.
+Status FlightSoftware::load_rover_dbc(std::string& error) {
+  dbc_ = std::make_unique<odometry::DbcTables>();
+  const std::vector<std::string_view> names(config_.can.messages.begin(), config_.can.messages.end());
+  std::vector<odometry::DbcWarning> warnings;
+  odometry::DbcParseOptions options;
+  options.messages = names;
+  options.warnings = &warnings;
+  odometry::DbcParseError dbc_error;
+  const Status parsed = odometry::load_dbc(config_.can.dbc_path.c_str(), *dbc_, dbc_error, options);
+  for (const odometry::DbcWarning& w : warnings) {
+    std::fprintf(stderr, "cairn-fsw: %s:%d: warning: %s\n", config_.can.dbc_path.c_str(), w.line, w.message.c_str());
+  }
+  if (!ok(parsed)) {
+    error = config_.can.dbc_path + (dbc_error.line > 0 ? ":" + std::to_string(dbc_error.line) : std::string()) + ": " +
+            dbc_error.message.data();
+    if (dbc_error.line == 0 && !names.empty()) error += " (" + config_.file + ": can.messages)";
+    return Status::kConfig;
+  }
+  if (!ok(decoder_.init(*dbc_))) {
+    error = config_.can.dbc_path + ": not a rover DBC (docs/can-icd.md): message " +
+            std::string(decoder_.refused_message()) +
+            (decoder_.refused_signal().empty() ? std::string(": COUNTER or CHECKSUM missing or not as the ICD defines them")
+                                               : ": signal " + std::string(decoder_.refused_signal()) +
+                                                     " missing, multiplexed or not of the ICD's size");
+    return Status::kConfig;
+  }
+  return Status::kOk;
+}
+
 Status FlightSoftware::init(const FswConfig& config, const FlightHal& hal, const FlightOptions& options,
                             std::string& error) {
   if (hal.clock == nullptr || hal.can == nullptr || hal.link == nullptr) {
@@ -32,16 +64,7 @@ Status FlightSoftware::init(const FswConfig& config, const FlightHal& hal, const
   options_ = options;
   if (options.dead_reckoning) config_.estimator.vision_enabled = false;
 
-  dbc_ = std::make_unique<odometry::DbcTables>();
-  odometry::DbcParseError dbc_error;
-  if (!ok(odometry::load_dbc(config_.can.dbc_path.c_str(), *dbc_, dbc_error))) {
-    error = config_.can.dbc_path + ":" + std::to_string(dbc_error.line) + ": " + dbc_error.message.data();
-    return Status::kConfig;
-  }
-  if (!ok(decoder_.init(*dbc_))) {
-    error = config_.can.dbc_path + ": not a rover DBC (docs/can-icd.md): a rover message misses a signal or its size";
-    return Status::kConfig;
-  }
+  if (const Status s = load_rover_dbc(error); !ok(s)) return s;
   if (!ok(tracker_.init(config_.odometry))) {
     error = config_.file + ": rover geometry, gyro mounting or timeouts are not usable";
     return Status::kConfig;

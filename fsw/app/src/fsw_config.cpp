@@ -60,6 +60,7 @@ void read_can(ConfigNode n, FswConfig& c) {
   c.can.interface = n.text_or("interface", "can0");
   if (c.can.interface.size() > 15) n.error("interface", "expected an interface name of at most 15 characters");
   c.can.dbc_path = n.path("dbc");
+  c.can.messages = n.texts_or_empty("messages");
   (void)n.text_or("bitrate_note", "");
   c.can.max_frames_per_cycle = static_cast<std::uint32_t>(n.integer_or("max_frames_per_cycle", 16, 1, 1024));
   c.odometry.fusion_horizon = ms(n.number_or("fusion_horizon_ms", 60.0, 0.0, 1000.0));

@@ -1,5 +1,5 @@
-// Runtime signal decoding and encoding over the fixed DBC tables: no heap, bounded loops (at most 9 bytes per
-// signal, kMaxSignalsPerMessage signals per frame).
+// Runtime signal decoding and encoding over the DBC tables: no heap, bounded loops (at most 9 bytes per signal,
+// the message's signals per frame, kMaxMuxDepth switches above a signal).
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -143,18 +143,30 @@ Status physical_to_raw(const SignalDef& sig, double value, std::uint64_t& raw) n
   return Status::kInvalidInput;
 }
 
+bool multiplex_selects(const DbcTables& tables, const SignalDef& sig, std::span<const std::uint8_t> data) noexcept {
+  const SignalDef* s = &sig;
+  for (std::size_t depth = 0; depth <= kMaxMuxDepth; ++depth) {  // the parser bounds every chain by kMaxMuxDepth
+    if (!is_multiplexed(s->mux)) return true;
+    const SignalDef& sw = tables.signals[static_cast<std::size_t>(s->mux_switch)];
+    if (!sw.decodable) return false;
+    const std::uint64_t raw = extract_raw(sw, data);
+    const std::span<const MuxRange> ranges = tables.mux_ranges_of(*s);
+    bool selected = ranges.empty() && raw == s->mux_value;
+    for (const MuxRange& r : ranges) selected = selected || (raw >= r.low && raw <= r.high);
+    if (!selected) return false;
+    s = &sw;
+  }
+  return false;
+}
+
 Status decode_message(const DbcTables& tables, const MessageDef& message, std::span<const std::uint8_t> data,
                       std::span<DecodedSignal> out, std::size_t& count) noexcept {
   count = 0;
   if (data.size() != message.length) return Status::kInvalidInput;
-  std::uint64_t mux_raw = 0;
-  if (message.mux_switch >= 0) {
-    mux_raw = extract_raw(tables.signals[static_cast<std::size_t>(message.mux_switch)], data);
-  }
   const std::size_t first = message.first_signal;
   for (std::size_t i = first; i < first + message.signal_count; ++i) {
     const SignalDef& sig = tables.signals[i];
-    if (sig.mux == MuxRole::kMultiplexed && sig.mux_value != mux_raw) continue;
+    if (!sig.decodable || !multiplex_selects(tables, sig, data)) continue;
     if (count == out.size()) return Status::kFull;
     const std::uint64_t raw = extract_raw(sig, data);
     out[count++] = DecodedSignal{static_cast<std::uint16_t>(i), raw_to_physical(sig, raw), raw};
@@ -188,6 +200,7 @@ Status encode_frame(const DbcTables& tables, const MessageDef& message, std::spa
       return Status::kInvalidInput;
     }
     const SignalDef& sig = tables.signals[v.signal];
+    if (!sig.decodable) return Status::kInvalidInput;
     std::uint64_t raw = 0;
     const Status s = physical_to_raw(sig, v.value, raw);
     if (!ok(s)) return s;

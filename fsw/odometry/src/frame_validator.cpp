@@ -38,21 +38,24 @@ Status FrameValidator::init(const DbcTables& tables, const FrameValidatorConfig&
   tables_ = &tables;
   config_ = config;
   counters_ = {};
+  protection_.assign(tables.message_count, Protection{});
+  refused_ = nullptr;
   for (std::size_t m = 0; m < tables.message_count; ++m) {
     const MessageDef& msg = tables.messages[m];
+    refused_ = &msg;
     Protection p;
     const int counter = tables.find_signal(msg, config.counter_signal);
     const int checksum = tables.find_signal(msg, config.checksum_signal);
     if (counter >= 0) {
       const SignalDef& s = tables.signals[static_cast<std::size_t>(counter)];
-      if (s.length != 4 || s.type != ValueType::kUnsigned || s.mux == MuxRole::kMultiplexed) return Status::kConfig;
-      p.counter_signal = static_cast<std::int16_t>(counter);
+      if (s.length != 4 || s.type != ValueType::kUnsigned || is_multiplexed(s.mux) || !s.decodable) return Status::kConfig;
+      p.counter_signal = static_cast<std::int32_t>(counter);
     }
     if (checksum >= 0) {
       const SignalDef& s = tables.signals[static_cast<std::size_t>(checksum)];
       // Byte-aligned 8 bits: Intel start bit 8k, or Motorola start bit 8k + 7.
       const bool aligned = s.order == ByteOrder::kIntel ? s.start_bit % 8 == 0 : s.start_bit % 8 == 7;
-      if (s.length != 8 || s.type != ValueType::kUnsigned || !aligned || s.mux == MuxRole::kMultiplexed) {
+      if (s.length != 8 || s.type != ValueType::kUnsigned || !aligned || is_multiplexed(s.mux) || !s.decodable) {
         return Status::kConfig;
       }
       p.checksum_byte = static_cast<std::int16_t>(s.start_bit / 8);
@@ -60,6 +63,7 @@ Status FrameValidator::init(const DbcTables& tables, const FrameValidatorConfig&
     if (config.require_protection && (p.counter_signal < 0 || p.checksum_byte < 0)) return Status::kConfig;
     protection_[m] = p;
   }
+  refused_ = nullptr;
   return Status::kOk;
 }
 

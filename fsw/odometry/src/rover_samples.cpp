@@ -47,10 +47,13 @@ Status RoverFrameDecoder::bind(SampleKind kind, Binding& b) noexcept {
   for (std::size_t i = 0; i < layout.fields.size(); ++i) {
     if (layout.fields[i].empty()) continue;
     const int index = tables_->find_signal(*b.message, layout.fields[i]);
-    if (index < 0) return Status::kConfig;
-    const SignalDef& s = tables_->signals[static_cast<std::size_t>(index)];
-    if (s.length != layout.lengths[i] || s.mux == MuxRole::kMultiplexed) return Status::kConfig;
-    b.signal[i] = static_cast<std::int16_t>(index);
+    const SignalDef* s = index < 0 ? nullptr : &tables_->signals[static_cast<std::size_t>(index)];
+    if (s == nullptr || s->length != layout.lengths[i] || is_multiplexed(s->mux) || !s->decodable) {
+      refused_message_ = layout.message;
+      refused_signal_ = layout.fields[i];
+      return Status::kConfig;
+    }
+    b.signal[i] = static_cast<std::int32_t>(index);
   }
   return Status::kOk;
 }
@@ -58,8 +61,13 @@ Status RoverFrameDecoder::bind(SampleKind kind, Binding& b) noexcept {
 Status RoverFrameDecoder::init(const DbcTables& tables, const FrameValidatorConfig& config) noexcept {
   tables_ = &tables;
   counters_ = {};
+  refused_message_ = {};
+  refused_signal_ = {};
   const Status v = validator_.init(tables, config);
-  if (!ok(v)) return v;
+  if (!ok(v)) {
+    if (validator_.refused() != nullptr) refused_message_ = validator_.refused()->name.view();
+    return v;
+  }
   const std::pair<SampleKind, Binding*> all[] = {{SampleKind::kWheel, &wheel_},
                                                  {SampleKind::kGyro, &gyro_},
                                                  {SampleKind::kAccel, &accel_},
@@ -73,6 +81,8 @@ Status RoverFrameDecoder::init(const DbcTables& tables, const FrameValidatorConf
   if (wheel_.message != nullptr) {
     for (int i = 0; i < 2; ++i) {
       if (tables.signals[static_cast<std::size_t>(wheel_.signal[static_cast<std::size_t>(i)])].type != ValueType::kUnsigned) {
+        refused_message_ = kWheelLayout.message;
+        refused_signal_ = kWheelLayout.fields[static_cast<std::size_t>(i)];
         return Status::kConfig;
       }
     }

@@ -158,20 +158,28 @@ TEST(DbcParse, BadLinesGiveTheirLineNumberAndWhatWasExpected) {
       {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0,0] \"\" T\n", 12, "[<min>|<max>]"},
       {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0|0] T\n", 12, "quoted unit"},
       {"BO_ 1 A: 8 ECU\n SG_ X 0|8@1+ (1,0) [0|0] \"\" T\n", 12, "':'"},
-      {"BO_ 1 A: 2 ECU\n SG_ X : 8|16@1+ (1,0) [0|0] \"\" T\n", 12, "inside the message"},
-      {"BO_ 1 A: 2 ECU\n SG_ X : 7|16@0+ (1,0) [0|0] \"\" T\n SG_ Y : 0|10@0+ (1,0) [0|0] \"\" T\n", 13,
-       "inside the message"},
       {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ X : 8|8@1+ (1,0) [0|0] \"\" T\n", 13, "twice"},
       {" SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\n", 11, "BO_ line before"},
       {"BO_ 1 A: 8 ECU\nCM_ \"x\";\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\n", 13, "BO_ line before"},
       {"BO_ 1 A: 8 ECU\nBO_ 1 B: 8 ECU\n", 12, "already used"},
       {"B0_ 1 A: 8 ECU\n", 11, "unknown keyword"},
-      {"BO_ 1 A: 8 ECU\n SG_ X m1M : 0|8@1+ (1,0) [0|0] \"\" T\n", 12, "extended multiplexing"},
-      {"BO_ 1 A: 8 ECU\n SG_ M1 M : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ M2 M : 8|8@1+ (1,0) [0|0] \"\" T\n", 13,
-       "second multiplexer"},
+      {"BO_ 1 A: 8 ECU\n SG_ X m1M : 0|8@1+ (1,0) [0|0] \"\" T\n", 11, "no multiplexer switch"},
+      {"BO_ 1 A: 8 ECU\n SG_ M1 M : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ M2 M : 8|8@1+ (1,0) [0|0] \"\" T\n"
+       " SG_ X m1 : 16|8@1+ (1,0) [0|0] \"\" T\n", 11, "needs an SG_MUL_VAL_"},
+      {"BO_ 1 A: 8 ECU\n SG_ M1 M : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ X m : 16|8@1+ (1,0) [0|0] \"\" T\n", 13,
+       "needs an SG_MUL_VAL_"},
+      {"BO_ 1 A: 8 ECU\n SG_ M1 M : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ X m1 : 16|8@1+ (1,0) [0|0] \"\" T\n"
+       "SG_MUL_VAL_ 1 X NOPE 1-1;\n", 14, "no signal 'NOPE'"},
+      {"BO_ 1 A: 8 ECU\n SG_ M1 M : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ X m1 : 16|8@1+ (1,0) [0|0] \"\" T\n"
+       "SG_MUL_VAL_ 1 X M1 3-1;\n", 14, "ranges"},
+      {"BO_ 1 A: 8 ECU\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ B m1M : 8|8@1+ (1,0) [0|0] \"\" T\n"
+       "SG_MUL_VAL_ 1 A B 1-1;\nSG_MUL_VAL_ 1 B A 1-1;\n", 11, "loop"},
+      {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\nVAL_ 1 X 0 \"a\" 1;\n", 13, "pairs"},
+      {"BO_ 1 A: 8 ECU\nBA_ GenMsgCycleTime BO_ 1 10;\n", 12, "quoted attribute"},
       {"BO_ 1 A: 8 ECU\n SG_ X m3 : 0|8@1+ (1,0) [0|0] \"\" T\n", 11, "no multiplexer switch"},
       {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\nSIG_VALTYPE_ 1 X : 1;\n", 13, "32-bit"},
       {"CM_ \"never closed;\n\n", 11, "never ends"},
+      {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\nVAL_ 1 X 0 \"open\n", 13, "never ends"},
   };
   for (const BadLine& c : cases) {
     const Parsed p = parse(std::string(kHeader) + c.text);

@@ -161,7 +161,10 @@ TEST(FrameValidatorInit, UnprotectedMessagesAreAConfigurationErrorWhenProtection
   ASSERT_EQ(parse_dbc("BO_ 1 A: 8 ECU\n SG_ COUNTER : 52|4@1+ (1,0) [0|15] \"\" X\n"
                       " SG_ CHECKSUM : 57|8@1+ (1,0) [0|15] \"\" X\n",
                       *tables, err),
-            Status::kConfig);  // 57|8 does not fit 8 bytes
+            Status::kOk);
+  EXPECT_EQ(v.init(*tables), Status::kConfig);  // 57|8 does not fit 8 bytes: kept, never decoded, so no checksum
+  ASSERT_NE(v.refused(), nullptr);
+  EXPECT_EQ(v.refused()->name, "A");
   ASSERT_EQ(parse_dbc("BO_ 1 A: 8 ECU\n SG_ COUNTER : 52|4@1+ (1,0) [0|15] \"\" X\n"
                       " SG_ CHECKSUM : 4|8@1+ (1,0) [0|15] \"\" X\n",
                       *tables, err),

@@ -1,4 +1,4 @@
-// cairn-can: the user's view of CAN logs (ground-side tool, issue 5 item 5 and issue 7 item 8).
+// cairn-can: the user's view of CAN logs (ground-side tool).
 //
 //   cairn-can decode --dbc FILE [--json] [--validate] [LOG]   decode a candump -L log (stdin without LOG)
 //   cairn-can dump [LOG]                                       re-print what the candump parser read
@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "cairn/candump/candump.hpp"
 #include "cairn/odometry/dbc.hpp"
@@ -123,11 +124,18 @@ struct LogReader {
   }
 };
 
-// The DBC as decode tables, or null after saying why (with the line number when the parser has one).
+// The whole DBC as decode tables (a ground tool keeps every message), or null after saying why (with the line
+// number when the parser has one). Warnings go to stderr as FILE:LINE: warning: ...
 std::unique_ptr<odo::DbcTables> load_tables(const char* dbc) {
   auto tables = std::make_unique<odo::DbcTables>();
   odo::DbcParseError err;
-  if (odo::load_dbc(dbc, *tables, err) == Status::kOk) return tables;
+  std::vector<odo::DbcWarning> warnings;
+  odo::DbcParseOptions options;
+  options.sizing = odo::DbcSizing::kWholeFile;
+  options.warnings = &warnings;
+  const Status s = odo::load_dbc(dbc, *tables, err, options);
+  for (const odo::DbcWarning& w : warnings) std::fprintf(stderr, "%s:%d: warning: %s\n", dbc, w.line, w.message.c_str());
+  if (s == Status::kOk) return tables;
   if (err.line > 0) {
     std::fprintf(stderr, "%s:%d: %s\n", dbc, err.line, err.message.data());
   } else {
@@ -195,7 +203,7 @@ int run_decode(int argc, char** argv) {
   std::size_t not_data = 0;
   std::size_t wrong_length = 0;
   std::size_t rejected = 0;
-  std::array<odo::DecodedSignal, odo::kMaxSignalsPerMessage> out{};
+  std::vector<odo::DecodedSignal> out(tables->max_signals_per_message);
   std::string text;
   reader.for_each_frame([&](const cairn::hal::CanFrame& f, const candump::IfaceName& iface, const candump::LineDetails& d) {
     ++frames;
@@ -325,7 +333,7 @@ int run_encode(int argc, char** argv) {
   }
   LogReader reader;
   if (!reader.open(input)) return kExitUsage;
-  std::array<std::uint8_t, odo::kMaxDbcMessages> next_counter{};
+  std::vector<std::uint8_t> next_counter(tables->message_count, 0);
   std::size_t frames = 0;
   std::size_t errors = 0;
   std::string line;
@@ -355,7 +363,7 @@ int run_encode(int argc, char** argv) {
       error("id '" + id_tok + "' is not the id of " + name);
       continue;
     }
-    std::array<odo::SignalValue, odo::kMaxSignalsPerMessage> values{};
+    std::vector<odo::SignalValue> values(m->signal_count);
     std::size_t n = 0;
     bool bad = false;
     bool has_counter = false;

@@ -58,9 +58,11 @@ struct Encoder {
 
 std::size_t write_imu_can_log(const std::vector<ImuSample>& samples, const std::filesystem::path& dbc,
                               const std::filesystem::path& out_path) {
-  auto tables = std::make_unique<odometry::DbcTables>();  // ~200 KiB: not on the stack
+  auto tables = std::make_unique<odometry::DbcTables>();
   odometry::DbcParseError error;
-  if (!ok(odometry::load_dbc(dbc.string().c_str(), *tables, error))) {
+  odometry::DbcParseOptions whole_file;  // a ground tool: tables sized to the file, not to the flight maxima
+  whole_file.sizing = odometry::DbcSizing::kWholeFile;
+  if (!ok(odometry::load_dbc(dbc.string().c_str(), *tables, error, whole_file))) {
     throw std::runtime_error(dbc.string() + ":" + std::to_string(error.line) + ": " + error.message.data());
   }
   odometry::FrameValidator sealer;

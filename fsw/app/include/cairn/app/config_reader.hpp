@@ -47,6 +47,8 @@ class ConfigNode {
   [[nodiscard]] int choice_or(std::string_view key, int fallback, std::initializer_list<std::string_view> choices);
   // A sequence of exactly `count` numbers (count < 0: any length), each within [min, max].
   [[nodiscard]] std::vector<double> numbers(std::string_view key, int count, double min, double max);
+  // An optional sequence of non-empty names (absent: empty).
+  [[nodiscard]] std::vector<std::string> texts_or_empty(std::string_view key);
   // A path relative to the configuration file's folder, unless absolute.
   [[nodiscard]] std::string path(std::string_view key);
   [[nodiscard]] std::string path_or(std::string_view key, std::string_view fallback);

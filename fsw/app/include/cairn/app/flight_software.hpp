@@ -172,6 +172,7 @@ class FlightSoftware {
     vision::FeatureFrame features{};
   };
 
+  [[nodiscard]] Status load_rover_dbc(std::string& error);
   // Predicts through the tracker's inputs up to t (bounded number of pieces).
   void advance_to(Timestamp t) noexcept;
   [[nodiscard]] Timestamp data_end() const noexcept;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "cairn/core/point_quaternion.hpp"
 #include "cairn/core/time.hpp"
@@ -31,6 +32,9 @@ inline constexpr std::array<const char*, kTaskCount> kTaskNames{"can_rx", "camer
 struct CanSettings {
   std::string interface = "can0";
   std::string dbc_path;                 // absolute, or relative to the working directory after loading
+  // The DBC messages the flight program keeps (the rest of the file is read and dropped, so a vehicle DBC of any
+  // size fits the flight maxima); empty keeps every message.
+  std::vector<std::string> messages;
   std::uint32_t max_frames_per_cycle = 32;
   bool accelerometer = false;
 };

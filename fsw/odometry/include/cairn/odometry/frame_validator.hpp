@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "cairn/core/status.hpp"
 #include "cairn/hal/can_bus.hpp"
@@ -60,6 +61,8 @@ class FrameValidator {
   // Binds to `tables`, which must outlive the validator. kConfig when a counter is not a 4-bit unsigned
   // signal, a checksum not a byte-aligned 8-bit unsigned signal, or (require_protection) one is missing.
   [[nodiscard]] Status init(const DbcTables& tables, const FrameValidatorConfig& config = {}) noexcept;
+  // After a kConfig from init(): the message whose COUNTER or CHECKSUM is missing or unusable.
+  [[nodiscard]] const MessageDef* refused() const noexcept { return refused_; }
 
   // Checks one received frame and updates the counters. `message` (optional) receives the matched message.
   [[nodiscard]] FrameVerdict check(const hal::CanFrame& frame, const MessageDef** message = nullptr) noexcept;
@@ -74,14 +77,15 @@ class FrameValidator {
 
  private:
   struct Protection {
-    std::int16_t counter_signal = -1;  // index into tables.signals
+    std::int32_t counter_signal = -1;  // index into tables.signals
     std::int16_t checksum_byte = -1;
     bool seen = false;
     std::uint8_t last_counter = 0;
   };
   const DbcTables* tables_ = nullptr;
   FrameValidatorConfig config_{};
-  std::array<Protection, kMaxDbcMessages> protection_{};
+  std::vector<Protection> protection_;
+  const MessageDef* refused_ = nullptr;  // one per message of the tables, sized by init()
   FrameValidatorCounters counters_{};
 };
 

@@ -4,6 +4,7 @@
 // unicycle / Ackermann velocity messages. Runtime path: no heap, bounded work per frame.
 #include <array>
 #include <cstdint>
+#include <string_view>
 
 #include "cairn/core/status.hpp"
 #include "cairn/core/time.hpp"
@@ -94,6 +95,10 @@ class RoverFrameDecoder {
   // Messages absent from the tables are simply never produced; a message present with a missing or
   // mis-sized signal is kConfig.
   [[nodiscard]] Status init(const DbcTables& tables, const FrameValidatorConfig& config = {}) noexcept;
+  // After a kConfig from init(): the message and the signal that is missing or mis-sized (empty signal when
+  // the validator refused the message's COUNTER or CHECKSUM).
+  [[nodiscard]] std::string_view refused_message() const noexcept { return refused_message_; }
+  [[nodiscard]] std::string_view refused_signal() const noexcept { return refused_signal_; }
 
   // Validates and decodes one frame. kOk with `out` filled; kNotFound for ids that are no rover sensor
   // message; kInvalidInput when the validator rejected the frame (see validator().counters()).
@@ -109,7 +114,7 @@ class RoverFrameDecoder {
   static constexpr int kMaxFields = 6;
   struct Binding {
     const MessageDef* message = nullptr;
-    std::array<std::int16_t, kMaxFields> signal{};  // indices into tables.signals, in the order of the ICD
+    std::array<std::int32_t, kMaxFields> signal{};  // indices into tables.signals, in the order of the ICD
   };
   [[nodiscard]] double value(const Binding& b, int field, const hal::CanFrame& f) const noexcept;
   [[nodiscard]] std::uint64_t raw(const Binding& b, int field, const hal::CanFrame& f) const noexcept;
@@ -125,6 +130,8 @@ class RoverFrameDecoder {
   std::int64_t left_total_ = 0;
   std::int64_t right_total_ = 0;
   RoverSampleCounters counters_{};
+  std::string_view refused_message_;
+  std::string_view refused_signal_;
 };
 
 }  // namespace cairn::odometry
