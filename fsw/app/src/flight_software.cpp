@@ -36,20 +36,35 @@ Status FlightSoftware::load_rover_dbc(std::string& error) {
   for (const odometry::DbcWarning& w : warnings) {
     std::fprintf(stderr, "cairn-fsw: %s:%d: warning: %s\n", config_.can.dbc_path.c_str(), w.line, w.message.c_str());
   }
+  // Appends only: GCC 12 at -O3 raises a false -Wrestrict on chained std::string operator+.
+  error = config_.can.dbc_path;
   if (!ok(parsed)) {
-    error = config_.can.dbc_path + (dbc_error.line > 0 ? ":" + std::to_string(dbc_error.line) : std::string()) + ": " +
-            dbc_error.message.data();
-    if (dbc_error.line == 0 && !names.empty()) error += " (" + config_.file + ": can.messages)";
+    if (dbc_error.line > 0) {
+      error += ':';
+      error += std::to_string(dbc_error.line);
+    }
+    error += ": ";
+    error += dbc_error.message.data();
+    if (dbc_error.line == 0 && !names.empty()) {
+      error += " (";
+      error += config_.file;
+      error += ": can.messages)";
+    }
     return Status::kConfig;
   }
   if (!ok(decoder_.init(*dbc_))) {
-    error = config_.can.dbc_path + ": not a rover DBC (docs/can-icd.md): message " +
-            std::string(decoder_.refused_message()) +
-            (decoder_.refused_signal().empty() ? std::string(": COUNTER or CHECKSUM missing or not as the ICD defines them")
-                                               : ": signal " + std::string(decoder_.refused_signal()) +
-                                                     " missing, multiplexed or not of the ICD's size");
+    error += ": not a rover DBC (docs/can-icd.md): message ";
+    error += decoder_.refused_message();
+    if (decoder_.refused_signal().empty()) {
+      error += ": COUNTER or CHECKSUM missing or not as the ICD defines them";
+    } else {
+      error += ": signal ";
+      error += decoder_.refused_signal();
+      error += " missing, multiplexed or not of the ICD's size";
+    }
     return Status::kConfig;
   }
+  error.clear();
   return Status::kOk;
 }
 

@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 
 #include "cairn/app/flight_software.hpp"
 #include "cairn/app/fsw_config.hpp"
@@ -14,6 +16,7 @@
 #include "cairn/replay/replay_can_bus.hpp"
 #include "cairn/replay/replay_clock.hpp"
 #include "cairn/test/alloc_guard.hpp"
+#include "cairn/test/shared_data.hpp"
 #include "cairn/udp/udp_link.hpp"
 #include "test_recording.hpp"
 
@@ -266,6 +269,100 @@ TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
   // (the clean run itself ends 0.5 m from the drive's truth), so 3 s without them end a little elsewhere (0.23 m).
   EXPECT_LT(d2, 0.3) << "clean " << final_pose[0].eta_map_body.t.transpose() << ", dead-reckoning reset "
                      << final_pose[2].eta_map_body.t.transpose();
+}
+
+}  // namespace
+}  // namespace cairn::app
+
+namespace cairn::app {
+namespace {
+
+// CAN and telemetry only (recordings without camera frames).
+struct CanOnlyRig {
+  explicit CanOnlyRig(const fs::path& dir)
+      : clock(replay::ReplayClockMode::kFast, replay::recording_start(dir.string()).value()), can(clock) {
+    replay::ReplayCanConfig rc;
+    rc.log_path = (dir / "can.log").string();
+    udp::UdpConfig uc;
+    uc.destination = "127.0.0.1:9";
+    ok_ = can.open(rc) == Status::kOk && link.open(uc) == Status::kOk;
+  }
+  replay::ReplayClock clock;
+  replay::ReplayCanBus can;
+  udp::UdpLink link;
+  bool ok_ = false;
+};
+
+std::string file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A vehicle DBC of any size: opendbc's ford_lincoln_base_pt.dbc (331 messages, 2,150 signals, beyond the flight
+// maxima) with the rover's messages after it. rover.yaml names the five rover messages, so the flight tables hold
+// those only, and the replay touches no heap after init.
+TEST(FlightSoftware, AVehicleDbcOfAnySizeKeepsTheConfiguredMessagesAndTouchesNoHeap) {
+  CAIRN_REQUIRE_SHARED_DATA(vehicle, "dbc-corpus/ford_lincoln_base_pt.dbc");
+  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_vehicle_dbc_" + std::to_string(getpid()));
+  test::TestRecordingOptions o;
+  o.duration_s = 5.0;
+  o.camera = false;
+  ASSERT_EQ(test::write_test_recording(dir, o), "");
+  const fs::path dbc = dir / "vehicle.dbc";
+  std::ofstream(dbc) << file_text(vehicle) << "\n" << file_text(fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc");
+  FswConfig config;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
+  ASSERT_EQ(config.can.messages.size(), 5U) << "rover.yaml names the rover's messages";
+  config.can.dbc_path = dbc.string();
+  CanOnlyRig rig(dir);
+  ASSERT_TRUE(rig.ok_);
+  auto flight = std::make_unique<FlightSoftware>();
+  FlightHal hal{&rig.clock, &rig.can, nullptr, &rig.link, nullptr};
+  ASSERT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kOk) << error;
+  ASSERT_EQ(flight->start(error), Status::kOk) << error;
+  EXPECT_NO_HEAP({
+    for (int i = 0; i < 600 && !rig.can.finished(); ++i) (void)flight->step();
+  });
+  fs::remove_all(dir);
+  EXPECT_GE(flight->decoder().counters().wheel, 400u);
+  EXPECT_EQ(flight->last_health().heap_allocs_after_init, 0u);
+}
+
+TEST(FlightSoftware, AConfiguredMessageOrSignalMissingFromTheDbcIsAnErrorNamingIt) {
+  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_dbc_names_" + std::to_string(getpid()));
+  test::TestRecordingOptions o;
+  o.duration_s = 1.0;
+  o.camera = false;
+  ASSERT_EQ(test::write_test_recording(dir, o), "");
+  FswConfig config;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
+  CanOnlyRig rig(dir);
+  ASSERT_TRUE(rig.ok_);
+  FlightHal hal{&rig.clock, &rig.can, nullptr, &rig.link, nullptr};
+
+  config.can.messages.push_back("STEERING_COLUMN");
+  auto flight = std::make_unique<FlightSoftware>();
+  EXPECT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kConfig);
+  EXPECT_NE(error.find("'STEERING_COLUMN'"), std::string::npos) << error;
+  EXPECT_NE(error.find("can.messages"), std::string::npos) << error;
+
+  config.can.messages.pop_back();
+  std::string rover = file_text(fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc");
+  const std::size_t left = rover.find(" SG_ LEFT_TICKS ");
+  ASSERT_NE(left, std::string::npos);
+  rover.replace(left, 15, " SG_ LEFT_COUNT");
+  const fs::path dbc = dir / "renamed.dbc";
+  std::ofstream(dbc) << rover;
+  config.can.dbc_path = dbc.string();
+  flight = std::make_unique<FlightSoftware>();
+  EXPECT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kConfig);
+  EXPECT_NE(error.find("WHEEL_ENCODERS"), std::string::npos) << error;
+  EXPECT_NE(error.find("LEFT_TICKS"), std::string::npos) << error;
+  fs::remove_all(dir);
 }
 
 }  // namespace

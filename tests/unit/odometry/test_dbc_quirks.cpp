@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "cairn/odometry/dbc.hpp"
+#include "cairn/test/alloc_guard.hpp"
+#include "cairn/test/shared_data.hpp"
 
 namespace cairn::odometry {
 namespace {
@@ -270,6 +272,44 @@ TEST(DbcQuirks, StatementsNamingUndefinedMessagesOrSignalsAreIgnoredWithAWarning
   EXPECT_TRUE(p.warned(4, "'NOPE'")) << dump(p);
   EXPECT_TRUE(p.warned(5, "'NOPE'")) << dump(p);
   EXPECT_TRUE(p.warned(6, "id 9")) << dump(p);
+}
+
+// ford_lincoln_base_pt.dbc (331 messages, 2,150 signals) is far beyond the flight maxima; kept to two of its
+// messages it loads at init, and decoding their frames touches no heap.
+TEST(DbcQuirks, ALargeVehicleDbcKeptToTwoMessagesLoadsAndDecodesWithoutTheHeap) {
+  CAIRN_REQUIRE_SHARED_DATA(path, "dbc-corpus/ford_lincoln_base_pt.dbc");
+  auto whole = std::make_unique<DbcTables>();
+  DbcParseError err;
+  EXPECT_EQ(load_dbc(path.c_str(), *whole, err), Status::kConfig) << "the whole file does not fit the flight maxima";
+  const std::array<std::string_view, 2> wanted{"DTE_ECGtoHPCM", "Tire_Pressure_Data_FD1"};
+  DbcParseOptions options;
+  options.messages = wanted;
+  auto tables = std::make_unique<DbcTables>();
+  ASSERT_EQ(load_dbc(path.c_str(), *tables, err, options), Status::kOk) << err.line << ": " << err.message.data();
+  ASSERT_EQ(tables->message_count, 2U);
+  EXPECT_EQ(tables->skipped_messages, 329U);
+  std::array<hal::CanFrame, 64> frames{};
+  std::uint64_t state = 0x9E3779B97F4A7C15ULL;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const MessageDef& m = tables->messages[i % 2];
+    frames[i].id = m.id;
+    frames[i].len = m.length;
+    for (std::size_t b = 0; b < m.length; ++b) {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      frames[i].data[b] = static_cast<std::uint8_t>(state >> 56);
+    }
+  }
+  std::array<DecodedSignal, kMaxSignalsPerMessage> out{};
+  std::size_t decoded = 0;
+  EXPECT_NO_HEAP({
+    for (int round = 0; round < 100; ++round) {
+      for (const hal::CanFrame& f : frames) {
+        std::size_t count = 0;
+        decoded += decode_frame(*tables, f, out, count) == Status::kOk ? count : 0;
+      }
+    }
+  });
+  EXPECT_EQ(decoded, 100U * 32U * (tables->messages[0].signal_count + tables->messages[1].signal_count));
 }
 
 }  // namespace
