@@ -1,6 +1,6 @@
 # cairn_odometry: DBC decode tables, signal decoding/encoding, the rover frame validator and rover samples.
 cairn_add_library(cairn_odometry FSW
-  SOURCES src/dbc_parse.cpp src/dbc_tables_finish.cpp src/dbc_codec.cpp src/frame_validator.cpp src/rover_samples.cpp
+  SOURCES src/dbc_line_cursor.cpp src/dbc_parse.cpp src/dbc_tables_finish.cpp src/dbc_codec.cpp src/frame_validator.cpp src/rover_samples.cpp
   DEPS cairn_core cairn_hal)
 target_compile_definitions(cairn_odometry PUBLIC CAIRN_MAX_DBC_MESSAGES=${CAIRN_MAX_DBC_MESSAGES}
   CAIRN_MAX_DBC_SIGNALS=${CAIRN_MAX_DBC_SIGNALS})

@@ -1,8 +1,9 @@
 // DBC text -> decode tables. Init-time code: std::string, containers and streams are allowed here, nowhere else.
-// The statements are read one at a time (a statement may span lines); dbc_tables_finish.cpp then resolves the
-// references between them and sizes the tables.
+// The statements are read one at a time (a statement may span lines) with the tokens of dbc_line_cursor.cpp;
+// dbc_tables_finish.cpp then resolves the references between them and sizes the tables.
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <fstream>
@@ -34,11 +35,6 @@ constexpr std::string_view kSkippedStatements[] = {
 // Statements that occupy one line. NS_ and BU_ may continue with one name per line (their lists).
 constexpr std::string_view kLineStatements[] = {"BO_", "SG_", "VERSION", "BS_", "BU_", "NS_"};
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
-bool is_ident_char(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
-}
-
 template <std::size_t N>
 bool one_of(std::string_view word, const std::string_view (&list)[N]) {
   return std::find(std::begin(list), std::end(list), word) != std::end(list);
@@ -65,80 +61,6 @@ FirstWord first_word(std::string_view line) {
 int clip(std::string_view s) { return static_cast<int>(std::min<std::size_t>(s.size(), 60)); }
 
 }  // namespace
-
-void LineCursor::skip_space() {
-  while (pos_ < s_.size() && is_space(s_[pos_])) ++pos_;
-}
-
-bool LineCursor::at_end() {
-  skip_space();
-  return pos_ >= s_.size();
-}
-
-char LineCursor::peek() {
-  skip_space();
-  return pos_ < s_.size() ? s_[pos_] : '\0';
-}
-
-bool LineCursor::accept(char c) {
-  if (peek() != c) return false;
-  ++pos_;
-  return true;
-}
-
-std::string_view LineCursor::identifier() {
-  skip_space();
-  const std::size_t b = pos_;
-  while (pos_ < s_.size() && is_ident_char(s_[pos_])) ++pos_;
-  return s_.substr(b, pos_ - b);
-}
-
-std::string_view LineCursor::number_text() {
-  skip_space();
-  const std::size_t b = pos_;
-  while (pos_ < s_.size()) {
-    const char c = s_[pos_];
-    const bool exp_sign = (c == '+' || c == '-') && pos_ > b && (s_[pos_ - 1] == 'e' || s_[pos_ - 1] == 'E');
-    if ((c >= '0' && c <= '9') || c == '.' || c == 'e' || c == 'E' || ((c == '+' || c == '-') && pos_ == b) ||
-        exp_sign) {
-      ++pos_;
-    } else {
-      break;
-    }
-  }
-  return s_.substr(b, pos_ - b);
-}
-
-bool LineCursor::unsigned_integer(std::uint64_t& v) {
-  skip_space();
-  const char* b = s_.data() + pos_;
-  const char* e = s_.data() + s_.size();
-  const auto r = std::from_chars(b, e, v);
-  if (r.ec != std::errc() || r.ptr == b) return false;
-  pos_ += static_cast<std::size_t>(r.ptr - b);
-  return true;
-}
-
-bool LineCursor::real(double& v) {
-  std::string_view t = number_text();
-  if (!t.empty() && t.front() == '+') t.remove_prefix(1);
-  if (t.empty()) return false;
-  const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
-  return r.ec == std::errc() && r.ptr == t.data() + t.size();
-}
-
-bool LineCursor::quoted(std::string_view& out) {
-  if (!accept('"')) return false;
-  const std::size_t b = pos_;
-  while (pos_ < s_.size() && s_[pos_] != '"') {
-    if (s_[pos_] == '\\' && pos_ + 1 < s_.size()) ++pos_;  // an escaped quote stays inside the string
-    ++pos_;
-  }
-  if (pos_ >= s_.size()) return false;
-  out = s_.substr(b, pos_ - b);
-  ++pos_;
-  return true;
-}
 
 Status Parser::fail(int line, const char* fmt, ...) {
   error_.line = line;
@@ -313,6 +235,7 @@ Status Parser::message_line(LineCursor& cur, int line_no) {
     warn(line_no, "BO_ %.*s: id 0x%X is above 0x7FF without the extended bit 31: kept, never matches a frame", nl,
          name.data(), m.id);
   }
+  if (t_.messages.size() >= kMaxDbcIndexedEntries) return fail(line_no, "more than %zu messages", kMaxDbcIndexedEntries);
   if (flight() && t_.messages.size() >= kMaxDbcMessages) {
     return fail(line_no, "more than %zu messages kept: configure fewer or raise CAIRN_MAX_DBC_MESSAGES", kMaxDbcMessages);
   }
@@ -378,7 +301,7 @@ Status Parser::signal_line(LineCursor& cur, int line_no) {
     return fail(line_no, "SG_ %.*s: expected '<length>@' after the start bit", nl, name.data());
   }
   if (length < 1 || length > 64) return fail(line_no, "SG_ %.*s: length %llu: expected 1..64 bits", nl, name.data(), static_cast<unsigned long long>(length));
-  if (start >= kMaxDataBytes * 8) return fail(line_no, "SG_ %.*s: start bit %llu: expected 0..511", nl, name.data(), static_cast<unsigned long long>(start));
+  if (start > 0xFFFF) return fail(line_no, "SG_ %.*s: start bit %llu: expected 0..511", nl, name.data(), static_cast<unsigned long long>(start));
   if (cur.accept('1')) {
     sig.order = ByteOrder::kIntel;
   } else if (cur.accept('0')) {
@@ -431,7 +354,7 @@ Status Parser::signal_line(LineCursor& cur, int line_no) {
   if (flight() && t_.signals.size() >= kMaxDbcSignals) {
     return fail(line_no, "more than %zu signals kept: configure fewer messages or raise CAIRN_MAX_DBC_SIGNALS", kMaxDbcSignals);
   }
-  if (t_.signals.size() >= kMaxDbcIndexedSignals) return fail(line_no, "more than %zu signals", kMaxDbcIndexedSignals);
+  if (t_.signals.size() >= kMaxDbcIndexedEntries) return fail(line_no, "more than %zu signals", kMaxDbcIndexedEntries);
   if (flight() && m.signal_count >= kMaxSignalsPerMessage) {
     return fail(line_no, "message %s has more than %zu signals: raise kMaxSignalsPerMessage", m.name.c_str(), kMaxSignalsPerMessage);
   }
@@ -497,7 +420,7 @@ Status Parser::value_statement(LineCursor& cur, int line_no) {
     if (!cur.real(value) || !cur.quoted(text)) {
       return fail(line_no, "VAL_ %.*s: expected pairs of <value> \"<text>\"", clip(name), name.data());
     }
-    if (value != static_cast<double>(static_cast<std::int64_t>(value))) {
+    if (!(std::fabs(value) < 9.0e18) || value != std::trunc(value)) {
       warn(line_no, "VAL_ %.*s: value %g is not an integer: ignored", clip(name), name.data(), value);
       continue;
     }

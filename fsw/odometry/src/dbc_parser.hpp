@@ -1,6 +1,6 @@
 #pragma once
-// The DBC parser's state, shared by its two files: dbc_parse.cpp reads the statements, dbc_tables_finish.cpp
-// resolves multiplexing and value tables and sizes the tables. Init-time code only.
+// The DBC parser's state, shared by its files: dbc_line_cursor.cpp cuts tokens, dbc_parse.cpp reads the
+// statements, dbc_tables_finish.cpp resolves multiplexing and value tables and sizes the tables. Init-time only.
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -11,6 +11,9 @@
 #include "cairn/odometry/dbc.hpp"
 
 namespace cairn::odometry::detail {
+
+bool is_space(char c);
+bool is_ident_char(char c);
 
 // A cursor over one statement, producing the DBC's tokens.
 class LineCursor {

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -90,6 +91,21 @@ TEST(FswConfig, AnUnknownKeyIsAnErrorAtItsLine) {
   const std::string e = error_of(edited("  rate_hz: 15", "  rate_hz: 15\n  frame_rate: 15"));
   EXPECT_NE(e.find("camera.frame_rate: unknown key"), std::string::npos) << e;
   EXPECT_EQ(e.rfind("/cfg/rover.yaml:", 0), 0u) << e;
+}
+
+TEST(FswConfig, CanMessagesNameTheDbcMessagesTheFlightKeeps) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(rover_yaml(), "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_EQ(c.can.messages,
+            (std::vector<std::string>{"GYRO_RATES", "ACCELERATION", "WHEEL_ENCODERS", "BODY_VELOCITY", "ACKERMANN"}));
+  const std::string line = "  messages: [GYRO_RATES, ACCELERATION, WHEEL_ENCODERS, BODY_VELOCITY, ACKERMANN]";
+  ASSERT_TRUE(parse_fsw_config(edited(line, ""), "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_TRUE(c.can.messages.empty()) << "absent: every message of the DBC is kept";
+  const std::string e = error_of(edited(line, "  messages: WHEEL_ENCODERS"));
+  EXPECT_NE(e.find("can.messages: expected a sequence of names"), std::string::npos) << e;
+  const std::string nested = error_of(edited(line, "  messages: [GYRO_RATES, [WHEEL_ENCODERS]]"));
+  EXPECT_NE(nested.find("can.messages[1]: expected a name"), std::string::npos) << nested;
 }
 
 TEST(FswConfig, DistortionCoefficientsMustMatchTheirModel) {

@@ -47,8 +47,8 @@ inline constexpr std::size_t kMaxSignalsPerMessage = 64;
 inline constexpr std::size_t kMaxDbcNameLength = 63;
 inline constexpr std::size_t kMaxDbcUnitLength = 31;
 inline constexpr std::size_t kDbcErrorMessageLength = 160;
-// Signal indices are 16-bit in DecodedSignal and SignalValue; a whole file may hold at most this many.
-inline constexpr std::size_t kMaxDbcIndexedSignals = 65535;
+// Message and signal indices are 16-bit (DecodedSignal, SignalValue, lookup); a whole file holds at most this many.
+inline constexpr std::size_t kMaxDbcIndexedEntries = 65535;
 // Switches above a multiplexed signal (extended multiplexing nests them); bounds the decode walk.
 inline constexpr std::size_t kMaxMuxDepth = 8;
 
@@ -168,7 +168,7 @@ struct DbcTables {
 
 enum class DbcSizing : std::uint8_t {
   kFlightMaxima,  // the kept messages must fit kMaxDbcMessages, kMaxDbcSignals and kMaxSignalsPerMessage
-  kWholeFile,     // ground tools: as large as the file (up to kMaxDbcIndexedSignals signals)
+  kWholeFile,     // ground tools: as large as the file (up to kMaxDbcIndexedEntries signals)
 };
 
 struct DbcParseOptions {
