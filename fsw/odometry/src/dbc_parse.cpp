@@ -429,15 +429,20 @@ Status Parser::value_statement(LineCursor& cur, int line_no) {
   return Status::kOk;
 }
 
-// BA_ "GenMsgCycleTime" BO_ <id> <ms>   (every other attribute is skipped)
+// BA_ "GenMsgCycleTime" BO_ <id> <ms>   (every other attribute is skipped). A cycle time does not change what a
+// frame decodes to, so one that cannot be read is a warning, not an error.
 Status Parser::attribute_statement(LineCursor& cur, int line_no) {
   std::string_view attribute;
-  if (!cur.quoted(attribute)) return fail(line_no, "BA_: expected a quoted attribute name");
+  if (!cur.quoted(attribute)) {
+    warn(line_no, "BA_ without a quoted attribute name: ignored");
+    return Status::kOk;
+  }
   if (attribute != "GenMsgCycleTime" || cur.identifier() != "BO_") return Status::kOk;
   std::uint64_t raw_id = 0;
   double ms = 0.0;
   if (!cur.unsigned_integer(raw_id) || !cur.real(ms) || !cur.at_end() || !(ms >= 0.0) || ms > 4.0e9) {
-    return fail(line_no, "BA_ \"GenMsgCycleTime\": expected 'BO_ <id> <milliseconds>;'");
+    warn(line_no, "BA_ \"GenMsgCycleTime\": expected 'BO_ <id> <milliseconds>;': ignored");
+    return Status::kOk;
   }
   MessageDef* m = referenced_message(raw_id, "BA_ \"GenMsgCycleTime\"", line_no);
   if (m != nullptr) m->cycle_time_ms = static_cast<std::uint32_t>(ms);  // truncated, as canmatrix reads it

@@ -175,7 +175,6 @@ TEST(DbcParse, BadLinesGiveTheirLineNumberAndWhatWasExpected) {
       {"BO_ 1 A: 8 ECU\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" T\n SG_ B m1M : 8|8@1+ (1,0) [0|0] \"\" T\n"
        "SG_MUL_VAL_ 1 A B 1-1;\nSG_MUL_VAL_ 1 B A 1-1;\n", 11, "loop"},
       {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\nVAL_ 1 X 0 \"a\" 1;\n", 13, "pairs"},
-      {"BO_ 1 A: 8 ECU\nBA_ GenMsgCycleTime BO_ 1 10;\n", 12, "quoted attribute"},
       {"BO_ 1 A: 8 ECU\n SG_ X m3 : 0|8@1+ (1,0) [0|0] \"\" T\n", 11, "no multiplexer switch"},
       {"BO_ 1 A: 8 ECU\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" T\nSIG_VALTYPE_ 1 X : 1;\n", 13, "32-bit"},
       {"CM_ \"never closed;\n\n", 11, "never ends"},

@@ -259,6 +259,7 @@ TEST(DbcQuirks, AConfiguredMessageMissingFromTheDbcIsAnErrorNamingIt) {
   EXPECT_EQ(p.tables->message_count, 0U);
 }
 
+// Cycle times that cannot be read are ignored the same way: they change no decoding.
 TEST(DbcQuirks, StatementsNamingUndefinedMessagesOrSignalsAreIgnoredWithAWarning) {
   const Parsed p = parse(
       "BO_ 1 A: 8 ECU\n"
@@ -266,8 +267,13 @@ TEST(DbcQuirks, StatementsNamingUndefinedMessagesOrSignalsAreIgnoredWithAWarning
       "VAL_ 9 X 0 \"zero\" ;\n"
       "VAL_ 1 NOPE 0 \"zero\" ;\n"
       "SIG_VALTYPE_ 1 NOPE : 1;\n"
-      "BA_ \"GenMsgCycleTime\" BO_ 9 10;\n");
+      "BA_ \"GenMsgCycleTime\" BO_ 9 10;\n"
+      "BA_ GenMsgCycleTime BO_ 1 10;\n"
+      "BA_ \"GenMsgCycleTime\" BO_ 1 -5;\n");
   ASSERT_PARSED(p);
+  EXPECT_TRUE(p.warned(7, "quoted attribute name")) << dump(p);
+  EXPECT_TRUE(p.warned(8, "milliseconds")) << dump(p);
+  EXPECT_EQ(p.tables->messages[0].cycle_time_ms, 0U);
   EXPECT_TRUE(p.warned(3, "id 9")) << dump(p);
   EXPECT_TRUE(p.warned(4, "'NOPE'")) << dump(p);
   EXPECT_TRUE(p.warned(5, "'NOPE'")) << dump(p);
