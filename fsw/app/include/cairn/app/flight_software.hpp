@@ -197,6 +197,7 @@ class FlightSoftware {
     vision::FeatureFrame features{};
   };
 
+  [[nodiscard]] Status load_rover_dbc(std::string& error);
   [[nodiscard]] Timestamp data_end() const noexcept;
   bool send(std::span<const std::uint8_t> packet) noexcept;
   void send_pose() noexcept;
