@@ -5,9 +5,12 @@
 // misses (Robot 4's ATE, docs/real-data.md says why) is a separate, disabled test so that it stays visible. The
 // replay loop must not touch the heap. These are in-sample figures (the calibrations were fitted and the settings
 // chosen on these five robots); cairn-bench-real-data measures them leave-one-robot-out (docs/real-data.md).
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -149,6 +152,59 @@ TEST(MrclamSlam, DISABLED_Robot4MeetsTheIssueAteTarget) {
   const RobotRun run = run_robot(src, 4);
   ASSERT_TRUE(run.slam.aligned.ok());
   EXPECT_LE(run.slam.aligned.ate_rmse_m, 0.20);
+}
+
+}  // namespace
+
+namespace {
+
+// Nothing vanishes uncounted in the range-bearing path either: a detections line with a letter where a number
+// goes and a can.log line that no parser reads are counted, the first of each named with its file:line, and the
+// run goes on with everything else.
+TEST(MrclamSlam, AMalformedDetectionAndCanLineAreCountedNamedAndLeftOut) {
+  CAIRN_REQUIRE_SHARED_DATA(src, "mrclam-ds6");
+  const std::filesystem::path rec =
+      std::filesystem::temp_directory_path() / ("cairn-mrclam-corrupt-" + std::to_string(::getpid()));
+  (void)cairn::mrclam::encode_robot(src, 1, rec);
+  const cairn::mrclam::Slam2dResult clean = cairn::mrclam::run_slam2d(rec, cairn::mrclam::mrclam_slam_options());
+  const auto corrupt_line = [](const std::filesystem::path& file, std::size_t index,
+                               const std::function<std::string(const std::string&)>& with) {
+    std::ifstream in(file);
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    std::size_t data = 0, i = 0;
+    for (; i < lines.size(); ++i) {
+      const bool data_line = !lines[i].empty() && (std::isdigit(static_cast<unsigned char>(lines[i][0])) != 0 ||
+                                                    lines[i][0] == '(');
+      if (!data_line) continue;
+      if (data++ == index) break;
+    }
+    EXPECT_LT(i, lines.size());
+    if (i < lines.size()) lines[i] = with(lines[i]);
+    std::ofstream out(file);
+    for (const auto& l : lines) out << l << "\n";
+    return i + 1;  // the 1-based line number
+  };
+  // The 100th sighting's range gets a letter; the 5000th CAN line becomes noise.
+  const std::size_t det_line = corrupt_line(rec / "detections.csv", 100, [](const std::string& l) {
+    // t_ns,landmark,range_m,...: "x" after the range's digits.
+    const auto c1 = l.find(','), c2 = l.find(',', c1 + 1), c3 = l.find(',', c2 + 1);
+    return l.substr(0, c3) + "x" + l.substr(c3);
+  });
+  const std::size_t can_line = corrupt_line(rec / "can.log", 5000, [](const std::string&) { return std::string("noise"); });
+  const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, cairn::mrclam::mrclam_slam_options());
+  std::filesystem::remove_all(rec);
+  EXPECT_EQ(clean.detections_malformed, 0u);
+  EXPECT_EQ(clean.can_malformed, 0u);
+  EXPECT_EQ(r.detections_malformed, 1u);
+  EXPECT_EQ(r.detections, clean.detections - 1);
+  EXPECT_NE(r.first_malformed_detection.find("detections.csv:" + std::to_string(det_line) + ":"), std::string::npos)
+      << r.first_malformed_detection;
+  EXPECT_EQ(r.can_malformed, 1u);
+  EXPECT_NE(r.first_malformed_can_line.find("can.log:" + std::to_string(can_line)), std::string::npos)
+      << r.first_malformed_can_line;
+  EXPECT_EQ(r.frames, clean.frames - 1);
+  EXPECT_NEAR(r.aligned.ate_rmse_m, clean.aligned.ate_rmse_m, 0.02) << "one sighting and one frame fewer";
 }
 
 }  // namespace
