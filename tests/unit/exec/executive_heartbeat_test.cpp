@@ -1,5 +1,5 @@
 // Heartbeat/watchdog (F Prime Health HTH-007): the line toggles once per major frame only while every task met
-// its budget and no frame slipped (requirement EXEC-012).
+// its budget and no frame slipped (requirement EXEC-12).
 #include <gtest/gtest.h>
 
 #include <vector>

@@ -1,4 +1,4 @@
-// The schedule table: divisors, offsets, order, configuration checks (requirements EXEC-001..004).
+// The schedule table: divisors, offsets, order, configuration checks (requirements EXEC-01..04).
 #include <gtest/gtest.h>
 
 #include <array>

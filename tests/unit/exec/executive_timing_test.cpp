@@ -1,5 +1,5 @@
 // Timing: absolute deadlines, overruns, cycle slips, missed ticks, logical-time replay, stop flag, no heap
-// (requirements EXEC-005..011).
+// (requirements EXEC-05..11).
 #include <gtest/gtest.h>
 
 #include <chrono>

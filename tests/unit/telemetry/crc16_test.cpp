@@ -1,4 +1,4 @@
-// CRC-16/CCITT-FALSE (requirement TLM-004).
+// CRC-16/CCITT-FALSE (requirement TLM-04).
 #include <gtest/gtest.h>
 
 #include <array>

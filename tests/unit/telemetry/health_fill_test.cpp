@@ -1,4 +1,4 @@
-// Filling health telemetry from the executive and driver counters (requirement TLM-009).
+// Filling health telemetry from the executive and driver counters (requirement TLM-09).
 #include <gtest/gtest.h>
 
 #include "cairn/telemetry/health_fill.hpp"

@@ -1,5 +1,5 @@
 // Pose, health and event packets: ICD offsets, round trips, rejection of damaged packets, no heap
-// (requirements TLM-005..008).
+// (requirements TLM-05..08).
 #include <gtest/gtest.h>
 
 #include <array>

@@ -1,4 +1,4 @@
-// CCSDS primary header, CUC time, sequence counting (requirements TLM-001..003).
+// CCSDS primary header, CUC time, sequence counting (requirements TLM-01..03).
 #include <gtest/gtest.h>
 
 #include <array>
