@@ -1,7 +1,7 @@
-// cairn-slam's camera mode: fsw/estimation's RoverSlam with fsw/vision's front end over a recording, as fast as
-// the host allows, without the executive (tools/slam/README.md). For evaluation and benchmarks: it writes TUM body poses at
-// the camera frame times for cairn-eval. A ground tool: it allocates and throws; the flight pieces it drives
-// (FeatureExtractor, RoverSlam, OdometryTracker, FaultCamera) are the flight code itself.
+// cairn-slam's camera mode: fsw/slam's FusionLoop and RoverSlam with fsw/vision's front end over a recording, as
+// fast as the host allows, without the executive (tools/slam/README.md). For evaluation and benchmarks: it writes TUM
+// body poses at the camera frame times for cairn-eval. A ground tool: it allocates and throws; the flight pieces it
+// drives (FeatureExtractor, FusionLoop, RoverSlam, OdometryTracker, FaultCamera) are the flight code itself.
 #include <time.h>
 #include <yaml-cpp/yaml.h>
 

@@ -11,7 +11,7 @@
 //   3. the camera pose of the best hypothesis and its inliers are returned. RoverSlam refines the pose with the
 //      rigid-body virtual observation's Levenberg-Marquardt step; inside the prediction's χ² gate it only
 //      confirms the prediction, outside it relaxes the robot pose covariance and applies the pose as one
-//      measurement (rover_slam.cpp, fsw/estimation/README.md "Lost mode").
+//      measurement (rover_slam.cpp, fsw/slam/README.md "Modes").
 // Fixed storage (kMaxMapPoints map points, vision::kMaxFeatures matches), no heap, bounded work:
 // O(map points × features) Hamming distances, then hypotheses × 4 × matches reprojections.
 #include <array>
