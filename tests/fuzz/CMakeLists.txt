@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 11, item 3). Built only in the `fuzz` preset (clang-14), which compiles the whole tree
+# libFuzzer targets. Built only in the `fuzz` preset (clang-14), which compiles the whole tree
 # with -fsanitize=fuzzer-no-link,address,undefined through CMAKE_CXX_FLAGS; the executables here add the
 # libFuzzer main. Each target's body lives in <name>/<name>_target.hpp so that tests/unit/fuzz_corpus replays
 # the seed corpus (tests/fuzz/corpus/<name>/) through the same code in every normal build.

@@ -4,7 +4,7 @@
 Inputs are the outputs of the ground-side tools on one run: cairn-eval --json for the estimate and for dead
 reckoning, cairn-ground's --summary JSON and --csv health log, the TUM poses cairn-ground recorded, the map
 cairn-fsw wrote at exit (--map-out), and the recording (groundtruth.tum, rocks.csv). Nothing here is measured
-again: it collects, checks against the issue's targets and plots."""
+again: it collects, checks against the demo's targets and plots."""
 import argparse
 import csv
 import json
@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-# The end-to-end targets (issue 9, "Done when"), checked and reported, never used to decide anything else.
+# The end-to-end targets of the demo (tools/demo/README.md), checked and reported, never used to decide anything else.
 TARGETS = {"min_distance_m": 100.0, "max_final_error_pct": 1.0, "max_ate_rmse_m": 0.5, "min_gain_over_dr": 2.0}
 
 
@@ -237,7 +237,7 @@ def main():
         f"| telemetry packets / CRC errors / sequence gaps | {fmt(summary['packets'])} / "
         f"{fmt(summary['crc_errors'])} / {fmt(summary['sequence_gaps'])} | |",
         "",
-        "## Targets (issue 9)",
+        "## Targets",
         "",
     ]
     lines += [f"- [{'x' if ok else ' '}] {name}: {value}" for name, ok, value in checks]

@@ -32,8 +32,8 @@ BENCH = re.compile(r"(?:toolchain/run bench |cairn-bench-)([\w-]+)")
 # a hyphen and a two-digit number: EST-07, V4L2-13, APP-21.
 ID_FORMAT = re.compile(r"^[A-Z][A-Z0-9]{1,4}-[0-9]{2}$")
 ID_FORMAT_TEXT = "PREFIX-NN (upper-case prefix of 2-5 letters or digits starting with a letter, two digits: EST-07)"
-# "issue 6", "issue #6", "issues 3 and 4", "Issue 10's".
-ISSUE_CITATION = re.compile(r"\bissues?\s+#?[0-9]+", re.IGNORECASE)
+# "issue 6", "issue #6", "issue-6", "issues 3 and 4", "Issue 10's".
+ISSUE_CITATION = re.compile(r"\bissues?[\s-]+#?[0-9]+", re.IGNORECASE)
 CITATION_GLOBS = ["README.md", "docs/*.md", "tests/**/README.md"]
 CITATION_EXEMPT = {"docs/paper-table.md"}
 

@@ -1,5 +1,5 @@
 # cairn-mrclam: MRCLAM wheel odometry as WHEEL_ENCODERS CAN frames, replayed through the decoder and the rover
-# motion model (issue 5, "Real robot odometry"). Reads recording.yaml with yaml-cpp; without it, not built.
+# motion model (real robot odometry). Reads recording.yaml with yaml-cpp; without it, not built.
 if(NOT CAIRN_HAVE_YAML)
   message(STATUS "cairn-mrclam: not built (yaml-cpp not found)")
   return()

@@ -1,5 +1,5 @@
-# cairn-slam: SLAM over a recording, range-bearing (tools/mrclam's run_slam2d, issue 10) or camera (RoverSlam and
-# the vision front end, issue 6) by what the recording holds. Reads recording.yaml and cairn-fsw's configuration
+# cairn-slam: SLAM over a recording, range-bearing (tools/mrclam's run_slam2d) or camera (fsw/slam's FusionLoop and
+# the vision front end) by what the recording holds. Reads recording.yaml and cairn-fsw's configuration
 # with yaml-cpp; without it, not built.
 if(NOT CAIRN_HAVE_YAML OR NOT TARGET cairn_eval OR NOT TARGET cairn_fsw_config OR NOT TARGET cairn_mrclam)
   message(STATUS "cairn-slam: not built (needs yaml-cpp, cairn_eval, cairn_fsw_config and cairn_mrclam)")

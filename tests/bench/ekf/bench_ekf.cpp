@@ -1,4 +1,4 @@
-// EKF benchmark (issue 3): see CMakeLists.txt. Timings are the minimum over repetitions (the host is shared),
+// EKF benchmark (EST-17): see CMakeLists.txt. Timings are the minimum over repetitions (the host is shared),
 // each figure printed next to its same-run reference.
 #include <benchmark/benchmark.h>
 

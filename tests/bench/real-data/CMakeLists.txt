@@ -1,5 +1,5 @@
 # cairn-bench-real-data: MRCLAM Dataset 6 (5 robots) and Victoria Park through the CAN decoder, the planar
-# motion models and the range-bearing EKF-SLAM (issue 10); prints both reports and writes the JSON keys.
+# motion models and the range-bearing EKF-SLAM (docs/real-data.md); prints both reports and writes the JSON keys.
 if(NOT TARGET cairn_mrclam)
   return()  # tools not built (no yaml-cpp)
 endif()

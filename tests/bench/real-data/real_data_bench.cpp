@@ -1,4 +1,4 @@
-// cairn-bench-real-data (issue 10): MRCLAM Dataset 6 robots 1-5 and Victoria Park, converted to recordings and
+// cairn-bench-real-data (docs/real-data.md): MRCLAM Dataset 6 robots 1-5 and Victoria Park, converted to recordings and
 // replayed through the decoder, the planar motion models and the range-bearing EKF-SLAM. See README.md and
 // docs/real-data.md. Needs ../shared/data; without it, it says so and exits 0 with null metrics.
 #include <cmath>
@@ -159,7 +159,7 @@ int main(int argc, char** argv) {
     const double pooled = lm_n > 0 ? std::sqrt(lm_sum / static_cast<double>(lm_n)) : -1.0;
     report.metric("mrclam_landmark_rms_m", pooled);
     std::printf("landmark map RMS over all robots' maps (%zu landmarks): %.3f m\n", lm_n, pooled);
-    std::printf("issue 10 targets: ATE <= 0.20 m and <= 50 %% of DR (SLAM/DR <= 0.5); landmark RMS <= 0.20 m; "
+    std::printf("targets: ATE <= 0.20 m and <= 50 %% of DR (SLAM/DR <= 0.5); landmark RMS <= 0.20 m; "
                 "textbook EKF-SLAM 0.26-0.6 m\n\n");
     leave_one_robot_out(report, mrclam, tmp);
   }
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
     }
     std::printf("Victoria Park: %zu ACKERMANN frames, %zu scans, %zu detections (%zu within range), %.1f s run\n",
                 c.frames, r.scans, r.detections, r.detections_used, span);
-    std::printf("  issue 10 target: path within 5 m RMS of GPS where GPS is valid\n");
+    std::printf("  target: path within 5 m RMS of GPS where GPS is valid\n");
     std::printf("  path vs GPS (SE(2)-aligned, %zu poses matched to a fix within 20 ms; %zu glitch left out): RMS %.3f m, mean %.3f, max %.3f\n",
                 r.aligned.matched, c.gps_glitches, r.aligned.ate_rmse_m, r.aligned.ate_mean_m, r.aligned.ate_max_m);
     std::printf("  landmarks: %d in the map (%zu created, %zu removed in probation), %zu updates accepted, "
@@ -210,7 +210,7 @@ int main(int argc, char** argv) {
     std::printf("  executive (fsw/exec, logical time, 10 ms minor frames can_rx -> detections -> estimate): "
                 "%llu frames, %llu slips\n",
                 static_cast<unsigned long long>(r.ticks), static_cast<unsigned long long>(r.executive_slips));
-    // Issue 10 asks for the cost with rigid-body fusion on "if it applies to 2-D landmarks": it does not.
+    // Rigid-body fusion does not apply to 2-D landmarks, so the cost is reported without it.
     std::printf(
         "  rigid-body fusion: not applicable, so no cost with it is reported. A rigid body (spec section 2) is\n"
         "    a 6-DoF pose fused from >= 3 confirmed XYZ points, observed by a virtual 6-DoF pose measurement\n"

@@ -1,4 +1,4 @@
-# cairn-bench-soak: the flight software looping a recording in fast mode for a simulated duration (issue 11's
+# cairn-bench-soak: the flight software looping a recording in fast mode for a simulated duration (the
 # soak): RSS over time, heap allocations after init, frame-time percentiles, estimator and integrity health.
 if(NOT TARGET cairn-fsw)  # cairn_test_recording (tests/integration/fsw) exists exactly when cairn-fsw does
   return()

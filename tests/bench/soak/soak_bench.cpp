@@ -1,6 +1,6 @@
 // cairn-bench-soak [--duration SECONDS] [--short] [--recording DIR] [--json PATH] [--commit SHA]
 //
-// Issue 11's soak: the flight software (all five tasks, the executive, the integrity monitor) replays a recording
+// The soak: the flight software (all five tasks, the executive, the integrity monitor) replays a recording
 // in fast mode over and over until `--duration` seconds of simulated driving have passed (default 3600; --short:
 // 120), then reports:
 //   - RSS at the start (after init), every simulated 5 minutes, and at the end: it must stay flat. The memory is

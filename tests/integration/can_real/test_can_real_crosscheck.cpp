@@ -1,6 +1,6 @@
-// Real CAN captures read and decoded by cairn, compared with independent readers (python-can, canmatrix) run
-// by /usr/bin/python3 through the committed scripts beside this file. Issue 5 "Real-log cross-check" and
-// issue 7 "the replay parser reads every line of every log exactly as python3-can's candump reader does".
+// Real CAN captures read and decoded by cairn, compared with independent readers (python-can, canmatrix) run by
+// /usr/bin/python3 through the committed scripts beside this file (ODO-07, CDP-04): the decoder agrees with
+// canmatrix, and the replay parser reads every line of every log exactly as python3-can's candump reader does.
 #include <gtest/gtest.h>
 
 #include <algorithm>

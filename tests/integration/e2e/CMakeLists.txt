@@ -1,4 +1,4 @@
-# The end-to-end test with ground truth: simulator -> cairn-fsw -> UDP -> cairn-ground -> cairn-eval (issue 9).
+# The end-to-end test with ground truth: simulator -> cairn-fsw -> UDP -> cairn-ground -> cairn-eval.
 # Host only: it starts processes, which qemu-user cannot do here, and the ground tools are not cross-built.
 if(CMAKE_CROSSCOMPILING OR NOT TARGET cairn-fsw OR NOT TARGET cairn-sim OR NOT TARGET cairn-ground
    OR NOT TARGET cairn-eval)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# End to end with ground truth (issue 9): a short simulated Mars-yard drive, rendered by cairn-sim, replayed by
+# End to end with ground truth: a short simulated Mars-yard drive, rendered by cairn-sim, replayed by
 # the demo script through cairn-fsw (fast deterministic replay) -> UDP -> cairn-ground, evaluated by cairn-eval
 # and reported by tools/demo/report.py. Fails when the pipeline breaks, when the estimate is not clearly better
 # than dead reckoning, when a flight rule is broken (heap use after init, telemetry errors), or when two fast

@@ -316,7 +316,7 @@ TEST_F(CairnFsw, MaxDurationEndsTheRunEarly) {
   EXPECT_NEAR(std::stoi(m[1]), 300, 3) << err;
 }
 
-// Issue 11: a run with every kind of injected fault keeps running and sending poses, flags what it lost while it
+// APP-19: a run with every kind of injected fault keeps running and sending poses, flags what it lost while it
 // lost it, counts the faults in health, and ends where the clean run ends.
 TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   const fs::path c = config();
@@ -382,7 +382,7 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   EXPECT_EQ(black_with_vision, 0);
   EXPECT_GT(vision_before, 0);
   EXPECT_GT(vision_after, 0) << "vision updates resume after the black frames";
-  // Lost mode (issue 6): 1.5 s of black frames at 5 Hz are more than lost.after_frames (5) poor frames. Health says
+  // Lost mode (EST-47): 1.5 s of black frames at 5 Hz are more than lost.after_frames (5) poor frames. Health says
   // so (fault bit 8, held for the period in which it happened), the SLAM tracks again, and the flag clears.
   EXPECT_GE(lost_health, 1) << "a health packet flags the lost spell";
   EXPECT_EQ(last_flags & telemetry::fault_flags::kVisionLost, 0u) << "cleared once it tracks again";
@@ -409,7 +409,7 @@ TEST_F(CairnFsw, InjectedFaultsAreSurvivedFlaggedCountedAndRecoveredFrom) {
   EXPECT_LT(end_distance(clean, faulty), 0.75);
 }
 
-// Issue 11, faults the test above leaves out: a CAN burst, CAN timestamps jumping backward and forward, saturated
+// APP-19, INT-11, faults the test above leaves out: a CAN burst, CAN timestamps jumping backward and forward, saturated
 // frames, a camera timestamp gap and a jump of the flight software's own clock. The run goes on, poses keep
 // flowing and stay finite, a saturated image gives no vision update, the burst's frames that arrive behind the
 // fusion horizon are counted, the CAN time jumps are refused and counted by the plausibility gate (a sample stamped
@@ -499,7 +499,7 @@ TEST_F(CairnFsw, ABurstSaturatedFramesACameraGapAndAClockJumpAreSurvivedAndRecov
               faulty.poses, rejected[1], rejected[0], d, d_silence);
 }
 
-// Issue 8: "camera frame dropped" (7) and "UDP send failing" (8) are events, rate-limited: one when the episode
+// APP-21: "camera frame dropped" (7) and "UDP send failing" (8) are events, rate-limited: one when the episode
 // begins, at most one a second while it lasts, one when it ends with the episode's total.
 TEST_F(CairnFsw, CameraDropsAndAFailingLinkAreReportedAsRateLimitedEvents) {
   const fs::path c = config();
@@ -550,7 +550,7 @@ TEST_F(CairnFsw, CameraDropsAndAFailingLinkAreReportedAsRateLimitedEvents) {
   EXPECT_EQ(udp_total, static_cast<std::int64_t>(failures));
 }
 
-// Issue 11: NaN, infinity and huge values put into DECODED wheel and gyro values are refused by the plausibility
+// APP-22: NaN, infinity and huge values put into DECODED wheel and gyro values are refused by the plausibility
 // gate, counted (health, summary), reported (event 10), and never reach the state: the run ends where the clean
 // run ends.
 TEST_F(CairnFsw, NanInfAndHugeDecodedValuesAreRefusedCountedAndNeverReachTheState) {
@@ -606,7 +606,7 @@ TEST_F(CairnFsw, NanInfAndHugeDecodedValuesAreRefusedCountedAndNeverReachTheStat
       << decoded.last.position[0] << ", " << decoded.last.position[1] << ")";
 }
 
-// Issue 11: valgrind's memcheck finds no error (invalid read or write, uninitialised value used in a branch,
+// APP-24: valgrind's memcheck finds no error (invalid read or write, uninitialised value used in a branch,
 // definite leak) in a short replay. Skips, saying so, where valgrind is not installed or cairn-fsw carries the
 // sanitizers (ASan's shadow memory and valgrind exclude each other).
 TEST_F(CairnFsw, ValgrindMemcheckIsCleanOnAShortReplay) {

@@ -151,7 +151,7 @@ TEST(FlightSoftware, TheHeartbeatTogglesOncePerHealthyMajorFrame) {
 namespace cairn::app {
 namespace {
 
-// Issue 11: a divergence injected into the running flight software (an upset of the estimator's state: the
+// APP-23, INT-08: a divergence injected into the running flight software (an upset of the estimator's state: the
 // quaternion's norm 1.05, and 4 m off) is caught by the integrity monitor at its next check, reset to the last good pose moved on by the
 // odometry, reported (event 9 queued, pose flag, health fault bit), and the estimate ends where the clean run
 // ends. The whole faulty run, reset included, touches no heap.

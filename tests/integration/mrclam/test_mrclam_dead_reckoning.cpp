@@ -1,6 +1,6 @@
-// Issue 5, "Real robot odometry": the MRCLAM Dataset 6 odometry of Robots 1-5 encoded as rover.dbc
+// Real robot odometry: the MRCLAM Dataset 6 odometry of Robots 1-5 encoded as rover.dbc
 // WHEEL_ENCODERS frames, replayed through the rover decoder and the motion model without a gyro, and scored
-// against the Vicon ground truth. The numbers printed here are the dead-reckoning baseline of issue 10.
+// against the Vicon ground truth. The numbers printed here are the SLAM's dead-reckoning baseline.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -50,7 +50,7 @@ TEST(MrclamDeadReckoning, Dataset6RobotsReplayCleanlyAndDriftAsPlainDeadReckonin
     std::printf("%5d  %6zu  %7.2f  %10.3f  %16.3f  %18.3f  %8.2f\n", robot, dr.wheel_samples,
                 dr.unaligned.path_length_m, dr.aligned.ate_rmse_m, dr.unaligned.ate_rmse_m,
                 dr.unaligned.final_error_m, dr.unaligned.final_error_pct);
-    // Issue 10: "plain dead reckoning is off by 1.8-4.2 m RMS on these robots"; a loose plausibility band.
+    // Plain dead reckoning is off by 1.8-4.2 m RMS on these robots: a loose plausibility band.
     EXPECT_TRUE(std::isfinite(dr.aligned.ate_rmse_m));
     EXPECT_GT(dr.aligned.ate_rmse_m, 0.5);
     EXPECT_LT(dr.aligned.ate_rmse_m, 10.0);

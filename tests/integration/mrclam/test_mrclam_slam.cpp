@@ -1,7 +1,7 @@
-// Issue 10: MRCLAM Dataset 6, all five robots, through cairn's real path — WHEEL_ENCODERS CAN frames through the
+// MRCLAM Dataset 6 (EST-44), all five robots, through cairn's real path — WHEEL_ENCODERS CAN frames through the
 // rover decoder into the unicycle model, barcode sightings as range-bearing updates with known association, run
 // by fsw/exec's executive on logical time — scored against Vicon and the surveyed landmarks. One setting
-// (mrclam_slam_options()) for every robot. The issue's targets are asserted per robot; the one target this build
+// (mrclam_slam_options()) for every robot. The targets are asserted per robot; the one target this build
 // misses (Robot 4's ATE, docs/real-data.md says why) is a separate, disabled test so that it stays visible. The
 // replay loop must not touch the heap. These are in-sample figures (the calibrations were fitted and the settings
 // chosen on these five robots); cairn-bench-real-data measures them leave-one-robot-out (docs/real-data.md).
@@ -78,13 +78,13 @@ TEST(MrclamSlam, EveryRobotMeetsTheIssueTargetsWithOneSettingAndWithoutHeap) {
     EXPECT_EQ(r.executive_failures, 0u);
     EXPECT_EQ(r.queue_overflows, 0u);
     EXPECT_EQ(r.motion_samples + 1, r.frames);
-    // Issue 10's targets: ATE ≤ 0.2 m (Robot 4: DISABLED_Robot4MeetsTheIssueAteTarget below), ≤ 50 % of dead
+    // The real-data targets: ATE ≤ 0.2 m (Robot 4: DISABLED_Robot4MeetsTheIssueAteTarget below), ≤ 50 % of dead
     // reckoning, landmark RMS ≤ 0.2 m, after the same SE(2) alignment.
     if (robot != 4) {
       EXPECT_LE(r.aligned.ate_rmse_m, 0.20);
     } else {
       EXPECT_LE(r.aligned.ate_rmse_m, 0.36);  // measured 0.339: a regression guard, not the target
-      std::printf("       Robot 4 misses the issue's ATE target (<= 0.20 m): %.3f m (docs/real-data.md)\n",
+      std::printf("       Robot 4 misses the ATE target (<= 0.20 m): %.3f m (docs/real-data.md)\n",
                   r.aligned.ate_rmse_m);
     }
     EXPECT_LE(r.aligned.ate_rmse_m, 0.5 * run.dr.aligned.ate_rmse_m);
@@ -141,7 +141,7 @@ TEST(MrclamCalibration, PooledFitReproducesTheRangeModelInUseAndLeaveOneOutFitsS
   }
 }
 
-// Issue 10's ATE target for Robot 4, which this build misses (0.339 m): half of Robot 4's run lies in ten
+// The real-data ATE target for Robot 4, which this build misses (0.339 m): half of Robot 4's run lies in ten
 // stretches of 30-78 s without a single landmark sighting, where the filter can only dead-reckon
 // (docs/real-data.md). Run with --gtest_also_run_disabled_tests.
 TEST(MrclamSlam, DISABLED_Robot4MeetsTheIssueAteTarget) {

@@ -1,4 +1,4 @@
-// Interop with a real ground tool (issue 8, Verify): Wireshark's CCSDS dissector, run as tshark on a pcap we
+// Interop with a real ground tool: Wireshark's CCSDS dissector, run as tshark on a pcap we
 // write, must read the APID, sequence count and packet data length we put in (requirement TLM-10).
 #include <gtest/gtest.h>
 #include <unistd.h>

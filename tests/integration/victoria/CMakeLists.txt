@@ -1,5 +1,5 @@
 # Victoria Park (../shared/data/victoria-park) through cairn's path: ACKERMANN CAN frames, laser tree detections,
-# gated nearest-neighbour EKF-SLAM over the full 1550 s, scored against GPS (issue 10).
+# gated nearest-neighbour EKF-SLAM over the full 1550 s, scored against GPS (docs/real-data.md).
 if(NOT TARGET cairn_mrclam)
   return()  # tools not built (CAIRN_BUILD_TOOLS=OFF or no yaml-cpp)
 endif()

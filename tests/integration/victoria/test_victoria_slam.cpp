@@ -1,4 +1,4 @@
-// Issue 10: Victoria Park, the full run, through cairn-convert's recording (ACKERMANN frames + detections.csv)
+// Victoria Park (EST-44), the full run, through cairn-convert's recording (ACKERMANN frames + detections.csv)
 // and the planar EKF-SLAM with unknown association: the run completes, the path stays within 5 m RMS of GPS,
 // the map holds a few hundred trees, and the replay loop (fsw/exec's executive on logical time) touches no heap.
 #include <cstdio>

@@ -1,4 +1,4 @@
-// Consistency (issue 3 "Verify"): over 50 Monte-Carlo runs of a small simulated scene (constant-velocity camera,
+// Consistency (EST-15): over 50 Monte-Carlo runs of a small simulated scene (constant-velocity camera,
 // 20 XYZ points with a consistent prior, optionally up to 20 undelayed inverse-depth points converted to XYZ by
 // the linearity index, known association), the average NEES of the camera position and velocity stays inside the
 // two-sided 95% χ² band. The XYZ-only scene passes; the scene with inverse-depth landmarks does not with the plain

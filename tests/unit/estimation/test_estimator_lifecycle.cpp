@@ -1,4 +1,4 @@
-// Estimator lifecycle and health (spec §6.5, §6.7, §9.15; issue 3 "Health").
+// Estimator lifecycle and health (spec §6.5, §6.7, §9.15; EST-09, EST-10, EST-12..14, EST-45).
 #include "cairn/estimation/estimator.hpp"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Zero heap after init (issue 3, ARCHITECTURE.md "Memory"): 1000 predict + update cycles with inverse-depth and
+// Zero heap after init (EST-16, ARCHITECTURE.md "Memory"): 1000 predict + update cycles with inverse-depth and
 // XYZ landmarks, creations, ID → XYZ conversions and deletions, inside an armed allocation guard.
 #include <gtest/gtest.h>
 

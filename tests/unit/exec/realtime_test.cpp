@@ -1,4 +1,4 @@
-// Real-time setup (issue 8 item 2; requirement EXEC-13..14). Steps that change the whole process (mlockall,
+// Real-time setup (requirements EXEC-13..14). Steps that change the whole process (mlockall,
 // SCHED_FIFO) run in a forked child so that the test process itself stays an ordinary one.
 #include <gtest/gtest.h>
 

@@ -371,7 +371,7 @@ JumpDrive drive_through_a_jump(double speed, double jump_start_s, double jump_s,
   return out;
 }
 
-// Issue 11: the mechanism of the speed spike after a CAN time jump, and its fix. Several placements and both
+// INT-10: the mechanism of the speed spike after a CAN time jump, and its fix. Several placements and both
 // directions; a jump shorter than the horizon and one longer.
 TEST(InputGate, ACanTimeJumpGivesNoSpeedSpikeAndIsCountedAsATimeFault) {
   struct Case {

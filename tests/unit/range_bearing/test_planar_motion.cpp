@@ -1,4 +1,4 @@
-// Planar unicycle and Ackermann models (issue 10): F and the noise Jacobian against central differences,
+// Planar unicycle and Ackermann models (EST-42): F and the noise Jacobian against central differences,
 // the planar hold, the Ackermann rear-wheel-encoder geometry, and refusal of bad input.
 #include <cmath>
 

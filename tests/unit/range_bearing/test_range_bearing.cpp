@@ -1,4 +1,4 @@
-// Range-bearing observation (issue 10): analytic Jacobians against central differences, the inverse model, the
+// Range-bearing observation (EST-40..41): analytic Jacobians against central differences, the inverse model, the
 // measurement block and the correlated landmark initialisation against a dense reference.
 #include <cmath>
 #include <numbers>

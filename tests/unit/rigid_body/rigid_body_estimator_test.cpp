@@ -1,5 +1,5 @@
-// Rigid bodies inside EST's Estimator, through its public API only (issue 3: "1000 predict+update cycles with
-// every landmark type, including a rigid-body creation, inside an armed allocation guard"): points start as
+// Rigid bodies inside EST's Estimator, through its public API only (1000 predict+update cycles with every
+// landmark type, including a rigid-body creation, inside an armed allocation guard): points start as
 // inverse-depth landmarks from one uncertain camera, become XYZ, are fused into one rigid body by the generation
 // criterion, and the body is then observed by virtual observations (and body points when few match).
 #include <gtest/gtest.h>

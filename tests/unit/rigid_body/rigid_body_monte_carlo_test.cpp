@@ -1,4 +1,4 @@
-// R_rb3D (Eq. 39) against the Monte-Carlo covariance of 1000 virtual observations (issue 3: within 20%).
+// R_rb3D (Eq. 39) against the Monte-Carlo covariance of 1000 virtual observations (RB-08: within 20%).
 // Each trial draws new pixel noise AND new body-point errors (the stored Δ_i are noisy copies of the true shape,
 // with covariance P_Δ), so both terms of Eq. 39 are exercised. The comparison is the diagonal in the 6-D local
 // parametrisation ξ = (δt, δθ): each sample variance must be within 20% of the mean predicted variance (the

@@ -11,7 +11,7 @@
 
 namespace cairn::estimation::test {
 
-// ‖a − b‖_F / ‖b‖_F, the Jacobian acceptance measure (issue 3: < 1e-6).
+// ‖a − b‖_F / ‖b‖_F, the Jacobian acceptance measure (RB-09: < 1e-6).
 template <typename A, typename B>
 double relative_error(const A& analytic, const B& numeric) {
   const double denom = numeric.norm();

@@ -1,4 +1,4 @@
-// The wheel-odometry + gyro motion model (issue 5): analytic Jacobians, consistency of dead reckoning with the
+// The wheel-odometry + gyro motion model (EST-18..20): analytic Jacobians, consistency of dead reckoning with the
 // configured noise, slip detection and the encoder-timeout fallback.
 #include <cmath>
 #include <limits>

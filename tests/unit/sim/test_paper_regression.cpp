@@ -1,4 +1,4 @@
-// CI-sized regression of the paper's simulation study (issue 4 deliverable 5): two runs of each of the six tests on
+// CI-sized regression of the paper's simulation study: two runs of each of the six tests on
 // the U-shaped and S-shaped paths, with the seeds of the full table's first two runs (1000·test + 1, + 2), so that
 // a row here can be compared with docs/paper-table.md. A bound is the pair's mean error measured when the bound
 // was set plus a margin of max(25%, 0.75 units); a run may fail only where a failure was measured (where both

@@ -17,7 +17,7 @@ TEST(RoverRoute, DefaultLoopIsLongEnoughAndEndsOnItsOwnOutboundTrack) {
   const Route r = mars_yard_route();
   const Terrain flat(1, 0.0);
   const Trajectory traj(r, flat, 0.15);
-  EXPECT_GE(r.length(), 100.0);  // issue 9: a drive of at least 100 m
+  EXPECT_GE(r.length(), 100.0);  // SIM-01: a drive of at least 100 m
   EXPECT_NEAR(traj.distance(traj.duration()), r.length(), 1e-9);  // smoothing keeps each segment's distance
   EXPECT_GT(traj.duration(), 95.0);
   EXPECT_LT(traj.duration(), 120.0);  // the demo's real-time replay lasts this long

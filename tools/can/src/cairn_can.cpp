@@ -1,4 +1,4 @@
-// cairn-can: the user's view of CAN logs (ground-side tool, issue 5 item 5 and issue 7 item 8).
+// cairn-can: the user's view of CAN logs (ground-side tool).
 //
 //   cairn-can decode --dbc FILE [--json] [--validate] [LOG]   decode a candump -L log (stdin without LOG)
 //   cairn-can dump [LOG]                                       re-print what the candump parser read

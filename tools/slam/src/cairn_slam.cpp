@@ -1,7 +1,7 @@
 // cairn-slam RECORDING_DIR [options]: SLAM over a recording, in the mode its contents call for.
-//   - range-bearing (issue 10): recording.yaml names a detections file that exists (MRCLAM, Victoria Park):
+//   - range-bearing (docs/real-data.md): recording.yaml names a detections file that exists (MRCLAM, Victoria Park):
 //     tools/mrclam's run_slam2d through the executive (slam_cli.hpp; the same code as `cairn-mrclam slam`);
-//   - camera (issue 6): anything else, normally a recording with camera0/: RoverSlam + the vision front end
+//   - camera: anything else, normally a recording with camera0/: FusionLoop, RoverSlam and the vision front end
 //     (visual_slam.hpp), which reports precisely what is missing from a folder that is not a camera recording.
 // The recording is the first argument, or --recording DIR anywhere.
 #include <exception>

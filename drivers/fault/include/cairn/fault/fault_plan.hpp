@@ -1,5 +1,5 @@
 #pragma once
-// Fault injection for replay and bench runs (issue 11): decorators that sit between a HAL device and the flight
+// Fault injection for replay and bench runs: decorators that sit between a HAL device and the flight
 // software and break it on purpose, on a schedule and with seeded randomness, so that a run with faults is as
 // reproducible as one without. Times in a plan are seconds from the plan's origin (by default the first sample
 // the decorator sees), so one plan fits any recording.

@@ -1,5 +1,5 @@
 #pragma once
-// Fault injection into DECODED odometry values (cairn-fsw --faults, section `decoded`; issue 11): NaN,
+// Fault injection into DECODED odometry values (cairn-fsw --faults, section `decoded`; APP-22): NaN,
 // infinity and huge values where no CAN frame can carry them (the bus carries integers), as a corrupted decode,
 // a wrong DBC scale or a memory upset would produce them. It sits in the can_rx task between the decoder and the
 // plausibility gate (fsw/integrity InputGate), which must refuse and count every one of them. Tests and bench

@@ -1,5 +1,5 @@
 #pragma once
-// cairn-fsw --faults FILE: the fault-injection plan of a test run (issue 11), read at start like the rover
+// cairn-fsw --faults FILE: the fault-injection plan of a test run (APP-19..20), read at start like the rover
 // configuration (file:line errors, unknown keys are errors). The plan drives drivers/fault's decorators, which
 // cairn-fsw puts between its drivers and the flight software. Init only: allocates, uses yaml-cpp.
 //

@@ -242,7 +242,7 @@ class FlightSoftware {
   std::uint64_t extract_failures_ = 0;
   std::uint64_t decode_rejects_ = 0;
 
-  // Integrity (issue 11): decoded-value faults (tests), the plausibility gate, the divergence monitor.
+  // Integrity (fsw/integrity): decoded-value faults (tests), the plausibility gate, the divergence monitor.
   DecodedFaultInjector decoded_faults_{};
   integrity::InputGate gate_{};
   integrity::IntegrityMonitor monitor_{};

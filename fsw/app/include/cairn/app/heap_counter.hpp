@@ -1,6 +1,6 @@
 #pragma once
-// The in-process heap counter of cairn-fsw (issue 8: "cairn-fsw makes 0 heap allocations after init, measured
-// in-process and reported in health"). The object library cairn_heap_counter brings fsw/core's heap-call counter
+// The in-process heap counter of cairn-fsw (APP-11: 0 heap allocations after init, measured in-process and
+// reported in health). The object library cairn_heap_counter brings fsw/core's heap-call counter
 // (cairn/core/heap_calls.hpp: malloc & co. and every replaceable operator new/delete defined for the whole
 // executable, or ASan's allocator hooks) and counts the allocations made by the thread that armed it (a driver
 // library's own thread, Aravis/GLib, may allocate: ARCHITECTURE.md, "Memory").

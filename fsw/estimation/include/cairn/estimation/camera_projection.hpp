@@ -1,7 +1,8 @@
 #pragma once
-// Camera projection behind an interface (issue 3: "normalised coordinates for now; lens models come from the
-// vision issue"). The pinhole below gives the paper's normalised projection (Eq. 37, z = (x/z, y/z)) with f = 1,
-// c = 0, or pixel coordinates with a focal length and principal point (Eq. 33 with §9.1's principal point).
+// Camera projection behind an interface, so that the filters know no lens: fsw/slam's LensProjection puts any
+// vision::LensModel behind it. The pinhole below gives the paper's normalised projection (Eq. 37, z = (x/z, y/z))
+// with f = 1, c = 0, or pixel coordinates with a focal length and principal point (Eq. 33 with §9.1's principal
+// point).
 #include <Eigen/Core>
 
 namespace cairn::estimation {

@@ -1,5 +1,5 @@
 #pragma once
-// The EKF mean and covariance in storage allocated once at init (spec §6.1; issue 3 "State storage").
+// The EKF mean and covariance in storage allocated once at init (spec §6.1; EST-04).
 //
 // Layout: the covariance is column-major with a leading dimension equal to the capacity, so the active
 // dimension n grows and shrinks without moving data. Only the LOWER triangle (i ≥ j) is authoritative; the

@@ -1,5 +1,5 @@
 #pragma once
-// The motion-model interface (issue 3 "Motion models"): a model owns the robot block of the state only.
+// The motion-model interface: a model owns the robot block of the state only.
 // Given the robot block x_r, a control input u with its covariance and a time step dt, it returns
 //   x_r⁺ = f(x_r, u, dt),   F = ∂f/∂x_r,   Q = process noise (incl. the input covariance mapped through ∂f/∂u),
 // and the EKF applies P_rr ← F P_rr Fᵀ + Q, P_rm ← F P_rm (O(n), landmarks are static; spec §6.2).

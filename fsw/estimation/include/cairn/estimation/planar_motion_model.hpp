@@ -1,5 +1,5 @@
 #pragma once
-// Planar motion models for ground vehicles that give only a speed and a turn (issue 10): the unicycle (v, ω) for
+// Planar motion models for ground vehicles that give only a speed and a turn (EST-42): the unicycle (v, ω) for
 // MRCLAM's differential-drive robots and the Ackermann car (speed, steering angle, wheelbase) for Victoria Park.
 // The robot block is the pose only, robot_dim() == robot::kPoseDim (7): [ t_map_body (3) | q_map_body (4) ].
 //

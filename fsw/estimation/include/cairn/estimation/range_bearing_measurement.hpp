@@ -1,5 +1,5 @@
 #pragma once
-// Range-bearing observation of an XYZ point landmark (issue 10): MRCLAM's camera barcode detector and Victoria
+// Range-bearing observation of an XYZ point landmark (EST-40..41): MRCLAM's camera barcode detector and Victoria
 // Park's laser tree detector. The sensor sits on the body at `eta_body_sensor` (from config); its x axis is
 // bearing 0, bearings grow counter-clockwise about its z axis (up).
 //

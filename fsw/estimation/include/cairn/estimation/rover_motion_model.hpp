@@ -1,5 +1,5 @@
 #pragma once
-// Wheel-odometry + 3-axis gyro propagation of the rover's robot block (issue 5): 16 states
+// Wheel-odometry + 3-axis gyro propagation of the rover's robot block (EST-18..20): 16 states
 // [ t_map_body (3) | q_map_body (4) | v_map (3) | ω_map (3) | b_g (3) ], see state_layout.hpp, robot::kOdometryDim.
 //
 // Kinematics (body x forward, y left, z up):

@@ -23,7 +23,7 @@
 
 namespace cairn::estimation {
 
-// The state capacity is an init() argument bounded by this hard ceiling (issue 3: "up to 4096 states").
+// The state capacity is an init() argument bounded by this hard ceiling (EST-05).
 // The flight default is CAIRN_MAX_STATES; benchmarks may ask for more, up to the ceiling.
 inline constexpr int kStateCeiling = 4096;
 inline constexpr int kDefaultStateCapacity = CAIRN_MAX_STATES;
@@ -33,7 +33,7 @@ static_assert(kDefaultStateCapacity >= 13 + 3 * 300 + 7 * 40, "default capacity 
 inline constexpr int kMaxLandmarks = CAIRN_MAX_LANDMARKS;
 inline constexpr int kMaxBodyPoints = CAIRN_MAX_BODY_POINTS;
 inline constexpr int kMaxRigidBodies = CAIRN_MAX_RIGID_BODIES;
-static_assert(kMaxBodyPoints >= 32, "issue 3: at least 32 body points per rigid body");
+static_assert(kMaxBodyPoints >= 32, "a rigid body needs room for at least 32 body points");
 static_assert(kMaxRigidBodies >= 40, "default must fit 40 rigid bodies");
 
 inline constexpr int kMaxRobotDim = 24;         // 13 camera states + room for biases, extrinsics, ...

@@ -1,5 +1,5 @@
 #pragma once
-// Real-time process setup for the target (issue 8, item 2): lock memory, pre-fault the stack, SCHED_FIFO,
+// Real-time process setup for the target (EXEC-13..14): lock memory, pre-fault the stack, SCHED_FIFO,
 // CPU affinity. Each step runs only when configured; a step that is not permitted (not root, no CAP_SYS_NICE,
 // RLIMIT_MEMLOCK too small, a CPU that does not exist) leaves a status and a one-line warning saying what failed,
 // why, and what the process continues without. The caller decides whether that is fatal (cairn-fsw --realtime

@@ -10,7 +10,7 @@
 // sample is passed on as the start of a new sequence (WheelSample::first), which the tracker treats as an
 // interval without wheel speed.
 //
-// Times (issue 11, CAN timestamp jumps): a sample's time is the receiver's stamp, trusted only where it can be true. A
+// Times (INT-09..11): a sample's time is the receiver's stamp, trusted only where it can be true. A
 // sample stamped after the flight software's clock by more than `max_time_ahead_s` cannot have been received yet: a
 // forward jump, refused (`time_ahead`). A sample stamped before the newest accepted one of its stream by more than
 // `max_reorder_s` is a backward jump, refused (`time_behind`). Neither moves the stream's reference, so the next good

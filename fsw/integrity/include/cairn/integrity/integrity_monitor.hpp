@@ -1,6 +1,6 @@
 #pragma once
-// The estimator integrity monitor (issue 11): watches the rover EKF for divergence and applies the configured
-// reset policy. Checks, from cheapest to dearest:
+// The estimator integrity monitor: watches the rover EKF for divergence and plans the configured reset policy's
+// reset, which the pipeline applies (slam::FusionLoop). Checks, from cheapest to dearest:
 //   - the estimator's own fault counter (it reset itself to the configured start pose: a rover far from its
 //     start needs better than that);
 //   - the robot block: a finite mean, |q| within quaternion_norm_tolerance of 1, |t| ≤ max_position_m,

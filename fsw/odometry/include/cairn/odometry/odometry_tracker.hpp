@@ -1,6 +1,6 @@
 #pragma once
 // From the decoded wheel and gyro sample streams to the motion model's inputs, interval by interval, in time
-// order (issue 5, item 3: "samples are buffered over a fixed time horizon in time order").
+// order: samples are buffered over a fixed time horizon, so late ones still land in order (ODO-17, ODO-19).
 //
 // The idea is PX4 EKF2's fusion horizon: the estimator runs a fixed delay behind the newest data, so a sample
 // that arrives late but inside the horizon still lands in its place in time. Each stream is held in a

@@ -1,5 +1,5 @@
 #pragma once
-// Relocalisation of a lost camera against the map it built (issue 6, lost mode; the paper's "relaxed when lost").
+// Relocalisation of a lost camera against the map it built (lost mode, EST-49..50; the paper's "relaxed when lost").
 // When tracking has collapsed the EKF's prediction cannot be trusted to place the χ² gates, so the gates go and
 // the geometry comes back through the map instead:
 //   1. every map point with a descriptor and a usable 3-D position is matched against every feature of the frame

@@ -107,7 +107,7 @@ struct RoverSlamConfig {
 
   double tracking_timeout_s = 1.0;    // `tracking` drops when no vision update was accepted for this long
 
-  // Lost mode (issue 6). A frame is poor when fewer than lost_min_matches measurements were accepted; after
+  // Lost mode (EST-47). A frame is poor when fewer than lost_min_matches measurements were accepted; after
   // lost_after_frames poor frames in a row the health says `lost` (always reported: it changes nothing). With
   // lost_reinitialise (opt-in, off by default) a lost SLAM that sees a textured frame again (≥
   // lost_reinit_min_features features) and still cannot match it drops the whole map, keeps the predicted pose
@@ -133,7 +133,7 @@ struct RoverSlamConfig {
   double lost_reloc_max_depth_ratio = 0.3;
   int lost_recover_min_matches = 10;
 
-  // Track before integrate (issue 6, seed 004's idea; opt-in, 0 = off): a feature chosen for a new landmark is
+  // Track before integrate (EST-48; opt-in, 0 = off): a feature chosen for a new landmark is
   // first a candidate outside the state, followed from frame to frame by descriptor (nearest unused feature within
   // tbi_search_radius_px, Hamming ≤ association.max_distance, ratio test), and becomes an inverse-depth landmark at
   // its current pixel once it has been followed through tbi_frames more frames. Features that do not repeat (clutter,

@@ -1,5 +1,5 @@
 #pragma once
-// `cairn-convert mrclam SRC_DIR ROBOT DST` and `cairn-convert victoria-park SRC_DIR DST` (issue 10): the
+// `cairn-convert mrclam SRC_DIR ROBOT DST` and `cairn-convert victoria-park SRC_DIR DST` (docs/real-data.md): the
 // real-data converters live in tools/mrclam (cairn_mrclam); this is their cairn-convert front end.
 #include <ostream>
 

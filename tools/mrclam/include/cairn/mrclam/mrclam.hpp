@@ -1,6 +1,6 @@
 #pragma once
 // MRCLAM (UTIAS Multi-Robot Cooperative Localization and Mapping, Leung et al., IJRR 30(8), 2011) wheel odometry
-// through cairn's CAN path (issue 5, "Real robot odometry"):
+// through cairn's CAN path, to test the decoder and the motion model on a real robot's odometry:
 //   encode:      RobotN_Odometry.dat (t, v, ω) → left/right wheel ticks → rover.dbc WHEEL_ENCODERS frames (can.log)
 //   dead-reckon: can.log → RoverFrameDecoder → tick deltas → (v, ω_wheels) → RoverMotionModel in the Estimator,
 //                scored against the Vicon ground truth with cairn_eval.
@@ -154,7 +154,7 @@ DeadReckonResult dead_reckon(const std::filesystem::path& recording, const DeadR
 
 [[nodiscard]] std::filesystem::path default_dbc();
 
-// ---- calibration (issue 10, docs/real-data.md) ----
+// ---- calibration (docs/real-data.md) ----
 
 // The two calibrations of mrclam_slam_options(), fitted against Vicon on the robots given (pooled), from the
 // source files (RobotN_Groundtruth/Measurement/Odometry.dat, Barcodes.dat, Landmark_Groundtruth.dat):

@@ -1,5 +1,5 @@
 #pragma once
-// Planar EKF-SLAM on real recordings (issue 10): a recording's CAN log (WHEEL_ENCODERS for MRCLAM, ACKERMANN
+// Planar EKF-SLAM on real recordings (docs/real-data.md): a recording's CAN log (WHEEL_ENCODERS for MRCLAM, ACKERMANN
 // for Victoria Park) through the rover decoder and a planar motion model, and its detections.csv
 // (docs/recording-format.md) as range-bearing updates of XYZ landmarks in cairn's Estimator, with known
 // association (MRCLAM barcodes) or gated nearest neighbour (Victoria Park trees).
