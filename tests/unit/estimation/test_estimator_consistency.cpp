@@ -102,7 +102,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, EstimatorConsistency, ::testing::Values(Variant
 // KNOWN FAILURE of the plain EKF, disabled so the suite stays green (run with --gtest_also_run_disabled_tests):
 // with undelayed inverse-depth landmarks the camera NEES is above the band, measured 8.64 at frame 20 and 7.86
 // at frame 40 (band 5.08–7.00), also without ID → XYZ conversion (8.64). It is EKF linearisation error, not a
-// defect of the models (README "Inverse-depth consistency"): the same filter with its Jacobians taken at the true
+// defect of the models (docs/estimation-studies.md): the same filter with its Jacobians taken at the true
 // state is inside the band (InverseDepthSceneIsConsistentWithJacobiansAtTheTruth below).
 INSTANTIATE_TEST_SUITE_P(DISABLED_InverseDepth, EstimatorConsistency,
                          ::testing::Values(Variant{"xyz_and_inverse_depth", 3, 0.03, 8.0, 12.0}),
