@@ -265,7 +265,7 @@ class FlightSoftware {
   std::uint64_t frame_time_refusals_ = 0;  // camera frames with no time or one not after the last one queued
   std::uint64_t decode_rejects_ = 0;
 
-  // Integrity (issue 11): decoded-value faults (tests), the plausibility gate, the divergence monitor.
+  // Integrity (fsw/integrity): decoded-value faults (tests), the plausibility gate, the divergence monitor.
   DecodedFaultInjector decoded_faults_{};
   integrity::InputGate gate_{};
   integrity::IntegrityMonitor monitor_{};

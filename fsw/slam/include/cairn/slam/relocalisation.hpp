@@ -1,5 +1,5 @@
 #pragma once
-// Relocalisation of a lost camera against the map it built (issue 6, lost mode; the paper's "relaxed when lost").
+// Relocalisation of a lost camera against the map it built (lost mode, EST-49..50; the paper's "relaxed when lost").
 // When tracking has collapsed the EKF's prediction cannot be trusted to place the χ² gates, so the gates go and
 // the geometry comes back through the map instead:
 //   1. every map point with a descriptor and a usable 3-D position is matched against every feature of the frame
@@ -11,7 +11,7 @@
 //   3. the camera pose of the best hypothesis and its inliers are returned. RoverSlam refines the pose with the
 //      rigid-body virtual observation's Levenberg-Marquardt step; inside the prediction's χ² gate it only
 //      confirms the prediction, outside it relaxes the robot pose covariance and applies the pose as one
-//      measurement (rover_slam_lost_mode.cpp, fsw/estimation/README.md "Lost mode").
+//      measurement (rover_slam_lost_mode.cpp, fsw/slam/README.md "Modes").
 // Fixed storage (kMaxMapPoints map points, vision::kMaxFeatures matches), no heap, bounded work:
 // O(map points × features) Hamming distances, then hypotheses × 4 × matches reprojections.
 #include <array>
