@@ -9,13 +9,16 @@ namespace cairn::odometry::detail {
 
 bool Parser::wanted(std::string_view name) {
   if (options_.messages.empty()) return true;
+  // Every entry of that name is found: a configuration may name a message twice (or a DBC define two of one
+  // name), and neither may leave an entry "not defined".
+  bool found = false;
   for (std::size_t i = 0; i < options_.messages.size(); ++i) {
     if (options_.messages[i] == name) {
       configured_found_[i] = true;
-      return true;
+      found = true;
     }
   }
-  return false;
+  return found;
 }
 
 Status Parser::finish() {
