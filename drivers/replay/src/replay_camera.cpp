@@ -33,7 +33,8 @@ void ReplayCamera::stop_reader() noexcept {
 
 std::string ReplayCamera::frame_file(std::size_t i) const {
   if (i >= index_.size()) return {};
-  return directory_ + "/" + std::string(names_.data() + index_[i].name_offset, index_[i].name_length);
+  std::vector<char> path = path_;  // the directory prefix is already in it
+  return path_of(i, path);
 }
 
 const char* ReplayCamera::path_of(std::size_t i, std::vector<char>& path) const noexcept {

@@ -26,7 +26,6 @@ void FusionLoop::predict_pieces(Timestamp until) noexcept {
     monitor_.observe_input(end, u);
     if (input_valid) last_odometry_end_ = end;
     odometry_in_use_ = input_valid;
-    ++counters_.pieces;
   }
 }
 
@@ -53,8 +52,7 @@ IntegrityOutcome FusionLoop::check_integrity(Timestamp now) noexcept {
   IntegrityOutcome out;
   out.divergence = monitor_.check(slam_.estimator(), now);
   if (out.divergence == integrity::Divergence::kNone) return out;
-  out.reset_due = monitor_.reset_due(out.divergence, now);
-  if (!out.reset_due) return out;
+  if (!monitor_.reset_due(out.divergence, now)) return out;
   const integrity::ResetPlan plan = monitor_.plan_reset(slam_.estimator(), out.divergence);
   (void)slam_.restart(plan.from_state ? plan.x.data() : nullptr, estimation::view(plan.p));
   monitor_.reset_applied(slam_.estimator(), now);

@@ -30,14 +30,12 @@ inline constexpr int kMaxPiecesPerAdvance = 4 * static_cast<int>(odometry::kTrac
 struct FusionCounters {
   std::uint64_t frames_fused = 0;      // frames given to fuse_frame, suspended ones included
   std::uint64_t frames_suspended = 0;  // not given to vision: the monitor's dead-reckoning policy after a reset
-  std::uint64_t pieces = 0;            // odometry pieces predicted through
 };
 
 // What one integrity check found and did.
 struct IntegrityOutcome {
   integrity::Divergence divergence = integrity::Divergence::kNone;
-  bool reset_due = false;      // the policy wanted a reset now
-  bool reset_applied = false;  // and the pipeline restarted
+  bool reset_applied = false;  // the policy wanted a reset now, and the pipeline restarted
 };
 
 class FusionLoop {
