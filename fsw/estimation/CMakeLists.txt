@@ -8,3 +8,8 @@ option(CAIRN_ESTIMATION_NATIVE "Build cairn_estimation with -march=native (bench
 if(CAIRN_ESTIMATION_NATIVE)
   target_compile_options(cairn_estimation PUBLIC -march=native)
 endif()
+# GCC 12 reports Eigen's SelfAdjointEigenSolver on bounded-size (stack) matrices as maybe-uninitialised inside
+# Eigen's own packet loads: a known false positive of that compiler, kept to the one file that uses it.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/covariance_audit.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()

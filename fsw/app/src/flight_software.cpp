@@ -359,9 +359,12 @@ void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
   if (h.updates > updates_at_last_pose_) out.flags |= telemetry::pose_flags::kVisionUpdated;
   if (!e.tracking) out.flags |= telemetry::pose_flags::kStale;
   if (monitor_.counters().resets > resets_at_last_pose_) out.flags |= telemetry::pose_flags::kReset;
+  if (h.covariance_repairs > repairs_at_last_pose_) out.flags |= telemetry::pose_flags::kCovarianceRepaired;
   resets_at_last_pose_ = monitor_.counters().resets;
+  repairs_at_last_pose_ = h.covariance_repairs;
   updates_at_last_pose_ = h.updates;
   out.estimate_sequence = estimate_runs_;
+  pose_packet_ = out;
 }
 
 void FlightSoftware::send_pose() noexcept {
@@ -490,6 +493,8 @@ void FlightSoftware::send_health() noexcept {
   flag(telemetry::fault_flags::kEstimatorFault, e.fault_latched || monitor_.status().diverged ||
                                                     monitor_.counters().resets > resets_at_last_health_);
   resets_at_last_health_ = monitor_.counters().resets;
+  flag(telemetry::fault_flags::kCovarianceRepaired, e.covariance_repairs > repairs_at_last_health_);
+  repairs_at_last_health_ = e.covariance_repairs;
   flag(telemetry::fault_flags::kRealtimeDegraded, options_.realtime_degraded);
   const std::uint64_t failures = hal_.link->counters().send_failures;
   flag(telemetry::fault_flags::kUdpFailing, failures > send_failures_at_last_health_);

@@ -478,7 +478,8 @@ void report_run(const app::FlightSoftware& flight, const app::FlightSummary& s) 
   std::fprintf(stderr,
                "cairn-fsw: estimator: landmarks_created=%llu rigid_bodies_created=%llu id_to_xyz=%llu deleted=%llu "
                "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu lost_events=%llu "
-               "recoveries=%llu frames_lost=%llu relocalisations=%llu relocalisations_confirmed=%llu\n",
+               "recoveries=%llu frames_lost=%llu relocalisations=%llu relocalisations_confirmed=%llu "
+               "covariance_slices=%llu covariance_repairs=%llu\n",
                static_cast<unsigned long long>(sh.landmarks_created),
                static_cast<unsigned long long>(est.rigid_bodies_created), static_cast<unsigned long long>(est.id_to_xyz),
                static_cast<unsigned long long>(est.deleted), static_cast<unsigned long long>(sh.associations),
@@ -486,7 +487,9 @@ void report_run(const app::FlightSoftware& flight, const app::FlightSummary& s) 
                static_cast<unsigned long long>(est.faults), static_cast<unsigned long long>(sh.lost_events),
                static_cast<unsigned long long>(sh.recoveries), static_cast<unsigned long long>(sh.frames_lost),
                static_cast<unsigned long long>(sh.relocalisations),
-               static_cast<unsigned long long>(sh.relocalisations_confirmed));
+               static_cast<unsigned long long>(sh.relocalisations_confirmed),
+               static_cast<unsigned long long>(est.covariance_slices_checked),
+               static_cast<unsigned long long>(est.covariance_repairs));
   const app::InputDrops d = flight.input_drops();
   std::fprintf(stderr,
                "cairn-fsw: inputs: camera_drops=%llu camera_bad_frames=%llu can_rejected=%llu rejected_inputs=%llu "

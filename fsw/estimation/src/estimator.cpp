@@ -35,6 +35,7 @@ void Estimator::reset_to_safe_state() noexcept {
   (void)state_.reset(config_.x0.data(), view(p0));
   landmarks_.clear();
   pool_.clear();
+  audit_.restart();
   refresh_counts();
 }
 
@@ -89,7 +90,9 @@ void Estimator::after_state_change(int instability) noexcept {
   if (instability > 0 || !state_finite()) {
     ++health_.instability_events;
     if (finite) {
-      health_.repaired_entries += static_cast<std::uint64_t>(state_.repair_correlations(config_.min_variance));
+      const int changed = state_.repair_correlations(config_.min_variance);
+      health_.repaired_entries += static_cast<std::uint64_t>(changed);
+      health_.covariance_repairs += changed > 0 ? 1U : 0U;
     }
     // A non-finite state cannot be repaired: fault and restart from the configured safe state.
     if (!finite || !state_.sane()) enter_fault();
@@ -357,7 +360,18 @@ Status Estimator::end_frame() noexcept {
     if (e.type == LandmarkType::kRigidBody && !config_.delete_rigid_bodies) continue;
     if (e.consecutive_misses >= config_.delete_after_misses) (void)remove_at(i);
   }
+  audit_covariance();
   return Status::kOk;
+}
+
+void Estimator::audit_covariance() noexcept {
+  const CovarianceAuditReport r = audit_.run(state_, landmarks_, config_.robot_dim, config_.audit);
+  health_.covariance_slices_checked += static_cast<std::uint64_t>(r.slices);
+  health_.covariance_repairs += static_cast<std::uint64_t>(r.repairs);
+  health_.covariance_sweeps += r.sweep_done ? 1U : 0U;
+  if (r.slices > 0) health_.covariance_min_pivot = std::min(health_.covariance_min_pivot, r.min_pivot);
+  // A NaN or an infinity cannot be repaired: the estimator's fault path restarts from the safe state.
+  if (r.not_finite > 0) enter_fault();
 }
 
 double Estimator::position_trace(const LandmarkEntry& e) const noexcept {

@@ -49,6 +49,7 @@ void IntegrityMonitor::start(const estimation::Estimator& estimator, Timestamp t
   nis_sum_seen_ = h.nis_mean * static_cast<double>(h.nis_count);
   gated_seen_ = h.gated;
   faults_seen_ = h.faults;
+  repairs_seen_ = h.covariance_repairs;
   // The checks, snapshots and shadow dead reckoning are those of the rover's 16-state robot block; another robot
   // model (RoverSlam's constant-velocity camera mode) is not monitored.
   started_ = estimator.config().robot_dim == kDim;
@@ -150,6 +151,10 @@ Divergence IntegrityMonitor::check(const estimation::Estimator& estimator, Times
   Divergence d = Divergence::kNone;
   if (h.faults > faults_seen_) d = Divergence::kEstimatorFault;
   faults_seen_ = h.faults;
+  // The estimator found its covariance not positive semi-definite and repaired it (covariance_audit.hpp): the
+  // repair only added uncertainty, but a filter that got there is not to be trusted, so the policy decides.
+  if (d == Divergence::kNone && h.covariance_repairs > repairs_seen_) d = Divergence::kCovarianceNotPsd;
+  repairs_seen_ = h.covariance_repairs;
   if (d == Divergence::kNone) d = check_robot(estimator);
   if (d == Divergence::kNone && (!last_full_check_.valid() ||
                                  (now - last_full_check_).seconds_f() >= config_.psd_check_period_s)) {
@@ -228,6 +233,7 @@ void IntegrityMonitor::reset_applied(const estimation::Estimator& estimator, Tim
   last_snapshot_ = Timestamp::invalid();
   status_.diverged = false;
   const estimation::EstimatorHealth& h = estimator.health();
+  repairs_seen_ = h.covariance_repairs;
   nis_count_seen_ = h.nis_count;
   nis_sum_seen_ = h.nis_mean * static_cast<double>(h.nis_count);
   gated_seen_ = h.gated;

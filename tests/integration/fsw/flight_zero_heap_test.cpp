@@ -272,6 +272,88 @@ TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
                      << final_pose[2].eta_map_body.t.transpose();
 }
 
+TEST(FlightSoftware, AnInjectedIndefiniteCovarianceIsRepairedFlaggedAndResetAndTheEstimateRecovers) {
+  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_indefinite_" + std::to_string(getpid()));
+  test::TestRecordingOptions o;
+  o.duration_s = 16.0;
+  o.camera_rate_hz = 2.5;
+  ASSERT_EQ(test::write_test_recording(dir, o), "");
+  FswConfig config;
+  std::string error;
+  ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
+
+  // Run 0 clean, run 1 with the upset: three correlations between the robot's x and two coordinates of a
+  // landmark, each within ±1 (so no 2×2 minor and no variance shows it) but together indefinite.
+  slam::RoverPoseEstimate final_pose[2];
+  FlightSummary summary[2];
+  std::uint64_t repairs[2] = {0, 0};
+  for (int run = 0; run < 2; ++run) {
+    ReplayRig rig(dir);
+    ASSERT_TRUE(rig.ok_);
+    auto flight = std::make_unique<FlightSoftware>();
+    FlightHal hal{&rig.clock, &rig.can, &rig.camera, &rig.link, nullptr};
+    ASSERT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kOk) << error;
+    ASSERT_EQ(flight->start(error), Status::kOk) << error;
+    bool upset = false, pose_flag = false, health_flag = false;
+    int landmarks_at_upset = 0;
+    EXPECT_NO_HEAP({
+      for (int i = 0; i < 100'000 && !(rig.can.finished() && rig.camera.finished()); ++i) {
+        if (!ok(flight->step())) break;
+        const double t = (rig.clock.now() - flight->start_time()).seconds_f();
+        const estimation::Estimator& est = flight->slam().estimator();
+        if (run == 1 && !upset && t >= 9.0 && est.landmarks().size() > 0) {
+          estimation::EkfState& s = const_cast<estimation::Estimator&>(est).mutable_state();
+          const int a = 0, b = est.landmarks().at(0).offset, c = b + 1;
+          for (int k : {a, b, c}) {
+            for (int j = 0; j < s.dim(); ++j) {
+              if (j != k) s.set_cov(k, j, 0.0);
+            }
+          }
+          const double sa = std::sqrt(s.cov(a, a)), sb = std::sqrt(s.cov(b, b)), sc = std::sqrt(s.cov(c, c));
+          s.set_cov(a, b, 0.9 * sa * sb);
+          s.set_cov(a, c, 0.9 * sa * sc);
+          s.set_cov(b, c, -0.9 * sb * sc);
+          landmarks_at_upset = est.landmarks().size();
+          upset = true;
+        }
+        pose_flag = pose_flag || (flight->last_pose().flags & telemetry::pose_flags::kCovarianceRepaired) != 0;
+        health_flag = health_flag || (flight->last_health().fault_flags & telemetry::fault_flags::kCovarianceRepaired) != 0;
+      }
+      flight->end_of_input();
+      for (int i = 0; i < 1000 && !flight->drained(); ++i) (void)flight->step();
+      flight->send_final_telemetry();
+    });
+    final_pose[run] = flight->slam().estimate();
+    summary[run] = flight->summary();
+    repairs[run] = flight->slam().estimator().health().covariance_repairs;
+    EXPECT_GT(flight->slam().estimator().health().covariance_slices_checked, 0u);
+    if (run == 0) {
+      EXPECT_FALSE(pose_flag);
+      EXPECT_FALSE(health_flag);
+    } else {
+      ASSERT_TRUE(upset) << "no landmark in the state after 9 s";
+      EXPECT_GT(landmarks_at_upset, 0);
+      EXPECT_TRUE(pose_flag) << "pose flag bit 2 (covariance repaired) never sent";
+      EXPECT_TRUE(health_flag) << "health fault bit 9 (covariance repaired) never sent";
+      EXPECT_EQ(flight->integrity().counters().by_reason[static_cast<std::size_t>(integrity::Divergence::kCovarianceNotPsd)],
+                1u);
+      // The last health packet's period had no repair: the bit is clear again.
+      EXPECT_EQ(flight->last_health().fault_flags & telemetry::fault_flags::kCovarianceRepaired, 0u);
+    }
+  }
+  fs::remove_all(dir);
+  EXPECT_EQ(repairs[0], 0u) << "the clean run must need no repair";
+  EXPECT_EQ(repairs[1], 1u);
+  EXPECT_EQ(summary[0].resets, 0u);
+  EXPECT_EQ(summary[1].resets, 1u);
+  EXPECT_EQ(summary[1].heap_allocations, 0u);
+  const double d = (final_pose[0].eta_map_body.t - final_pose[1].eta_map_body.t).head<2>().norm();
+  // The reset drops the map at 9 s and this recording's scrolled texture pulls the rebuilt one about (the clean
+  // run itself ends 0.5 m from the drive's truth): 0.12 m measured, the bound of the dead-reckoning reset above.
+  EXPECT_LT(d, 0.3) << "clean " << final_pose[0].eta_map_body.t.transpose() << ", repaired and reset "
+                    << final_pose[1].eta_map_body.t.transpose();
+}
+
 }  // namespace
 }  // namespace cairn::app
 

@@ -1,6 +1,7 @@
 # Unit tests of fsw/estimation and of the point-quaternion algebra in fsw/core (one file per feature).
 cairn_add_test(cairn_test_point_quaternion SOURCES test_point_quaternion.cpp DEPS cairn_core)
 cairn_add_test(cairn_test_ekf_state SOURCES test_ekf_state.cpp DEPS cairn_estimation)
+cairn_add_test(cairn_test_covariance_audit SOURCES test_covariance_audit.cpp DEPS cairn_estimation)
 cairn_add_test(cairn_test_motion_model SOURCES test_motion_model.cpp DEPS cairn_estimation)
 cairn_add_test(cairn_test_point_measurement SOURCES test_point_measurement.cpp DEPS cairn_estimation)
 cairn_add_test(cairn_test_ekf_update SOURCES test_ekf_update.cpp DEPS cairn_estimation)

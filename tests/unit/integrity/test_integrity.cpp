@@ -521,6 +521,29 @@ TEST_F(MonitorTest, NonFiniteAndIndefiniteCovariancesAndABadQuaternionAreDiverge
   EXPECT_EQ(monitor_.counters().divergences, 1u);
 }
 
+TEST_F(MonitorTest, ACovarianceTheEstimatorHadToRepairIsADivergenceEvenThoughItIsPositiveNow) {
+  EXPECT_EQ(drive(1.0), Divergence::kNone);
+  // x, y and v_x correlated 0.9, 0.9, −0.9: every 2×2 minor is fine, the three together are indefinite.
+  estimation::EkfState& s = writable().mutable_state();
+  const int a = 0, b = 1, c = estimation::robot::kVelocity;
+  for (int k : {a, b, c}) {
+    for (int j = 0; j < s.dim(); ++j) {
+      if (j != k) s.set_cov(k, j, 0.0);
+    }
+  }
+  s.set_cov(a, b, 0.9 * std::sqrt(s.cov(a, a) * s.cov(b, b)));
+  s.set_cov(a, c, 0.9 * std::sqrt(s.cov(a, a) * s.cov(c, c)));
+  s.set_cov(b, c, -0.9 * std::sqrt(s.cov(b, b) * s.cov(c, c)));
+  writable().audit_covariance();  // as end_frame() does
+  ASSERT_EQ(slam_->estimator().health().covariance_repairs, 1u);
+  // The robot block passes every check of its own now; the repair itself is what the monitor acts on.
+  EXPECT_EQ(monitor_.check(slam_->estimator(), t_), Divergence::kCovarianceNotPsd);
+  EXPECT_TRUE(monitor_.reset_due(Divergence::kCovarianceNotPsd, t_));
+  ASSERT_EQ(apply_reset(Divergence::kCovarianceNotPsd), Status::kOk);
+  EXPECT_EQ(drive(1.0), Divergence::kNone);
+  EXPECT_EQ(monitor_.counters().by_reason[static_cast<std::size_t>(Divergence::kCovarianceNotPsd)], 1u);
+}
+
 TEST_F(MonitorTest, ReportOnlyFlagsWithoutTouchingTheState) {
   config_.policy = ResetPolicy::kReportOnly;
   ASSERT_TRUE(monitor_.configure(config_, slam_->config().noise));

@@ -100,12 +100,14 @@ int run_paper_command(int argc, char** argv) {
       std::printf("{\"path\": \"%s\", \"test\": %ld, \"seed\": %ld, \"frames\": %d, \"mean_error\": %.6f, "
                   "\"failed\": %s, \"scale\": %.6f, \"rigid_bodies\": %d, \"id_to_xyz\": %llu, "
                   "\"final_inverse_depth\": %d, \"final_negative_rho\": %d, \"mean_landmarks\": %.2f, "
-                  "\"mean_matched\": %.2f, \"nis_mean\": %.4f, \"rho_projections\": %d, \"seconds\": %.3f}\n",
+                  "\"mean_matched\": %.2f, \"nis_mean\": %.4f, \"rho_projections\": %d, \"covariance_repairs\": %llu, "
+                  "\"covariance_min_pivot\": %.3g, \"seconds\": %.3f}\n",
                   std::string(name(path)).c_str(), test, seed + r, result.frames, result.mean_error,
                   result.failed ? "true" : "false", result.scale, result.rigid_bodies_created,
                   static_cast<unsigned long long>(result.id_to_xyz), result.final_inverse_depth,
                   result.final_negative_rho, result.mean_landmarks, result.mean_matched, result.nis_mean,
-                  result.rho_projections, result.seconds);
+                  result.rho_projections, static_cast<unsigned long long>(result.covariance_repairs),
+                  result.covariance_min_pivot, result.seconds);
     } else {
       std::printf("%s test %ld seed %ld: mean error %.2f%s (scale %.3f, %d rigid bodies, %.1f s)\n",
                   std::string(name(path)).c_str(), test, seed + r, result.mean_error, result.failed ? " FAILED" : "",

@@ -335,6 +335,8 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
     if (!(estimator->state().mean_data()[lm.offset + est::inverse_depth::kInverseDistance] > 0.0)) ++result.final_negative_rho;
   }
   result.id_to_xyz = health.id_to_xyz;
+  result.covariance_repairs = health.covariance_repairs;
+  result.covariance_min_pivot = health.covariance_min_pivot;
   result.deleted = health.deleted;
   result.nis_mean = health.nis_mean;
   result.mean_error = aligned_mean_error(result.estimate, result.truth, result.scale);

@@ -147,6 +147,7 @@ class FlightSoftware {
   [[nodiscard]] const odometry::OdometryTracker& tracker() const noexcept { return tracker_; }
   [[nodiscard]] const odometry::RoverFrameDecoder& decoder() const noexcept { return decoder_; }
   [[nodiscard]] const telemetry::HealthTelemetry& last_health() const noexcept { return health_packet_; }
+  [[nodiscard]] const telemetry::PoseTelemetry& last_pose() const noexcept { return pose_packet_; }
   [[nodiscard]] Timestamp start_time() const noexcept { return start_; }
   [[nodiscard]] const integrity::IntegrityMonitor& integrity() const noexcept { return monitor_; }
   [[nodiscard]] const integrity::InputGate& input_gate() const noexcept { return gate_; }
@@ -237,6 +238,7 @@ class FlightSoftware {
   telemetry::PacketEncoder encoder_;
   std::array<std::uint8_t, telemetry::kMaxPacketSize> packet_{};
   telemetry::HealthTelemetry health_packet_{};
+  telemetry::PoseTelemetry pose_packet_{};
 
   Timestamp start_{};
   Timestamp last_frame_time_ = Timestamp::invalid();
@@ -271,6 +273,8 @@ class FlightSoftware {
   integrity::IntegrityMonitor monitor_{};
   std::uint64_t resets_at_last_pose_ = 0;
   std::uint64_t resets_at_last_health_ = 0;
+  std::uint64_t repairs_at_last_pose_ = 0;    // the estimator's covariance repairs (pose flag 2, fault bit 9)
+  std::uint64_t repairs_at_last_health_ = 0;
   std::uint64_t lost_events_at_last_health_ = 0;
   std::uint64_t pending_reset_events_ = 0;              // divergences still to be reported as event 9
   integrity::Divergence pending_reason_ = integrity::Divergence::kNone;

@@ -24,6 +24,7 @@
 #include "cairn/core/point_quaternion.hpp"
 #include "cairn/core/status.hpp"
 #include "cairn/estimation/camera_projection.hpp"
+#include "cairn/estimation/covariance_audit.hpp"
 #include "cairn/estimation/ekf_state.hpp"
 #include "cairn/estimation/ekf_update.hpp"
 #include "cairn/estimation/landmark_table.hpp"
@@ -50,6 +51,8 @@ struct EstimatorConfig {
   bool delete_rigid_bodies = false;    // the paper keeps rigid bodies forever (spec §6.7)
   int max_landmarks = kMaxLandmarks;   // every landmark counts one, a rigid body too (spec §9.15)
   double min_variance = 1e-12;         // floor used by the covariance repair
+  // Positive-definiteness audit of the covariance at every end_frame() (covariance_audit.hpp).
+  CovarianceAuditConfig audit{};
 };
 
 struct PointObservation {
@@ -69,6 +72,12 @@ struct EstimatorHealth {
   std::uint64_t numerical_failures = 0;
   std::uint64_t instability_events = 0;  // updates where P_ij² > P_ii P_jj or P_ii ≤ 0 was seen
   std::uint64_t repaired_entries = 0;
+  // Covariance health (covariance_audit.hpp): slices checked, slices found not positive definite and inflated,
+  // sweeps of the whole landmark table completed, and the smallest Cholesky pivot seen since the last restart.
+  std::uint64_t covariance_slices_checked = 0;
+  std::uint64_t covariance_repairs = 0;  // audit repairs + instability events that changed entries
+  std::uint64_t covariance_sweeps = 0;
+  double covariance_min_pivot = 1.0;
   std::uint64_t faults = 0;            // non-finite / non-PSD state → safe reset
   std::uint64_t id_to_xyz = 0;
   std::uint64_t deleted = 0;
@@ -99,8 +108,12 @@ class Estimator {
                               UpdateResult* result = nullptr) noexcept;
   // Landmarks that were expected in the image but not observed this frame.
   void mark_missed(std::span<const LandmarkId> ids) noexcept;
-  // End of frame (spec §6.5 steps 5 and 8): ID → XYZ by the linearity index, deletion of lost landmarks.
+  // End of frame (spec §6.5 steps 5 and 8): ID → XYZ by the linearity index, deletion of lost landmarks, then
+  // audit_covariance().
   [[nodiscard]] Status end_frame() noexcept;
+  // The covariance audit's slices of this frame (covariance_audit.hpp, config().audit): repairs and the smallest
+  // pivot counted in health(); a slice that is not finite faults the estimator.
+  void audit_covariance() noexcept;
 
   // Predicted measurement of a point landmark (for association): z and S = H P Hᵀ + r.
   [[nodiscard]] Status predict_point(LandmarkId id, const Eigen::Matrix2d& r, Eigen::Vector2d& z,
@@ -174,6 +187,7 @@ class Estimator {
   std::array<MeasurementBlock, kMaxMeasurementBlocks> blocks_{};
   std::array<BlockOutcome, kMaxMeasurementBlocks> outcomes_{};
   MotionPrediction prediction_{};
+  CovarianceAudit audit_{};
 };
 
 }  // namespace cairn::estimation

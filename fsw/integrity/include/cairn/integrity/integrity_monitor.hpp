@@ -2,7 +2,8 @@
 // The estimator integrity monitor: watches the rover EKF for divergence and plans the configured reset policy's
 // reset, which the pipeline applies (slam::FusionLoop). Checks, from cheapest to dearest:
 //   - the estimator's own fault counter (it reset itself to the configured start pose: a rover far from its
-//     start needs better than that);
+//     start needs better than that), and its covariance repairs (the audit of estimation/covariance_audit.hpp
+//     found a slice not positive semi-definite, or an update a correlation beyond ±1);
 //   - the robot block: a finite mean, |q| within quaternion_norm_tolerance of 1, |t| ≤ max_position_m,
 //     |v| ≤ max_speed_mps, the position σ ≤ max_position_sigma_m; its 16×16 covariance symmetric positive
 //     semi-definite (the eigenvalues of the symmetric part ≥ −psd_tolerance · the largest; the quaternion
@@ -150,6 +151,7 @@ class IntegrityMonitor {
   double nis_sum_seen_ = 0.0;
   std::uint64_t gated_seen_ = 0;
   std::uint64_t faults_seen_ = 0;
+  std::uint64_t repairs_seen_ = 0;
   bool started_ = false;
 };
 

@@ -27,7 +27,7 @@ enum class EstimatorMode : std::uint8_t {
 namespace pose_flags {
 inline constexpr std::uint8_t kOdometryUsed = 1u << 0;
 inline constexpr std::uint8_t kVisionUpdated = 1u << 1;    // a vision update since the previous pose packet
-inline constexpr std::uint8_t kCovarianceRepaired = 1u << 2;  // symmetrised/clamped this cycle
+inline constexpr std::uint8_t kCovarianceRepaired = 1u << 2;  // the estimator repaired its covariance since the previous packet
 inline constexpr std::uint8_t kReset = 1u << 3;            // the state was reinitialised since the previous packet
 inline constexpr std::uint8_t kStale = 1u << 4;            // no measurement within the staleness limit
 }  // namespace pose_flags
@@ -73,6 +73,7 @@ inline constexpr std::uint32_t kHeapAfterInit = 1u << 5;
 inline constexpr std::uint32_t kRealtimeDegraded = 1u << 6;    // a configured real-time setup step failed
 inline constexpr std::uint32_t kClockFailure = 1u << 7;
 inline constexpr std::uint32_t kVisionLost = 1u << 8;         // the visual SLAM is in lost mode (matches collapsed)
+inline constexpr std::uint32_t kCovarianceRepaired = 1u << 9; // the estimator repaired its covariance in the period
 }  // namespace fault_flags
 
 namespace exec_flags {

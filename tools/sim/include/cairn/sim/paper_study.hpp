@@ -69,6 +69,8 @@ struct PaperRunResult {
   double mean_visible = 0.0;
   double mean_landmarks = 0.0;
   std::uint64_t id_to_xyz = 0;
+  std::uint64_t covariance_repairs = 0;   // the estimator's covariance audit (and instability) repairs
+  double covariance_min_pivot = 1.0;      // the smallest LDLᵀ pivot the audit saw
   std::uint64_t deleted = 0;
   double nis_mean = 0.0;            // NIS per dof over accepted blocks (1 if consistent)
   int final_inverse_depth = 0;      // inverse-depth landmarks at the end, and how many of them have ρ ≤ 0
