@@ -141,6 +141,8 @@ executive:
 telemetry:
   destination: "127.0.0.1:5600" # cairn-ground --listen; --telemetry overrides it
   pose_rate_hz: 10              # divides the telemetry task's rate (50 Hz with the schedule above)
+  # MAVLink 2 to an autopilot (docs/mavlink.md); --mavlink ADDR:PORT turns it on without this section:
+  # mavlink: {destination: "192.168.1.10:14550", system_id: 1, component_id: 197}
 
 heartbeat:
   enabled: false                # true on the rover: toggles a watchdog GPIO once per healthy major frame

@@ -103,6 +103,7 @@ Status FlightSoftware::init(const FswConfig& config, const FlightHal& hal, const
     return Status::kConfig;
   }
   fusion_ = std::make_unique<slam::FusionLoop>(*slam_, tracker_, monitor_);
+  mavlink_.init(config_.telemetry.mavlink, hal.mavlink);
   if (options_.trajectory_capacity > 0 && !ok(trajectory_.init(options_.trajectory_capacity))) {
     error = "the trajectory log cannot be allocated";
     return Status::kConfig;
@@ -347,13 +348,7 @@ void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
           static_cast<float>(e.covariance(static_cast<int>(r), static_cast<int>(c)));
     }
   }
-  if (h.fault_latched || monitor_.status().diverged) {
-    out.mode = telemetry::EstimatorMode::kFault;
-  } else if (h.predictions == 0) {
-    out.mode = telemetry::EstimatorMode::kInitialising;
-  } else {
-    out.mode = e.tracking ? telemetry::EstimatorMode::kTracking : telemetry::EstimatorMode::kDeadReckoning;
-  }
+  out.mode = estimator_mode();
   out.flags = 0;
   if (fusion_->odometry_in_use()) out.flags |= telemetry::pose_flags::kOdometryUsed;
   if (h.updates > updates_at_last_pose_) out.flags |= telemetry::pose_flags::kVisionUpdated;
@@ -364,9 +359,30 @@ void FlightSoftware::fill_pose(telemetry::PoseTelemetry& out) noexcept {
   out.estimate_sequence = estimate_runs_;
 }
 
+telemetry::EstimatorMode FlightSoftware::estimator_mode() const noexcept {
+  const estimation::EstimatorHealth& h = slam_->estimator().health();
+  if (h.fault_latched || monitor_.status().diverged) return telemetry::EstimatorMode::kFault;
+  if (h.predictions == 0) return telemetry::EstimatorMode::kInitialising;
+  return slam_->estimate().tracking ? telemetry::EstimatorMode::kTracking : telemetry::EstimatorMode::kDeadReckoning;
+}
+
+std::uint64_t FlightSoftware::estimate_resets() const noexcept {
+  return slam_->health().relocalisations + monitor_.counters().resets;
+}
+
+// The pose packet's estimate, in MAVLink's frames, on the MAVLink link (docs/mavlink.md).
+void FlightSoftware::send_odometry(Timestamp time, telemetry::EstimatorMode mode) noexcept {
+  telemetry::mavlink::Odometry m = telemetry::mavlink::to_odometry(motion_of(*slam_, time));
+  m.reset_counter = static_cast<std::uint8_t>(estimate_resets() & 0xFFu);
+  m.estimator_type = telemetry::mavlink::kMavEstimatorTypeVio;
+  m.quality = odometry_quality(mode, fusion_->odometry_in_use());
+  mavlink_.send_odometry(m);
+}
+
 void FlightSoftware::send_pose() noexcept {
   telemetry::PoseTelemetry pose;
   fill_pose(pose);
+  if (mavlink_.enabled()) send_odometry(pose.time, pose.mode);
   const Result<std::size_t> n = encoder_.encode(pose, packet_);
   if (!n.ok()) return;
   if (send(std::span<const std::uint8_t>(packet_.data(), n.value()))) ++poses_sent_;
@@ -409,6 +425,7 @@ void FlightSoftware::TelemetryTask::run(const exec::TickContext& context) noexce
     f_.last_bus_state_ = state;
   }
   f_.report_episodes(context.frame_start);
+  if (f_.mavlink_.heartbeat_due(context.frame_start)) f_.mavlink_.send_heartbeat(context.frame_start, f_.estimator_mode());
   if (f_.telemetry_runs_++ % f_.pose_divisor_ == 0) f_.send_pose();
 }
 
@@ -533,6 +550,7 @@ FlightSummary FlightSoftware::summary() const noexcept {
   s.divergences = monitor_.counters().divergences;
   s.resets = monitor_.counters().resets;
   s.frames_suspended = fusion_->counters().frames_suspended;
+  s.mavlink = mavlink_.counters();
   return s;
 }
 

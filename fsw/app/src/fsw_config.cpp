@@ -260,8 +260,18 @@ void read_executive(ConfigNode n, FswConfig& c) {
   n.finish();
 }
 
+void read_mavlink(ConfigNode n, MavlinkSettings& m) {
+  m.enabled = n.is_map();
+  if (!m.enabled) return;
+  m.destination = n.text("destination");
+  m.system_id = static_cast<std::uint8_t>(n.integer_or("system_id", m.system_id, 1, 255));
+  m.component_id = static_cast<std::uint8_t>(n.integer_or("component_id", m.component_id, 1, 255));
+  n.finish();
+}
+
 void read_telemetry(ConfigNode n, FswConfig& c) {
   c.telemetry.destination = n.text("destination");
+  read_mavlink(n.optional_section("mavlink"), c.telemetry.mavlink);
   c.telemetry.pose_rate_hz = n.number("pose_rate_hz", 0.01, 1000.0);
   // The pose rate must be the telemetry task's rate divided by a whole number.
   const exec::TaskSpec& t = c.tasks[static_cast<std::size_t>(TaskId::kTelemetry)];

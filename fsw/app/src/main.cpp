@@ -1,5 +1,5 @@
-// cairn-fsw --config FILE [--replay DIR] [--realtime] [--telemetry ADDR:PORT] [--dead-reckoning]
-//           [--map-out FILE] [--trajectory FILE] [--max-duration S] [--faults FILE]
+// cairn-fsw --config FILE [--replay DIR] [--realtime] [--telemetry ADDR:PORT] [--mavlink ADDR:PORT]
+//           [--dead-reckoning] [--map-out FILE] [--trajectory FILE] [--max-duration S] [--faults FILE]
 //
 // The flight program: reads the configuration, builds the HAL (replay drivers with --replay, the real drivers
 // otherwise), wires the tasks into the cyclic executive (flight_software.hpp) and runs until the recording is
@@ -51,6 +51,7 @@ struct Options {
   std::string replay;
   bool realtime = false;
   std::string telemetry;
+  std::string mavlink;
   bool dead_reckoning = false;
   std::string map_out;
   std::string trajectory;
@@ -59,13 +60,16 @@ struct Options {
 };
 
 constexpr const char* kUsage =
-    "usage: cairn-fsw --config FILE [--replay DIR] [--realtime] [--telemetry ADDR:PORT] [--dead-reckoning]\n"
-    "                 [--map-out FILE] [--trajectory FILE] [--max-duration SECONDS] [--faults FILE]\n"
+    "usage: cairn-fsw --config FILE [--replay DIR] [--realtime] [--telemetry ADDR:PORT] [--mavlink ADDR:PORT]\n"
+    "                 [--dead-reckoning] [--map-out FILE] [--trajectory FILE] [--max-duration SECONDS]\n"
+    "                 [--faults FILE]\n"
     "  --config          the rover configuration (config/rover.yaml; keys: docs/configuration.md)\n"
     "  --replay          run on a recording (docs/recording-format.md) instead of the real drivers\n"
     "  --realtime        replay at wall-clock speed (default: as fast as possible, deterministic), and apply\n"
     "                    the configuration's realtime section (mlockall, SCHED_FIFO, CPU pinning)\n"
     "  --telemetry       send telemetry to ADDR:PORT instead of the configured destination\n"
+    "  --mavlink         send MAVLink 2 HEARTBEAT and ODOMETRY to ADDR:PORT (turns the output on; overrides\n"
+    "                    telemetry.mavlink.destination; docs/mavlink.md)\n"
     "  --dead-reckoning  odometry only: no vision updates (the baseline of the demo)\n"
     "  --map-out         write the final map as CSV at exit (id,type,x,y,z; rigid bodies with their points)\n"
     "  --trajectory      write the pose after every fused camera frame as TUM at exit (with --replay; the\n"
@@ -93,7 +97,7 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       o.realtime = true;
     } else if (arg == "--dead-reckoning") {
       o.dead_reckoning = true;
-    } else if (arg == "--config" || arg == "--replay" || arg == "--telemetry" || arg == "--map-out" || arg == "--trajectory" ||
+    } else if (arg == "--config" || arg == "--replay" || arg == "--telemetry" || arg == "--mavlink" || arg == "--map-out" || arg == "--trajectory" ||
                arg == "--max-duration" || arg == "--faults") {
       const char* v = value();
       if (v == nullptr) {
@@ -103,6 +107,7 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       if (arg == "--config") o.config = v;
       if (arg == "--replay") o.replay = v;
       if (arg == "--telemetry") o.telemetry = v;
+      if (arg == "--mavlink") o.mavlink = v;
       if (arg == "--map-out") o.map_out = v;
       if (arg == "--trajectory") o.trajectory = v;
       if (arg == "--faults") o.faults = v;
@@ -162,6 +167,7 @@ struct Rig {
   std::unique_ptr<hal::CanBus> can;
   std::unique_ptr<hal::Camera> camera;
   std::unique_ptr<udp::UdpLink> link;
+  std::unique_ptr<udp::UdpLink> mavlink;  // null: MAVLink off
   std::unique_ptr<hal::Gpio> heartbeat;
 #if CAIRN_HAVE_GPIOD
   std::unique_ptr<gpiod::LibgpiodChip> chip;
@@ -472,6 +478,10 @@ void report_run(const app::FlightSoftware& flight, const app::FlightSummary& s) 
                eh.frame_max.seconds_f() * 1e3, eh.wake_latency_max.seconds_f() * 1e3);
   std::fprintf(stderr, "cairn-fsw: link: send max %.3f ms, %llu sends over %.3f ms\n", s.send_max.seconds_f() * 1e3,
                static_cast<unsigned long long>(s.slow_sends), app::kSlowSend.seconds_f() * 1e3);
+  std::fprintf(stderr, "cairn-fsw: mavlink: heartbeats=%llu odometry=%llu send_failures=%llu reset_counter=%llu\n",
+               static_cast<unsigned long long>(s.mavlink.heartbeats), static_cast<unsigned long long>(s.mavlink.odometry),
+               static_cast<unsigned long long>(s.mavlink.send_failures),
+               static_cast<unsigned long long>(flight.estimate_resets() & 0xFFu));
   // The estimator's own counts, as key=value pairs for scripts (the demo's report reads them).
   const estimation::EstimatorHealth& est = flight.slam().estimator().health();
   const slam::RoverSlamHealth& sh = flight.slam().health();
@@ -540,6 +550,16 @@ int main(int argc, char** argv) {
                  config.telemetry.destination.c_str());
     return options->telemetry.empty() ? 1 : 2;
   }
+  app::MavlinkSettings& mavlink = config.telemetry.mavlink;
+  if (!options->mavlink.empty()) {
+    mavlink.enabled = true;
+    mavlink.destination = options->mavlink;
+  }
+  if (mavlink.enabled && (!ok(udp::parse_endpoint(mavlink.destination, address, port)) || port == 0)) {
+    std::fprintf(stderr, "cairn-fsw: MAVLink destination '%s': expected IPv4 ADDR:PORT with a port in 1..65535\n",
+                 mavlink.destination.c_str());
+    return options->mavlink.empty() ? 1 : 2;
+  }
 
   Rig rig;
   const bool replay = !options->replay.empty();
@@ -552,6 +572,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cairn-fsw: telemetry destination %s: cannot open a UDP socket (%s: %s)\n",
                  uc.destination.c_str(), to_string(s), std::strerror(rig.link->last_errno()));
     return 1;
+  }
+
+  // MAVLink: a socket and destination of its own, through the same UDP driver as the CCSDS telemetry.
+  if (mavlink.enabled) {
+    rig.mavlink = std::make_unique<udp::UdpLink>();
+    udp::UdpConfig mc;
+    mc.destination = mavlink.destination;
+    if (const Status s = rig.mavlink->open(mc); !ok(s)) {
+      std::fprintf(stderr, "cairn-fsw: MAVLink destination %s: cannot open a UDP socket (%s: %s)\n",
+                   mc.destination.c_str(), to_string(s), std::strerror(rig.mavlink->last_errno()));
+      return 1;
+    }
   }
 
   app::FlightOptions fo;
@@ -579,6 +611,7 @@ int main(int argc, char** argv) {
   hal.can = rig.can.get();
   hal.camera = rig.camera.get();
   hal.link = rig.link.get();
+  hal.mavlink = rig.mavlink.get();
   hal.heartbeat = rig.heartbeat.get();
   // Fault injection: decorators between the drivers and the flight software, timed from the run's start.
   FaultRig faults;
@@ -599,9 +632,10 @@ int main(int argc, char** argv) {
   sigemptyset(&act.sa_mask);
   sigaction(SIGINT, &act, nullptr);
   sigaction(SIGTERM, &act, nullptr);
-  std::fprintf(stderr, "cairn-fsw: running (%s%s), telemetry to %s\n",
+  std::fprintf(stderr, "cairn-fsw: running (%s%s), telemetry to %s%s%s\n",
                replay ? (options->realtime ? "replay at wall speed" : "fast replay") : "real drivers",
-               options->dead_reckoning ? ", dead reckoning" : "", config.telemetry.destination.c_str());
+               options->dead_reckoning ? ", dead reckoning" : "", config.telemetry.destination.c_str(),
+               mavlink.enabled ? ", MAVLink to " : "", mavlink.enabled ? mavlink.destination.c_str() : "");
   if (!app::heap_counter_active()) std::fprintf(stderr, "cairn-fsw: warning: the heap counter is not active\n");
 
   app::FlightSummary summary;

@@ -193,6 +193,8 @@ TEST_F(CairnFsw, AMissingConfigurationFileOrRecordingIsAClearErrorWithANonZeroEx
   EXPECT_NE(err.find("not a recording"), std::string::npos) << err;
   EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", dir_.string(), "--telemetry", "localhost"}, err), 2);
   EXPECT_NE(err.find("telemetry destination 'localhost'"), std::string::npos) << err;
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", dir_.string(), "--mavlink", "127.0.0.1"}, err), 2);
+  EXPECT_NE(err.find("MAVLink destination '127.0.0.1'"), std::string::npos) << err;
   EXPECT_EQ(run_fsw({"--config", c.string(), "--frobnicate"}, err), 2);
   EXPECT_NE(err.find("unknown argument '--frobnicate'"), std::string::npos) << err;
 }

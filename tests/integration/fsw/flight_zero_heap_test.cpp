@@ -1,8 +1,14 @@
 // The flight software in-process on the replay drivers: a long fast replay of a recording written here makes no
 // heap call after init (the allocation guard counts every malloc/new of this thread), and the tasks do what the
 // schedule says (every frame estimated, every CAN frame decoded into the tracker, health at 1 Hz).
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
+
+#include <array>
+#include <vector>
 
 #include <filesystem>
 #include <fstream>
@@ -25,6 +31,43 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A UDP socket on an ephemeral loopback port that keeps what arrives (the MAVLink output's receiver).
+class LoopbackReceiver {
+ public:
+  LoopbackReceiver() {
+    fd_ = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t n = sizeof a;
+    if (fd_ < 0 || bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n) != 0) {
+      return;
+    }
+    port_ = ntohs(a.sin_port);
+  }
+  ~LoopbackReceiver() {
+    if (fd_ >= 0) close(fd_);
+  }
+  [[nodiscard]] std::uint16_t port() const { return port_; }
+  // The datagrams waiting now (the socket buffer may have dropped some of a long run).
+  std::vector<std::vector<std::uint8_t>> drain() {
+    std::vector<std::vector<std::uint8_t>> out;
+    std::array<std::uint8_t, 2048> b{};
+    for (;;) {
+      const ssize_t n = recv(fd_, b.data(), b.size(), MSG_DONTWAIT);
+      if (n <= 0) break;
+      out.emplace_back(b.begin(), b.begin() + n);
+    }
+    return out;
+  }
+
+ private:
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+};
+
+// With the MAVLink output on (telemetry.mavlink, as cairn-fsw --mavlink sets it), beside the CCSDS telemetry.
 TEST(FlightSoftware, ALongFastReplayTouchesNoHeapAfterInit) {
   const fs::path dir = fs::temp_directory_path() / ("cairn_flight_heap_" + std::to_string(getpid()));
   test::TestRecordingOptions o;
@@ -52,9 +95,17 @@ TEST(FlightSoftware, ALongFastReplayTouchesNoHeapAfterInit) {
   udp::UdpConfig uc;
   uc.destination = "127.0.0.1:9";  // nobody listens: the failing sends are counted, and must not allocate either
   ASSERT_EQ(link.open(uc), Status::kOk);
+  LoopbackReceiver autopilot;
+  ASSERT_NE(autopilot.port(), 0);
+  config.telemetry.mavlink.enabled = true;
+  config.telemetry.mavlink.destination = "127.0.0.1:" + std::to_string(autopilot.port());
+  udp::UdpLink mavlink;
+  udp::UdpConfig mc;
+  mc.destination = config.telemetry.mavlink.destination;
+  ASSERT_EQ(mavlink.open(mc), Status::kOk);
 
   auto flight = std::make_unique<FlightSoftware>();
-  FlightHal hal{&clock, &can, &camera, &link, nullptr};
+  FlightHal hal{&clock, &can, &camera, &link, nullptr, &mavlink};
   ASSERT_EQ(flight->init(config, hal, FlightOptions{}, error), Status::kOk) << error;
   ASSERT_EQ(flight->start(error), Status::kOk) << error;
 
@@ -88,6 +139,14 @@ TEST(FlightSoftware, ALongFastReplayTouchesNoHeapAfterInit) {
   const double yaw = 2.0 * std::atan2(e.eta_map_body.q[3], e.eta_map_body.q[0]);
   EXPECT_NEAR(yaw, 2.0, 0.3);
   EXPECT_EQ(flight->last_health().heap_allocs_after_init, 0u);
+  // The MAVLink output ran all along: ODOMETRY at the pose rate (10 Hz) and a HEARTBEAT a second.
+  EXPECT_GE(s.mavlink.odometry, 200u);
+  EXPECT_GE(s.mavlink.heartbeats, 20u);
+  EXPECT_LE(s.mavlink.heartbeats, 22u);
+  EXPECT_EQ(s.mavlink.send_failures, 0u);
+  const std::vector<std::vector<std::uint8_t>> frames_received = autopilot.drain();
+  ASSERT_FALSE(frames_received.empty());
+  EXPECT_EQ(frames_received.front()[0], telemetry::mavlink::kStx);
 }
 
 }  // namespace

@@ -108,6 +108,27 @@ TEST(FswConfig, CanMessagesNameTheDbcMessagesTheFlightKeeps) {
   EXPECT_NE(nested.find("can.messages[1]: expected a name"), std::string::npos) << nested;
 }
 
+TEST(FswConfig, TheMavlinkSectionTurnsTheOutputOnWithItsDestinationAndIds) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(rover_yaml(), "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_FALSE(c.telemetry.mavlink.enabled) << "absent: no MAVLink output";
+  const std::string line = "  pose_rate_hz: 10";
+  ASSERT_TRUE(parse_fsw_config(edited(line, line + "\n  mavlink: {destination: \"10.0.0.2:14550\", system_id: 3}"),
+                               "/cfg/rover.yaml", c, error))
+      << error;
+  EXPECT_TRUE(c.telemetry.mavlink.enabled);
+  EXPECT_EQ(c.telemetry.mavlink.destination, "10.0.0.2:14550");
+  EXPECT_EQ(c.telemetry.mavlink.system_id, 3);
+  EXPECT_EQ(c.telemetry.mavlink.component_id, 197) << "default: MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY";
+  const std::string zero = error_of(edited(line, line + "\n  mavlink: {destination: \"10.0.0.2:14550\", system_id: 0}"));
+  EXPECT_NE(zero.find(":144: telemetry.mavlink.system_id: expected an integer in [1, 255], got 0"), std::string::npos) << zero;
+  const std::string missing = error_of(edited(line, line + "\n  mavlink: {component_id: 1}"));
+  EXPECT_NE(missing.find("telemetry.mavlink: missing key 'destination'"), std::string::npos) << missing;
+  const std::string unknown = error_of(edited(line, line + "\n  mavlink: {destination: \"10.0.0.2:1\", sysid: 1}"));
+  EXPECT_NE(unknown.find("telemetry.mavlink.sysid: unknown key"), std::string::npos) << unknown;
+}
+
 TEST(FswConfig, DistortionCoefficientsMustMatchTheirModel) {
   EXPECT_NE(error_of(edited("distortion_model: none      # none", "distortion_model: radtan      # none"))
                 .find("camera.lens.distortion: expected 4 or 5 coefficients k1, k2, p1, p2[, k3], got 0"),

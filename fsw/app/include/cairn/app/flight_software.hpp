@@ -8,7 +8,8 @@
 //   estimate  : the fusion time t_f = now − horizon (the end of the data while draining); for each queued frame
 //               with time ≤ t_f in time order: FusionLoop.fuse_frame (odometry up to the frame, then the frame
 //               pipeline); then FusionLoop.advance_to(t_f) and the integrity check (fsw/slam fusion_loop.hpp)
-//   telemetry : executive events -> event packets; every k-th run a pose packet (configured rate)
+//   telemetry : executive events -> event packets; every k-th run a pose packet (configured rate); with MAVLink
+//               on, an ODOMETRY frame beside each pose packet and a HEARTBEAT once a second (mavlink_output.hpp)
 //   health    : the health packet (executive timing, drivers, landmarks by type, NIS, heap, faults)
 // The heartbeat GPIO is the executive's: it toggles once per major frame in which every task met its budget.
 //
@@ -22,6 +23,7 @@
 
 #include "cairn/app/decoded_faults.hpp"
 #include "cairn/app/fsw_config.hpp"
+#include "cairn/app/mavlink_output.hpp"
 #include "cairn/core/status.hpp"
 #include "cairn/exec/executive.hpp"
 #include "cairn/exec/realtime.hpp"
@@ -52,6 +54,7 @@ struct FlightHal {
   hal::Camera* camera = nullptr;        // may be null: no camera (odometry only)
   hal::DatagramLink* link = nullptr;
   hal::Gpio* heartbeat = nullptr;       // may be null unless the configuration enables the heartbeat
+  hal::DatagramLink* mavlink = nullptr; // may be null: no MAVLink output (telemetry.mavlink, --mavlink)
 };
 
 struct FlightOptions {
@@ -85,6 +88,7 @@ struct FlightSummary {
   std::uint64_t divergences = 0;        // integrity monitor
   std::uint64_t resets = 0;
   std::uint64_t frames_suspended = 0;   // frames not given to vision after a reset (dead-reckoning policy)
+  MavlinkCounters mavlink{};            // all 0 with MAVLink off
 };
 
 // Inputs dropped on the way in, by reason, since start (the health packet's fields of the same names,
@@ -154,6 +158,8 @@ class FlightSoftware {
   [[nodiscard]] const slam::FusionCounters& fusion_counters() const noexcept { return fusion_->counters(); }
   // The pose after every fused frame (empty unless FlightOptions::trajectory_capacity is set).
   [[nodiscard]] const slam::PoseLog& trajectory() const noexcept { return trajectory_; }
+  // ODOMETRY.reset_counter before its 8-bit wrap: relocalisations that moved the pose plus integrity resets.
+  [[nodiscard]] std::uint64_t estimate_resets() const noexcept;
 
  private:
   class CanRxTask final : public exec::Task {
@@ -205,6 +211,8 @@ class FlightSoftware {
   void fill_input_drops(telemetry::HealthTelemetry& h) const noexcept;
   void send_event(const telemetry::Event& event) noexcept;
   void fill_pose(telemetry::PoseTelemetry& out) noexcept;
+  [[nodiscard]] telemetry::EstimatorMode estimator_mode() const noexcept;
+  void send_odometry(Timestamp time, telemetry::EstimatorMode mode) noexcept;
   void run_integrity(Timestamp now) noexcept;
   void send_episode(telemetry::EventId id, const integrity::EpisodeReport& r, std::int64_t arg0, std::int64_t arg1,
                     Timestamp t) noexcept;
@@ -237,6 +245,7 @@ class FlightSoftware {
   telemetry::PacketEncoder encoder_;
   std::array<std::uint8_t, telemetry::kMaxPacketSize> packet_{};
   telemetry::HealthTelemetry health_packet_{};
+  MavlinkOutput mavlink_{};
 
   Timestamp start_{};
   Timestamp last_frame_time_ = Timestamp::invalid();

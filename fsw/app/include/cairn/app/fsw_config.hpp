@@ -51,9 +51,18 @@ struct CameraSettings {
   PointQuaternion eta_body_camera{};
 };
 
+// MAVLink 2 output to an autopilot (section telemetry.mavlink, or cairn-fsw --mavlink; docs/mavlink.md).
+struct MavlinkSettings {
+  bool enabled = false;
+  std::string destination;
+  std::uint8_t system_id = 1;       // the autopilot's, as a companion computer's component would be
+  std::uint8_t component_id = 197;  // MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY
+};
+
 struct TelemetrySettings {
   std::string destination = "127.0.0.1:5600";
   double pose_rate_hz = 10.0;
+  MavlinkSettings mavlink{};
 };
 
 struct HeartbeatSettings {
