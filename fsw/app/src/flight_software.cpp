@@ -425,7 +425,9 @@ void FlightSoftware::TelemetryTask::run(const exec::TickContext& context) noexce
     f_.last_bus_state_ = state;
   }
   f_.report_episodes(context.frame_start);
-  if (f_.mavlink_.heartbeat_due(context.frame_start)) f_.mavlink_.send_heartbeat(context.frame_start, f_.estimator_mode());
+  if (f_.mavlink_.heartbeat_due(context.frame_start)) {
+    f_.mavlink_.send_heartbeat(context.frame_start, f_.estimator_mode());
+  }
   if (f_.telemetry_runs_++ % f_.pose_divisor_ == 0) f_.send_pose();
 }
 

@@ -97,8 +97,8 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       o.realtime = true;
     } else if (arg == "--dead-reckoning") {
       o.dead_reckoning = true;
-    } else if (arg == "--config" || arg == "--replay" || arg == "--telemetry" || arg == "--mavlink" || arg == "--map-out" || arg == "--trajectory" ||
-               arg == "--max-duration" || arg == "--faults") {
+    } else if (arg == "--config" || arg == "--replay" || arg == "--telemetry" || arg == "--mavlink" ||
+               arg == "--map-out" || arg == "--trajectory" || arg == "--max-duration" || arg == "--faults") {
       const char* v = value();
       if (v == nullptr) {
         exit_code = usage_error(arg + " needs a value");

@@ -8,7 +8,8 @@
 // its own (one MAVLink 2 frame filling it exactly, its CRC with the CRC_EXTRA of the official definition:
 // MavLinkPacketSplitter.validatePacket, no lax mode) and decoded field by field with node-mavlink's
 // deserialiser and the mavlink-mappings field tables (wire order of the XML). The whole capture also runs through
-// node-mavlink's stream parser (the splitter and parser createMavLinkStream pipes), whose counts of valid and invalid frames are reported.
+// node-mavlink's stream parser (the splitter and parser createMavLinkStream pipes), whose counts of valid and
+// invalid frames are reported.
 // OUT is JSON: {frames: [{verdict, length_ok, header, message, fields}], stream: {valid, invalid, unknown},
 // crc_extra: {HEARTBEAT, ODOMETRY}}. Floats are plain JSON numbers except NaN and infinities (strings);
 // u64 values are decimal strings.

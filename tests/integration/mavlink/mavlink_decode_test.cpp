@@ -82,7 +82,8 @@ class NodeMavlink : public ::testing::Test {
     {
       std::ofstream f(in, std::ios::binary);
       for (const Bytes& d : datagrams) {
-        const std::uint8_t n[2] = {static_cast<std::uint8_t>(d.size() & 0xFF), static_cast<std::uint8_t>(d.size() >> 8)};
+        const std::uint8_t n[2] = {static_cast<std::uint8_t>(d.size() & 0xFF),
+                                   static_cast<std::uint8_t>(d.size() >> 8)};
         f.write(reinterpret_cast<const char*>(n), 2);
         f.write(reinterpret_cast<const char*>(d.data()), static_cast<std::streamsize>(d.size()));
       }
