@@ -57,7 +57,7 @@ camera:
   lens:
     model: pinhole              # pinhole | equidistant | omni
     intrinsics: [400, 400, 319.5, 239.5]   # fx, fy, cx, cy [px]
-    distortion_model: none      # none | radtan (k1, k2, p1, p2[, k3]) | equidistant (k1..k4) (omni: radtan + xi)
+    distortion_model: none      # none | radtan (k1, k2, p1, p2[, k3]) | equidistant (k1..k4) (omni: radtan + xi) | radial-pixel (k1, k2 on pixel offsets)
     distortion: []
   # Maps camera coordinates (z forward, x right, y down) into the body frame: 0.30 m ahead, 0.85 m up, pitched
   # 20 degrees down. Row-major 4x4.

@@ -79,7 +79,7 @@ void read_lens(ConfigNode n, FswConfig& c) {
   lens.cx = k[2];
   lens.cy = k[3];
   if (!(lens.fx > 0.0) || !(lens.fy > 0.0)) n.error("intrinsics", "expected positive focal lengths fx, fy");
-  const int distortion = n.choice_or("distortion_model", 0, {"none", "radtan", "equidistant"});
+  const int distortion = n.choice_or("distortion_model", 0, {"none", "radtan", "equidistant", "radial-pixel"});
   const std::vector<double> d = n.has("distortion") ? n.numbers("distortion", -1, -1e3, 1e3) : std::vector<double>{};
   switch (model) {
     case 0: lens.kind = vision::LensKind::kPinholeRadTan; break;
@@ -100,6 +100,12 @@ void read_lens(ConfigNode n, FswConfig& c) {
   } else if (distortion == 2 && model == 1) {
     min_terms = max_terms = 4;
     expected = "4 coefficients k1..k4";
+  } else if (distortion == 3 && model == 0) {
+    min_terms = max_terms = 2;
+    expected = "2 coefficients k1 [1/px^2], k2 [1/px^4]";
+    lens.kind = vision::LensKind::kPinholeRadialPixel;
+  } else if (distortion == 3) {
+    n.error("distortion_model", "distortion_model radial-pixel needs lens model pinhole");
   } else {
     n.error("distortion_model", model == 1 ? "the equidistant lens takes distortion_model equidistant (or none)"
                                            : "distortion_model equidistant needs lens model equidistant");

@@ -1,4 +1,4 @@
-// The three lens models and the factory. Conventions follow OpenCV's calib3d, fisheye and ccalib/omnidir
+// The three lens models (pinhole serving two distortion kinds) and the factory. Conventions follow OpenCV's calib3d, fisheye and ccalib/omnidir
 // modules so that OpenCV serves as the test oracle; the analytic Jacobians are derived from the same formulas.
 #include "cairn/vision/lens_models.hpp"
 
@@ -13,10 +13,31 @@ constexpr double kResidualTolerance = 1e-14;  // normalised image units; ~1e-11 
 
 struct RadTan {
   double k1, k2, k3, p1, p2;
+  double weight_x = 1.0;  // r² = weight_x x² + weight_y y² (pixel radii: fx², fy²); tangential terms need 1, 1
+  double weight_y = 1.0;
 };
+
+// Radial distortion with r² measured in pixels of the undistorted image (kPinholeRadialPixel), and its Jacobian.
+void distort_weighted_radial(const RadTan& d, double x, double y, double& xd, double& yd, Eigen::Matrix2d* jac) noexcept {
+  const double r2 = d.weight_x * x * x + d.weight_y * y * y;
+  const double radial = 1.0 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+  xd = x * radial;
+  yd = y * radial;
+  if (jac != nullptr) {
+    const double dradial_dr2 = d.k1 + r2 * (2.0 * d.k2 + 3.0 * d.k3 * r2);
+    (*jac)(0, 0) = radial + 2.0 * d.weight_x * x * x * dradial_dr2;
+    (*jac)(0, 1) = 2.0 * d.weight_y * x * y * dradial_dr2;
+    (*jac)(1, 0) = 2.0 * d.weight_x * x * y * dradial_dr2;
+    (*jac)(1, 1) = radial + 2.0 * d.weight_y * y * y * dradial_dr2;
+  }
+}
 
 // Radial-tangential distortion of a normalised point and its 2x2 Jacobian (Brown-Conrady, OpenCV order).
 void distort(const RadTan& d, double x, double y, double& xd, double& yd, Eigen::Matrix2d* jac) noexcept {
+  if (d.weight_x != 1.0 || d.weight_y != 1.0) {
+    distort_weighted_radial(d, x, y, xd, yd, jac);
+    return;
+  }
   const double r2 = x * x + y * y;
   const double radial = 1.0 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
   xd = x * radial + 2.0 * d.p1 * x * y + d.p2 * (r2 + 2.0 * x * x);
@@ -72,6 +93,9 @@ bool finite_params(const LensParams& p) noexcept {
 }
 
 RadTan radtan_of(const LensParams& p, bool with_k3) noexcept {
+  if (p.kind == LensKind::kPinholeRadialPixel) {
+    return RadTan{p.distortion[0], p.distortion[1], 0.0, 0.0, 0.0, p.fx * p.fx, p.fy * p.fy};
+  }
   return RadTan{p.distortion[0], p.distortion[1], with_k3 ? p.distortion[4] : 0.0, p.distortion[2], p.distortion[3]};
 }
 
@@ -83,13 +107,17 @@ bool finite3(const Eigen::Vector3d& v) noexcept { return v.allFinite(); }
 // Pinhole + radial-tangential.
 
 PinholeRadTan::PinholeRadTan(const LensParams& params) noexcept : params_(params) {
-  // The scan reaches r = 20 (87° off axis): far past any pinhole lens's field.
-  const double r = radial_monotonic_limit(params.distortion[0], params.distortion[1], params.distortion[4], 20.0);
+  const RadTan d = radtan_of(params, true);
+  weight_x_ = d.weight_x;
+  weight_y_ = d.weight_y;
+  // The scan reaches r = 20 (87° off axis; 20 fx pixels for pixel radii): far past any pinhole lens's field.
+  const double r = radial_monotonic_limit(d.k1, d.k2, d.k3, 20.0 * std::sqrt(std::max(weight_x_, weight_y_)));
   max_r2_ = r * r;
 }
 
 Status PinholeRadTan::validate(const LensParams& params) noexcept {
-  return params.kind == LensKind::kPinholeRadTan && finite_params(params) ? Status::kOk : Status::kConfig;
+  const bool kind = params.kind == LensKind::kPinholeRadTan || params.kind == LensKind::kPinholeRadialPixel;
+  return kind && finite_params(params) ? Status::kOk : Status::kConfig;
 }
 
 Status PinholeRadTan::project(const Eigen::Vector3d& p_c, Eigen::Vector2d& uv, Jacobian23* d_uv_d_p) const noexcept {
@@ -99,7 +127,7 @@ Status PinholeRadTan::project(const Eigen::Vector3d& p_c, Eigen::Vector2d& uv, J
   const double inv_z = 1.0 / z;
   const double x = p_c.x() * inv_z;
   const double y = p_c.y() * inv_z;
-  if (!(x * x + y * y < max_r2_)) return Status::kOutOfRange;
+  if (!(weight_x_ * x * x + weight_y_ * y * y < max_r2_)) return Status::kOutOfRange;
   double xd = 0.0;
   double yd = 0.0;
   Eigen::Matrix2d jd;
@@ -123,7 +151,7 @@ Status PinholeRadTan::unproject(const Eigen::Vector2d& uv, Eigen::Vector3d& bear
   const Status s = undistort(radtan_of(params_, true), (uv.x() - params_.cx) / params_.fx,
                              (uv.y() - params_.cy) / params_.fy, x, y);
   if (!ok(s)) return s;
-  if (!(x * x + y * y < max_r2_)) return Status::kOutOfRange;
+  if (!(weight_x_ * x * x + weight_y_ * y * y < max_r2_)) return Status::kOutOfRange;
   bearing = Eigen::Vector3d(x, y, 1.0).normalized();
   return Status::kOk;
 }
@@ -314,6 +342,7 @@ const LensModel* LensStorage::get() const noexcept {
 Status make_lens(const LensParams& params, LensStorage& out) noexcept {
   switch (params.kind) {
     case LensKind::kPinholeRadTan:
+    case LensKind::kPinholeRadialPixel:
       if (!ok(PinholeRadTan::validate(params))) return Status::kConfig;
       out.model_.emplace<PinholeRadTan>(params);
       return Status::kOk;

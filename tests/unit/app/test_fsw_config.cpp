@@ -129,6 +129,20 @@ TEST(FswConfig, AnEquidistantLensTakesFourCoefficients) {
   EXPECT_EQ(c.camera.lens.distortion[2], 0.001);
 }
 
+TEST(FswConfig, APinholeLensTakesTwoRadialTermsOnPixelOffsets) {
+  std::string text = edited("distortion_model: none      # none", "distortion_model: radial-pixel      # none");
+  text.replace(text.find("distortion: []"), 14, "distortion: [-1.6774e-06, 2.5847e-12]");
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(text, "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_EQ(c.camera.lens.kind, vision::LensKind::kPinholeRadialPixel);
+  EXPECT_EQ(c.camera.lens.distortion[0], -1.6774e-06);
+  EXPECT_EQ(c.camera.lens.distortion[1], 2.5847e-12);
+  text.replace(text.find("distortion: [-1.6774e-06, 2.5847e-12]"), 38, "distortion: [-1.6774e-06, 2.5847e-12, 0]");
+  EXPECT_FALSE(parse_fsw_config(text, "/cfg/rover.yaml", c, error));
+  EXPECT_NE(error.find("expected 2 coefficients k1 [1/px^2], k2 [1/px^4], got 3"), std::string::npos) << error;
+}
+
 TEST(FswConfig, AnExtrinsicThatIsNoRigidTransformIsRefused) {
   const std::string e = error_of(edited("T_body_camera: [ 0.0, -0.3420201", "T_body_camera: [ 0.5, -0.3420201"));
   EXPECT_NE(e.find("camera.T_body_camera: expected a rigid transform"), std::string::npos) << e;

@@ -11,8 +11,9 @@ endif()
 
 # cairn-convert on the shared data: writes ~100 MB of PGM frames, so it is heavy (skipped under qemu).
 if(TARGET cairn_convert)
-  cairn_add_test(cairn_convert_test SOURCES convert_test.cpp DEPS cairn_convert cairn_odometry yaml-cpp
+  cairn_add_test(cairn_convert_test SOURCES convert_test.cpp convert_vamr_test.cpp
+    DEPS cairn_convert cairn_odometry cairn_vision yaml-cpp
     LABELS unit heavy)
-  # The PGM pixels against an independent PNG decoder (OpenCV as a test oracle).
+  # The PGM pixels against an independent PNG and JPEG decoder (OpenCV as a test oracle).
   cairn_add_test(cairn_convert_pixels_test SOURCES convert_pixels_test.cpp DEPS cairn_convert OPENCV)
 endif()

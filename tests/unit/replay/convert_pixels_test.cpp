@@ -1,4 +1,4 @@
-// The PGM frames cairn-convert writes hold exactly the PNG's pixels, by OpenCV's decoder.
+// The PGM frames cairn-convert writes hold exactly the PNG's pixels, and the JPEG's luma, by OpenCV's decoder.
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -15,8 +15,8 @@ namespace cairn::convert {
 namespace {
 namespace fs = std::filesystem;
 
-void expect_same_pixels(const fs::path& png, const fs::path& pgm) {
-  const cv::Mat expected = cv::imread(png.string(), cv::IMREAD_UNCHANGED);
+void expect_same_pixels(const fs::path& png, const fs::path& pgm, int read_flags = cv::IMREAD_UNCHANGED) {
+  const cv::Mat expected = cv::imread(png.string(), read_flags);
   ASSERT_FALSE(expected.empty()) << png;
   ASSERT_EQ(expected.type(), CV_8UC1) << png;
   std::vector<std::uint8_t> px(static_cast<std::size_t>(expected.total()));
@@ -57,6 +57,21 @@ TEST(ConvertPixels, KittiFramesMatchOpenCvDecoding) {
   ASSERT_EQ(convert_kitti(src, dst.path(), o).frames, 2u);
   expect_same_pixels(src / "image_0/000000.png", dst.path() / "camera0/000000.pgm");
   expect_same_pixels(src / "image_0/000001.png", dst.path() / "camera0/000001.pgm");
+}
+
+// OpenCV decodes a 3-channel JPEG read as IMREAD_GRAYSCALE through libjpeg's JCS_GRAYSCALE output, the
+// converter's path: with both on Debian's libjpeg-turbo the pixels are equal, not merely within the ±1 that
+// differing IDCTs or colour conversions would give.
+TEST(ConvertPixels, VamrFramesEqualOpenCvGreyDecodingOfTheJpeg) {
+  CAIRN_REQUIRE_SHARED_DATA(src, "vamr-cube");
+  replay::test::TempDir dst;
+  ConvertOptions o;
+  o.max_frames = 3;
+  ASSERT_EQ(convert_vamr(src, dst.path(), o).frames, 3u);
+  const cv::Mat colour = cv::imread((src / "images/img_0001.jpg").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(colour.channels(), 3);  // the source is a colour JPEG with grey content
+  expect_same_pixels(src / "images/img_0001.jpg", dst.path() / "camera0/000000.pgm", cv::IMREAD_GRAYSCALE);
+  expect_same_pixels(src / "images/img_0003.jpg", dst.path() / "camera0/000002.pgm", cv::IMREAD_GRAYSCALE);
 }
 
 }  // namespace

@@ -16,7 +16,8 @@ using test::name_of;
 using test::random_params;
 using test::random_point;
 
-constexpr LensKind kAllKinds[] = {LensKind::kPinholeRadTan, LensKind::kKannalaBrandt, LensKind::kUnifiedOmni};
+constexpr LensKind kAllKinds[] = {LensKind::kPinholeRadTan, LensKind::kKannalaBrandt, LensKind::kUnifiedOmni,
+                                  LensKind::kPinholeRadialPixel};
 constexpr int kParameterSets = 30;
 constexpr int kPointsPerSet = 60;
 constexpr double kFisheyeMaxTheta = 1.75;  // 100°: Kannala-Brandt is used beyond a hemisphere

@@ -28,6 +28,18 @@ std::vector<cv::Point2d> opencv_project(const LensParams& p, const std::vector<c
     case LensKind::kPinholeRadTan:
       cv::projectPoints(points, zero, zero, k, cv::Vec<double, 5>(d[0], d[1], d[2], d[3], d[4]), out);
       break;
+    case LensKind::kPinholeRadialPixel:
+      // OpenCV has no radial model on pixel radii: its undistorted pinhole pixel, then the model's formula on the
+      // pixel offset, p_d = (1 + k1 r² + k2 r⁴)(p − c) + c (the VAMR exercise's D.txt definition).
+      cv::projectPoints(points, zero, zero, k, cv::noArray(), out);
+      for (cv::Point2d& q : out) {
+        const double dx = q.x - p.cx;
+        const double dy = q.y - p.cy;
+        const double r2 = dx * dx + dy * dy;
+        const double s = 1.0 + d[0] * r2 + d[1] * r2 * r2;
+        q = cv::Point2d(s * dx + p.cx, s * dy + p.cy);
+      }
+      break;
     case LensKind::kKannalaBrandt:
       cv::fisheye::projectPoints(points, out, zero, zero, k, cv::Vec4d(d[0], d[1], d[2], d[3]));
       break;
@@ -67,6 +79,9 @@ void expect_agrees_with_opencv(LensKind kind, std::uint64_t seed) {
 }
 
 TEST(LensOpenCvOracle, PinholeRadTanMatchesCvProjectPoints) { expect_agrees_with_opencv(LensKind::kPinholeRadTan, 21); }
+TEST(LensOpenCvOracle, PinholeRadialPixelMatchesTheFormulaOnOpenCvPinholePixels) {
+  expect_agrees_with_opencv(LensKind::kPinholeRadialPixel, 24);
+}
 TEST(LensOpenCvOracle, KannalaBrandtMatchesCvFisheyeProjectPoints) {
   expect_agrees_with_opencv(LensKind::kKannalaBrandt, 22);
 }

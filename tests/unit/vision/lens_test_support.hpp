@@ -29,6 +29,14 @@ inline LensParams random_params(LensKind kind, std::mt19937_64& rng) {
       p.distortion = {uniform(rng, -0.3, 0.05), uniform(rng, 0.0, 0.1), uniform(rng, -1e-3, 1e-3),
                       uniform(rng, -1e-3, 1e-3), uniform(rng, -5e-3, 5e-3)};
       break;
+    case LensKind::kPinholeRadialPixel: {
+      // The normalised-coordinate ranges of the radtan case, expressed on pixel radii (k1 px⁻², k2 px⁻⁴).
+      p.fx = uniform(rng, 300.0, 800.0);
+      p.fy = p.fx * uniform(rng, 0.98, 1.02);
+      const double f2 = p.fx * p.fx;
+      p.distortion = {uniform(rng, -0.3, 0.05) / f2, uniform(rng, 0.0, 0.1) / (f2 * f2), 0.0, 0.0, 0.0};
+      break;
+    }
     case LensKind::kKannalaBrandt:
       p.fx = uniform(rng, 150.0, 400.0);
       p.fy = p.fx * uniform(rng, 0.98, 1.02);
@@ -56,7 +64,8 @@ inline Eigen::Vector3d random_point(const LensParams& p, std::mt19937_64& rng, d
     const Eigen::Vector3d dir(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
     bool inside = false;
     switch (p.kind) {
-      case LensKind::kPinholeRadTan: inside = dir.z() > 0.0 && std::tan(theta) <= 1.0; break;
+      case LensKind::kPinholeRadTan:
+      case LensKind::kPinholeRadialPixel: inside = dir.z() > 0.0 && std::tan(theta) <= 1.0; break;
       case LensKind::kKannalaBrandt: inside = theta <= fisheye_max_theta; break;
       case LensKind::kUnifiedOmni: {
         const double min_zs = p.xi > 1.0 ? -1.0 / p.xi : -p.xi;
@@ -71,6 +80,7 @@ inline Eigen::Vector3d random_point(const LensParams& p, std::mt19937_64& rng, d
 inline const char* name_of(LensKind kind) {
   switch (kind) {
     case LensKind::kPinholeRadTan: return "pinhole-radtan";
+    case LensKind::kPinholeRadialPixel: return "pinhole-radial-pixel";
     case LensKind::kKannalaBrandt: return "kannala-brandt";
     case LensKind::kUnifiedOmni: return "unified-omni";
   }

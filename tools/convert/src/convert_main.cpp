@@ -10,9 +10,11 @@ namespace cairn::convert {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: cairn-convert euroc|kitti SRC DST [--max-frames N] [--dbc PATH] [--quiet]\n"
+    "usage: cairn-convert euroc|kitti|vamr SRC DST [--max-frames N] [--dbc PATH] [--fps F] [--quiet]\n"
     "  euroc  EuRoC ASL folder (mav0/cam0, mav0/imu0, groundtruth_tum.txt or state_groundtruth_estimate0)\n"
     "  kitti  KITTI odometry sequence (image_0/, times.txt, K.txt or calib.txt, poses.txt)\n"
+    "  vamr   VAMR exercise-1 sequence (images/img_NNNN.jpg, K.txt, D.txt, poses.txt); --fps F sets the\n"
+    "         frame rate the source does not give (default 30)\n"
     "  DST    the recording directory to write (docs/recording-format.md)\n"
     "       cairn-convert mrclam SRC_DIR ROBOT DST | victoria-park SRC_DIR DST  (--help of each)\n";
 
@@ -32,7 +34,7 @@ int convert_main(int argc, const char* const* argv, std::ostream& out, std::ostr
     }
     if (arg == "--quiet") {
       options.progress = nullptr;
-    } else if (arg == "--max-frames" || arg == "--dbc") {
+    } else if (arg == "--max-frames" || arg == "--dbc" || arg == "--fps") {
       if (i + 1 >= argc) {
         err << "cairn-convert: " << arg << " needs a value\n" << kUsage;
         return 2;
@@ -40,6 +42,12 @@ int convert_main(int argc, const char* const* argv, std::ostream& out, std::ostr
       const std::string value = argv[++i];
       if (arg == "--dbc") {
         options.dbc = value;
+      } else if (arg == "--fps") {
+        const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), options.fps);
+        if (ec != std::errc{} || end != value.data() + value.size() || !(options.fps > 0.0) || options.fps > 1e6) {
+          err << "cairn-convert: --fps expects a positive frame rate, got '" << value << "'\n";
+          return 2;
+        }
       } else {
         const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), options.max_frames);
         if (ec != std::errc{} || end != value.data() + value.size() || options.max_frames == 0) {
@@ -57,13 +65,18 @@ int convert_main(int argc, const char* const* argv, std::ostream& out, std::ostr
       return 2;
     }
   }
-  if (npos != 3 || (positional[0] != "euroc" && positional[0] != "kitti")) {
+  if (npos != 3 || (positional[0] != "euroc" && positional[0] != "kitti" && positional[0] != "vamr")) {
     err << kUsage;
     return 2;
   }
+  if (options.fps > 0.0 && positional[0] != "vamr") {
+    err << "cairn-convert: --fps applies to vamr only (" << positional[0] << " has its own frame times)\n";
+    return 2;
+  }
   try {
-    const ConvertSummary s = positional[0] == "euroc" ? convert_euroc(positional[1], positional[2], options)
-                                                      : convert_kitti(positional[1], positional[2], options);
+    const ConvertSummary s = positional[0] == "euroc"   ? convert_euroc(positional[1], positional[2], options)
+                             : positional[0] == "kitti" ? convert_kitti(positional[1], positional[2], options)
+                                                        : convert_vamr(positional[1], positional[2], options);
     if (options.progress != nullptr) {
       out << "cairn-convert: wrote " << s.frames << " frames, " << s.poses << " poses, " << s.can_frames
           << " CAN frames to " << positional[2] << "\n";

@@ -8,31 +8,11 @@
 #include "cairn/convert/converters.hpp"
 #include "cairn/convert/recording_writer.hpp"
 #include "cairn/replay/recording.hpp"
+#include "rotation3.hpp"
 
 namespace cairn::convert {
 namespace fs = std::filesystem;
 namespace {
-
-// Rover body (x forward, y left, z up) from camera (z forward, x right, y down): camera z → body x,
-// camera x → body -y, camera y → body -z. Row-major.
-constexpr std::array<double, 9> kR_body_camera{0, 0, 1, -1, 0, 0, 0, -1, 0};
-
-std::vector<std::vector<double>> numeric_rows(const fs::path& file) {
-  std::vector<std::vector<double>> rows;
-  std::istringstream in(read_text(file));
-  std::string line;
-  std::size_t n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto f = split(line, " \t");
-    if (f.empty()) continue;
-    std::vector<double> row;
-    for (const auto& s : f) row.push_back(to_double(s, file.string() + ":" + std::to_string(n)));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
 
 std::array<double, 4> read_intrinsics(const fs::path& src) {
   if (const fs::path k = src / "K.txt"; fs::exists(k)) {
@@ -54,18 +34,6 @@ std::array<double, 4> read_intrinsics(const fs::path& src) {
     return {p[0], p[5], p[2], p[6]};
   }
   throw std::runtime_error(src.string() + ": neither K.txt nor calib.txt with a P0 line");
-}
-
-std::array<double, 9> multiply(const std::array<double, 9>& a, const std::array<double, 9>& b) {
-  std::array<double, 9> c{};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) c[3 * i + j] += a[3 * i + k] * b[3 * k + j];
-  return c;
-}
-
-std::array<double, 9> transpose(const std::array<double, 9>& a) {
-  return {a[0], a[3], a[6], a[1], a[4], a[7], a[2], a[5], a[8]};
 }
 
 }  // namespace

@@ -15,12 +15,14 @@ enum class LensKind : std::uint8_t {
   kPinholeRadTan,  // OpenCV cv::projectPoints, EuRoC "pinhole" + "radial-tangential"
   kKannalaBrandt,  // OpenCV cv::fisheye (equidistant), Kannala & Brandt 2006
   kUnifiedOmni,    // OpenCV cv::omnidir (Mei & Rives 2007): unit sphere, shift by xi, then radial-tangential
+  kPinholeRadialPixel,  // pinhole, radial terms on pixel offsets from the principal point (r² in px²)
 };
 
 // Plain calibration record; the application's YAML loader fills it. `distortion` meaning by kind:
 //   kPinholeRadTan: k1, k2, p1, p2, k3     (OpenCV order)
 //   kKannalaBrandt: k1, k2, k3, k4, unused (OpenCV fisheye order)
 //   kUnifiedOmni:   k1, k2, p1, p2, unused (OpenCV omnidir order)
+//   kPinholeRadialPixel: k1 [1/px²], k2 [1/px⁴], unused... (p_d − c = (1 + k1 r² + k2 r⁴)(p − c), r = |p − c| px)
 struct LensParams {
   LensKind kind = LensKind::kPinholeRadTan;
   std::int32_t width = 0;   // image size in pixels; in_image() and the valid field of view use it

@@ -9,6 +9,9 @@ namespace cairn::vision {
 
 // Pinhole with radial-tangential distortion, OpenCV convention:
 //   x = X/Z, y = Y/Z, r² = x²+y², x' = x(1+k1 r²+k2 r⁴+k3 r⁶) + 2p1xy + p2(r²+2x²), (y' likewise), u = fx x'+cx.
+// The same class serves kPinholeRadialPixel, whose radius is measured in pixels of the undistorted image:
+//   r² = (fx x)² + (fy y)², x' = x(1+k1 r²+k2 r⁴), no tangential terms. With fx ≠ fy no radtan coefficients give
+//   this map exactly (r² would be fx²(x² + (fy/fx)² y²)), so it is its own kind (the VAMR exercise data's D.txt).
 class PinholeRadTan final : public LensModel {
  public:
   explicit PinholeRadTan(const LensParams& params) noexcept;
@@ -20,7 +23,9 @@ class PinholeRadTan final : public LensModel {
 
  private:
   LensParams params_;
-  double max_r2_;  // squared undistorted radius where the radial polynomial stops increasing (valid field)
+  double weight_x_;  // r² = weight_x x² + weight_y y²: 1, 1 for radtan; fx², fy² for radii in pixels
+  double weight_y_;
+  double max_r2_;  // squared undistorted radius (in r²'s units) where the radial polynomial stops increasing
 };
 
 // Kannala-Brandt equidistant fisheye, OpenCV fisheye convention: θ = angle from the optical axis,

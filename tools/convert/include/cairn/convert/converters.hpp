@@ -12,6 +12,7 @@ struct ConvertOptions {
   std::size_t max_frames = 0;       // 0: every frame
   std::ostream* progress = nullptr;  // progress and a summary; nullptr: silent
   std::filesystem::path dbc;        // the rover DBC used to encode CAN (EuRoC IMU); empty: config/rover.dbc
+  double fps = 0.0;                 // frame rate of a source that gives none (VAMR); 0: the converter's default
 };
 
 struct ConvertSummary {
@@ -29,7 +30,14 @@ ConvertSummary convert_euroc(const std::filesystem::path& src, const std::filesy
 ConvertSummary convert_kitti(const std::filesystem::path& src, const std::filesystem::path& dst,
                              const ConvertOptions& options);
 
-// The command line: `cairn-convert euroc|kitti SRC DST [--max-frames N] [--dbc PATH] [--quiet]`.
+// VAMR exercise-1 sequence: images/img_NNNN.jpg, K.txt, D.txt (radial terms on pixel offsets), poses.txt
+// (T_camera_world as axis-angle + translation per frame). Frame times are index / fps (default 30). Every text
+// input is checked before anything is written; a bad JPEG removes what was written, so no partial directory
+// holds a recording.yaml.
+ConvertSummary convert_vamr(const std::filesystem::path& src, const std::filesystem::path& dst,
+                            const ConvertOptions& options);
+
+// The command line: `cairn-convert euroc|kitti|vamr SRC DST [--max-frames N] [--dbc PATH] [--fps F] [--quiet]`.
 // Returns the exit status (0 ok, 1 conversion failed, 2 usage).
 int convert_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 
