@@ -3,12 +3,14 @@
 // monocular scale), EuRoC V1_01's first 95 frames with its gyro, and KITTI 07 with a second of black frames from
 // drivers/fault's FaultCamera (lost mode). Skips visibly without ../shared/data. The bounds are measured values
 // with a margin (tools/slam/README.md); each fails when tracking is lost (ATE then reaches 5-20 %).
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -244,6 +246,121 @@ TEST(CairnSlamCommandLine, RecordingAndOutWorkInBothModesAndAnUnknownFlagIsAnErr
     EXPECT_EQ(text.find("--set KEY=VALUE") != std::string::npos, range_bearing) << text;
     EXPECT_EQ(text.find("--camera-from-config") != std::string::npos, !range_bearing) << text;
   }
+}
+
+}  // namespace
+
+namespace {
+
+std::string file_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A 7-frame camera recording of noise images at uneven times, with a ground-truth pose at every frame.
+fs::path small_recording(const std::string& name, const std::vector<std::int64_t>& times) {
+  const fs::path dir = kWork / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir / "camera0");
+  std::ofstream(dir / "recording.yaml") << "format: cairn-recording\nversion: 1\ncameras:\n  camera0:\n"
+                                           "    directory: camera0\n    image_size: [640, 480]\n    lens:\n"
+                                           "      model: pinhole\n      intrinsics: [400, 400, 319.5, 239.5]\n"
+                                           "      distortion_model: none\n      distortion: []\n"
+                                           "    T_body_camera: [0, 0, 1, 0, -1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 1]\n";
+  std::ofstream csv(dir / "camera0" / "frames.csv");
+  std::ofstream gt(dir / "groundtruth.tum");
+  csv << "timestamp_ns,filename\n";
+  gt << "# t x y z qx qy qz qw\n";
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    char name_buf[32];
+    std::snprintf(name_buf, sizeof name_buf, "%06zu.pgm", i);
+    write_pgm(dir / "camera0" / name_buf, 640, 480, static_cast<unsigned>(i + 1));
+    csv << times[i] << "," << name_buf << "\n";
+    char line[128];
+    std::snprintf(line, sizeof line, "%lld.%09lld %zu 0 0 0 0 0 1\n", static_cast<long long>(times[i] / 1000000000),
+                  static_cast<long long>(times[i] % 1000000000), i);
+    gt << line;
+  }
+  return dir;
+}
+
+// --frame-step K plays every K-th frame (ceil(N/K) of them); --reverse plays the last frame first on mirrored
+// times (t' = t_first + t_last - t) and writes the ground truth mirrored the same way; bad values exit 2; a
+// recording whose motion comes from CAN refuses --reverse; --frame-step 1 writes what no flag writes.
+TEST(CairnSlamCommandLine, FrameStepPlaysEveryKthFrameAndReversePlaysTheLastFrameFirstOnMirroredTimes) {
+  const std::vector<std::int64_t> times{1000000000, 1100000000, 1250000000, 1300000000, 1480000000, 1500000000, 1710000000};
+  const fs::path rec = small_recording("frame_step", times);
+  const std::string slam = std::string(CAIRN_SLAM) + " --recording " + rec.string();
+  const fs::path out = kWork / "frame_step.tum";
+
+  for (const char* bad : {"0", "-2", "1.5", "x"}) {
+    auto [rc, text] = run_status(slam + " --out " + out.string() + " --frame-step " + bad);
+    EXPECT_EQ(rc, 2) << bad << ": " << text;
+    EXPECT_NE(text.find("--frame-step"), std::string::npos) << text;
+  }
+  auto [rc0, text0] = run_status(slam + " --out " + out.string() + " --frame-step");
+  EXPECT_EQ(rc0, 2) << text0;
+  EXPECT_NE(text0.find("--frame-step needs a value"), std::string::npos) << text0;
+
+  for (long k : {1L, 2L, 3L, 7L, 9L}) {
+    SCOPED_TRACE("K = " + std::to_string(k));
+    auto [rc, text] = run_status(slam + " --out " + out.string() + " --json --quiet --frame-step " + std::to_string(k));
+    ASSERT_EQ(rc, 0) << text;
+    const std::size_t expected = (times.size() + static_cast<std::size_t>(k) - 1) / static_cast<std::size_t>(k);
+    EXPECT_EQ(json_number(text, "frames"), static_cast<double>(expected));
+    EXPECT_EQ(json_number(text, "frame_step"), static_cast<double>(k));
+    const cairn::eval::LoadResult tum = cairn::eval::read_tum(out.string());
+    ASSERT_TRUE(tum.ok()) << tum.error;
+    ASSERT_EQ(tum.trajectory.size(), expected);
+    for (std::size_t i = 0; i < expected; ++i) EXPECT_EQ(tum.trajectory[i].t.ns, times[i * static_cast<std::size_t>(k)]);
+  }
+
+  auto [rc, text] = run_status(slam + " --out " + out.string() + " --json --quiet --reverse");
+  ASSERT_EQ(rc, 0) << text;
+  EXPECT_NE(text.find("\"first_frame\": \"000006.pgm\""), std::string::npos) << text;
+  EXPECT_NE(text.find("\"reverse\": true"), std::string::npos) << text;
+  const cairn::eval::LoadResult rev = cairn::eval::read_tum(out.string());
+  ASSERT_TRUE(rev.ok()) << rev.error;
+  ASSERT_EQ(rev.trajectory.size(), times.size());
+  const fs::path gt_out = kWork / "frame_step.groundtruth.tum";
+  const cairn::eval::LoadResult gt = cairn::eval::read_tum(gt_out.string());
+  ASSERT_TRUE(gt.ok()) << gt.error;
+  ASSERT_EQ(gt.trajectory.size(), times.size());
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    const std::int64_t mirrored = times.front() + times.back() - times[times.size() - 1 - i];
+    EXPECT_EQ(rev.trajectory[i].t.ns, mirrored) << i;
+    EXPECT_EQ(gt.trajectory[i].t.ns, mirrored) << i;
+    EXPECT_EQ(gt.trajectory[i].position.x(), static_cast<double>(times.size() - 1 - i)) << i;  // frame i's pose
+  }
+  // Reversed, then every 3rd: frames 6, 3, 0.
+  std::tie(rc, text) = run_status(slam + " --out " + out.string() + " --json --quiet --reverse --frame-step 3");
+  ASSERT_EQ(rc, 0) << text;
+  EXPECT_EQ(json_number(text, "frames"), 3);
+  EXPECT_NE(text.find("\"first_frame\": \"000006.pgm\""), std::string::npos) << text;
+}
+
+TEST(CairnSlamCommandLine, ReverseIsRefusedWithCanOdometryAndFrameStepOneIsByteIdenticalToNoFlag) {
+  CAIRN_REQUIRE_SHARED_DATA(euroc_src, "euroc-v1_01-micro");
+  CAIRN_REQUIRE_SHARED_DATA(kitti_src, "kitti-07-first160");
+  const fs::path euroc = convert("euroc", euroc_src, "euroc_v101_reverse");
+  const fs::path out = kWork / "reverse_refused.tum";
+  auto [rc, text] = run_status(std::string(CAIRN_SLAM) + " --recording " + euroc.string() + " --out " + out.string() +
+                               " --reverse --quiet");
+  EXPECT_EQ(rc, 2) << text;
+  EXPECT_NE(text.find("--reverse: the recording's CAN odometry (motion gyro) cannot be played backwards"),
+            std::string::npos) << text;
+
+  const fs::path kitti = convert("kitti", kitti_src, "kitti07_frame_step");
+  const fs::path a = kWork / "kitti_no_step.tum";
+  const fs::path b = kWork / "kitti_step1.tum";
+  const std::string slam = std::string(CAIRN_SLAM) + " --recording " + kitti.string() + " --frames 40 --quiet --json";
+  run(slam + " --out " + a.string());
+  run(slam + " --out " + b.string() + " --frame-step 1");
+  const std::string ta = file_text(a);
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_EQ(ta, file_text(b));
 }
 
 }  // namespace

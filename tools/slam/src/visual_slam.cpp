@@ -49,11 +49,13 @@ constexpr const char* kUsage =
     "  cairn-slam --recording DIR --out TRAJ.tum [--config FILE] [--camera-from-config]\n"
     "             [--motion auto|odometry|gyro|cv] [--dead-reckoning] [--frames N]\n"
     "             [--black START_S:DURATION_S]... [--lost-reinit] [--no-relocalise] [--rho0 INV_M]\n"
-    "             [--track-before-integrate FRAMES]\n"
+    "             [--track-before-integrate FRAMES] [--frame-step K] [--reverse]\n"
     "             [--no-rigid] [--no-ransac] [--json] [--quiet]\n"
     "  (DIR may also come first without --recording; --tum is the same as --out. With --config the run is\n"
     "  cairn-fsw's: its estimator, tracker and integrity settings, motion model and start pose, so that\n"
-    "  cairn-fsw --replay DIR --trajectory FILE writes the same file)\n";
+    "  cairn-fsw --replay DIR --trajectory FILE writes the same file. --frame-step K plays every K-th frame;\n"
+    "  --reverse plays the frames backwards with mirrored times, camera-only, and writes the ground truth\n"
+    "  mirrored the same way beside TRAJ as TRAJ-stem.groundtruth.tum for cairn-eval)\n";
 
 // Usage errors exit 2, input errors 1 (as cairn-eval and cairn-convert).
 struct UsageError : std::runtime_error {
@@ -70,6 +72,8 @@ struct Args {
   Motion motion = Motion::kAuto;
   bool dead_reckoning = false;
   long frames = -1;
+  long frame_step = 1;  // play frames 0, K, 2K, ... of the (prefixed, possibly reversed) sequence
+  bool reverse = false;
   std::vector<fault::Window> black;
   bool lost_reinit = false;
   bool no_relocalise = false;
@@ -125,6 +129,13 @@ Args parse_args(const std::vector<std::string>& args) {
       const double n = parse_number(k, next());
       if (n < 1 || n != std::floor(n)) throw UsageError("--frames: expected a positive integer");
       a.frames = static_cast<long>(n);
+    } else if (k == "--frame-step") {
+      const std::string v = next();
+      const double n = parse_number(k, v);
+      if (n < 1 || n > 1e6 || n != std::floor(n)) throw UsageError("--frame-step: expected an integer K >= 1, got '" + v + "'");
+      a.frame_step = static_cast<long>(n);
+    } else if (k == "--reverse") {
+      a.reverse = true;
     } else if (k == "--black") {
       const std::string v = next();
       const auto c = v.find(':');
@@ -199,8 +210,11 @@ Calibration read_calibration(const fs::path& file) {
       p.kind = vision::LensKind::kKannalaBrandt;
     } else if (model == "none" || model == "radtan" || model == "radial-tangential") {
       p.kind = vision::LensKind::kPinholeRadTan;
+    } else if (model == "radial-pixel") {
+      p.kind = vision::LensKind::kPinholeRadialPixel;
     } else {
-      throw std::runtime_error("lens.distortion_model '" + model + "' is not supported (none, radtan, equidistant)");
+      throw std::runtime_error("lens.distortion_model '" + model +
+                               "' is not supported (none, radtan, radial-pixel, equidistant)");
     }
     if (lens["distortion"]) {
       for (std::size_t i = 0; i < lens["distortion"].size() && i < 5; ++i) p.distortion[i] = lens["distortion"][i].as<double>();
@@ -447,6 +461,26 @@ int run(const Args& a) {
   if (motion == Motion::kOdometry && can.wheel == 0) throw std::runtime_error("--motion odometry: can.log has no wheel frames");
   if (motion == Motion::kGyro && can.gyro == 0) throw std::runtime_error("--motion gyro: can.log has no gyro frames");
 
+  // --reverse, then --frame-step: which frames are played, and on what timeline. Mirrored times
+  // t' = t_first + t_last - t keep the timeline increasing and its span unchanged.
+  const Timestamp t_first = frames.front().t;
+  const Timestamp t_last = frames.back().t;
+  const auto mirror = [&](Timestamp t) { return Timestamp::from_ns(t_first.ns + t_last.ns - t.ns); };
+  if (a.reverse) {
+    if (motion != Motion::kConstantVelocity) {
+      // Wheel and gyro samples would have to be negated and re-timed, and the tracker's fusion horizon reversed.
+      throw UsageError(std::string("--reverse: the recording's CAN odometry (motion ") + motion_name(motion) +
+                       ") cannot be played backwards; --reverse is camera-only (--motion cv)");
+    }
+    std::reverse(frames.begin(), frames.end());
+    for (FrameEntry& f : frames) f.t = mirror(f.t);
+  }
+  if (a.frame_step > 1) {
+    std::vector<FrameEntry> kept;
+    for (std::size_t i = 0; i < frames.size(); i += static_cast<std::size_t>(a.frame_step)) kept.push_back(frames[i]);
+    frames.swap(kept);
+  }
+
   slam::RoverSlamConfig cfg;
   odometry::OdometryTrackerConfig tcfg;
   vision::ExtractorConfig xcfg;
@@ -482,11 +516,22 @@ int run(const Args& a) {
 
   // Start pose: the ground truth's first pose when there is one (the map frame is the start; alignment follows).
   const eval::LoadResult gt = eval::read_tum((a.recording / "groundtruth.tum").string());
+  // Under --reverse the ground truth of the played span, mirrored as the frames are: the start pose and the
+  // file cairn-eval scores against.
+  eval::Trajectory gt_mirrored;
+  if (a.reverse && gt.ok()) {
+    for (auto it = gt.trajectory.rbegin(); it != gt.trajectory.rend(); ++it) {
+      if (it->t < t_first || t_last < it->t) continue;
+      gt_mirrored.push_back(*it);
+      gt_mirrored.back().t = mirror(it->t);
+    }
+  }
+  const eval::Trajectory& gt_played = a.reverse ? gt_mirrored : gt.trajectory;
   if (fsw) {
     // cairn-fsw's initial_pose, as cairn-fsw starts.
-  } else if (gt.ok() && !gt.trajectory.empty()) {
-    const Eigen::Quaterniond q(gt.trajectory.front().rotation);
-    for (int i = 0; i < 3; ++i) cfg.estimator.x0[static_cast<std::size_t>(i)] = gt.trajectory.front().position[i];
+  } else if (gt.ok() && !gt_played.empty()) {
+    const Eigen::Quaterniond q(gt_played.front().rotation);
+    for (int i = 0; i < 3; ++i) cfg.estimator.x0[static_cast<std::size_t>(i)] = gt_played.front().position[i];
     cfg.estimator.x0[3] = q.w();
     cfg.estimator.x0[4] = q.x();
     cfg.estimator.x0[5] = q.y();
@@ -602,6 +647,11 @@ int run(const Args& a) {
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (poses.size() == 0) throw std::runtime_error("no frame was processed");
   if (!poses.write_tum(a.out.string())) throw std::runtime_error("cannot write " + a.out.string());
+  std::string gt_out;
+  if (a.reverse && !gt_mirrored.empty()) {
+    gt_out = (a.out.parent_path() / (a.out.stem().string() + ".groundtruth.tum")).string();
+    if (gt_out == a.out.string() || !eval::write_tum(gt_out, gt_mirrored)) throw std::runtime_error("cannot write " + gt_out);
+  }
 
   const auto& h = slam->health();
   const auto& eh = slam->estimator().health();
@@ -627,7 +677,8 @@ int run(const Args& a) {
   const double match_rate = h.predicted_in_view > 0 ? static_cast<double>(h.associations) / static_cast<double>(h.predicted_in_view) : 0.0;
   char buf[4096];
   std::snprintf(buf, sizeof buf,
-                "{\"frames\": %zu, \"frames_tracked\": %llu, \"motion\": \"%s\", \"vision\": %s, "
+                "{\"frames\": %zu, \"frame_step\": %ld, \"reverse\": %s, \"first_frame\": \"%s\", "
+                "\"groundtruth_mirrored\": \"%s\", \"frames_tracked\": %llu, \"motion\": \"%s\", \"vision\": %s, "
                 "\"extract_ms_mean\": %.3f, \"slam_ms_mean\": %.3f, \"ms_per_frame\": %.3f, \"frame_ms_max\": %.3f, "
                 "\"cpu_extract_ms_mean\": %.3f, \"cpu_slam_ms_mean\": %.3f, \"cpu_ms_per_frame\": %.3f, "
                 "\"wall_s\": %.2f, \"features_mean\": %.1f, \"associations_mean\": %.1f, \"match_rate\": %.3f, "
@@ -641,7 +692,8 @@ int run(const Args& a) {
                 "\"black_frames\": %llu, \"skipped_frames\": %llu, \"predicted_in_view\": %llu, \"empty_gates\": %llu, "
                 "\"ambiguous\": %llu, \"conflicts\": %llu, \"candidates_started\": %llu, \"candidates_promoted\": %llu, "
                 "\"camera_drops\": 0, \"camera_bad_frames\": %llu, \"can_rejected\": %llu, \"rejected_inputs\": %llu}",
-                poses.size(), (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
+                poses.size(), a.frame_step, a.reverse ? "true" : "false", frames.front().file.c_str(), gt_out.c_str(),
+                (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
                 extract_ms / n, slam_ms / n, (extract_ms + slam_ms) / n, max_frame_ms, cpu_extract_ms / n,
                 cpu_slam_ms / n, (cpu_extract_ms + cpu_slam_ms) / n, wall_s,
                 static_cast<double>(feature_sum) / n, static_cast<double>(h.associations) / n, match_rate,
@@ -682,6 +734,11 @@ int run(const Args& a) {
     std::printf("inputs dropped: camera_drops=0 camera_bad_frames=%llu can_rejected=%llu rejected_inputs=%llu\n",
                 (unsigned long long)bad_frames, (unsigned long long)can_rejected, (unsigned long long)rejected_inputs);
     std::printf("written       : %s\n", a.out.string().c_str());
+    if (a.frame_step > 1 || a.reverse) {
+      std::printf("played        : frame step %ld%s, first frame %s\n", a.frame_step, a.reverse ? ", reversed (mirrored times)" : "",
+                  frames.front().file.c_str());
+    }
+    if (!gt_out.empty()) std::printf("ground truth  : %s (mirrored as the frames)\n", gt_out.c_str());
   }
   return 0;
 }
