@@ -13,6 +13,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_estimator_zero_heap.cpp)
   cairn_add_test(cairn_test_estimator_zero_heap SOURCES test_estimator_zero_heap.cpp DEPS cairn_estimation ALLOC_GUARD
                  LABELS unit heavy)
 endif()
+cairn_add_test(cairn_test_consistency_suite SOURCES test_consistency_suite.cpp DEPS cairn_estimation LABELS unit heavy)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_estimator_consistency.cpp)
   cairn_add_test(cairn_test_estimator_consistency SOURCES test_estimator_consistency.cpp DEPS cairn_estimation
                  LABELS unit heavy)
