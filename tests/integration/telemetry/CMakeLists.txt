@@ -26,6 +26,10 @@ if(TARGET cairn-ground AND nlohmann_json_FOUND)
     SOURCES ground_station_test.cpp
     DEPS cairn_ground_core
     LABELS integration)
+  cairn_add_test(cairn_ground_dictionary_test
+    SOURCES ground_dictionary_test.cpp
+    DEPS cairn_ground_core
+    LABELS integration)
   target_compile_definitions(cairn_ground_loopback_test PRIVATE
     CAIRN_GROUND_EXE="$<TARGET_FILE:cairn-ground>" CAIRN_EMULATOR="${_emulator}"
     $<$<BOOL:${CMAKE_CROSSCOMPILING_EMULATOR}>:CAIRN_TEST_UNDER_EMULATOR=1>)

@@ -22,7 +22,7 @@ std::uint64_t GroundSummary::missing_packets() const noexcept {
 
 GroundStation::GroundStation(std::FILE* tum, std::FILE* csv) : tum_(tum), csv_(csv) {}
 
-void GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
+const telemetry::DecodedPacket* GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
   ++summary_.datagrams;
   DecodeError why = DecodeError::kNone;
   const Status s = telemetry::decode_packet(bytes, scratch_, why);
@@ -34,7 +34,7 @@ void GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
     } else {
       ++summary_.malformed;
     }
-    return;
+    return nullptr;
   }
   ++summary_.packets;
   track_sequence(scratch_.apid, scratch_.header.sequence_count);
@@ -51,6 +51,7 @@ void GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
       ++summary_.events;
       break;
   }
+  return &scratch_;
 }
 
 void GroundStation::track_sequence(Apid apid, std::uint16_t count) {

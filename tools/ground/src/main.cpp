@@ -1,7 +1,8 @@
-// cairn-ground --listen ADDR:PORT [--tum FILE] [--csv FILE] [--summary FILE.json] [--raw FILE] [--duration S]
-//              [--packets N] [--progress]
+// cairn-ground --listen ADDR:PORT [--serve ADDR:PORT] [--tum FILE] [--csv FILE] [--summary FILE.json] [--raw FILE]
+//              [--duration S] [--packets N] [--progress]
 // Receives cairn telemetry (CCSDS space packets over UDP), checks CRCs and sequence gaps, records poses (TUM) and
 // health (CSV), shows a live status line, and prints a summary at exit (SIGINT/SIGTERM, --duration, --packets).
+// With --serve it also serves the Open MCT station (tools/ground/station) with live and historical telemetry.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -16,11 +17,24 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <memory>
+#include <vector>
 #include <optional>
 #include <string>
 
 #include "cairn/ground/ground_station.hpp"
 #include "cairn/ground/listen_address.hpp"
+#include "cairn/ground/telemetry_dictionary.hpp"
+#if CAIRN_GROUND_SERVE
+#include "cairn/ground/station_server.hpp"
+#else
+namespace cairn::ground {
+// Built without libwebsockets: --serve is refused at start.
+struct StationServer {
+  void publish(Packet, double, double, std::vector<double>) {}
+};
+}  // namespace cairn::ground
+#endif
 
 namespace {
 
@@ -28,9 +42,10 @@ volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 constexpr const char* kUsage =
-    "usage: cairn-ground --listen ADDR:PORT [--tum FILE] [--csv FILE] [--summary FILE.json] [--raw FILE]\n"
-    "                    [--duration SECONDS] [--packets N] [--progress]\n"
+    "usage: cairn-ground --listen ADDR:PORT [--serve ADDR:PORT] [--tum FILE] [--csv FILE] [--summary FILE.json]\n"
+    "                    [--raw FILE] [--duration SECONDS] [--packets N] [--progress]\n"
     "  --listen    IPv4 address and UDP port to receive on (port 0: any free port, printed at start)\n"
+    "  --serve     serve the Open MCT station on this IPv4 address and TCP port (port 0: any free port, printed)\n"
     "  --tum       write poses as 't x y z qx qy qz qw' lines\n"
     "  --csv       write health packets as CSV\n"
     "  --summary   write the exit summary as JSON\n"
@@ -41,6 +56,7 @@ constexpr const char* kUsage =
 
 struct Options {
   std::string listen;
+  std::string serve;
   std::string tum;
   std::string csv;
   std::string summary;
@@ -73,11 +89,12 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       return std::nullopt;
     } else if (arg == "--progress") {
       o.progress = true;
-    } else if (arg == "--listen" || arg == "--tum" || arg == "--csv" || arg == "--summary" || arg == "--raw" ||
+    } else if (arg == "--listen" || arg == "--serve" || arg == "--tum" || arg == "--csv" || arg == "--summary" || arg == "--raw" ||
                arg == "--duration" || arg == "--packets") {
       const auto v = value(arg.c_str());
       if (!v) return std::nullopt;
       if (arg == "--listen") o.listen = *v;
+      if (arg == "--serve") o.serve = *v;
       if (arg == "--tum") o.tum = *v;
       if (arg == "--csv") o.csv = *v;
       if (arg == "--summary") o.summary = *v;
@@ -107,6 +124,58 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
   return o;
 }
 
+#if CAIRN_GROUND_SERVE
+// Where the station's files are: CAIRN_STATION_DIR and CAIRN_OPENMCT_DIR override the source tree's folders.
+std::string station_dir() {
+  const char* env = std::getenv("CAIRN_STATION_DIR");
+  return env != nullptr ? env : CAIRN_STATION_DEFAULT_DIR;
+}
+std::string openmct_dir() {
+  const char* env = std::getenv("CAIRN_OPENMCT_DIR");
+  return env != nullptr ? env : CAIRN_OPENMCT_DEFAULT_DIR;
+}
+
+#endif
+
+double unix_ms() {
+  return std::chrono::duration<double, std::milli>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// Turns decoded packets and the ground's counters into station records (through the dictionary's table).
+struct Publisher {
+  cairn::ground::StationServer* server;
+  double last_met_s = 0;
+  std::chrono::steady_clock::time_point last_packet{};
+  std::chrono::steady_clock::time_point last_ground{};
+
+  void packet(const cairn::telemetry::DecodedPacket* p, const cairn::ground::GroundSummary& summary) {
+    using cairn::ground::Packet;
+    if (server == nullptr || p == nullptr) return;
+    last_packet = std::chrono::steady_clock::now();
+    last_met_s = static_cast<double>(p->time.ns) * 1e-9;
+    const Packet kind = p->apid == cairn::telemetry::Apid::kPose     ? Packet::kPose
+                        : p->apid == cairn::telemetry::Apid::kHealth ? Packet::kHealth
+                                                                     : Packet::kEvent;
+    publish(kind, cairn::ground::ValueSource{p, &summary, true});
+  }
+  // The link counters at 1 Hz; the link is up while a packet came within the last 2 s (health comes at 1 Hz).
+  void ground(const cairn::ground::GroundSummary& summary) {
+    if (server == nullptr) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ground < std::chrono::seconds(1)) return;
+    last_ground = now;
+    publish(cairn::ground::Packet::kGround,
+            cairn::ground::ValueSource{nullptr, &summary, now - last_packet < std::chrono::seconds(2)});
+  }
+  void publish(cairn::ground::Packet kind, const cairn::ground::ValueSource& source) {
+    const auto& points = cairn::ground::telemetry_dictionary();
+    const auto& indices = cairn::ground::points_of(kind);
+    std::vector<double> values(indices.size());
+    for (std::size_t i = 0; i < indices.size(); ++i) values[i] = points[indices[i]].read(source);
+    server->publish(kind, unix_ms(), last_met_s, std::move(values));
+  }
+};
+
 std::FILE* open_output(const std::string& path, const char* what) {
   if (path.empty()) return nullptr;
   std::FILE* f = std::fopen(path.c_str(), "w");
@@ -123,6 +192,11 @@ int main(int argc, char** argv) {
   std::string error;
   const auto address = cairn::ground::parse_listen_address(options->listen, error);
   if (!address) return usage_error("bad --listen address: " + error);
+  std::optional<cairn::ground::ListenAddress> serve_address;
+  if (!options->serve.empty()) {
+    serve_address = cairn::ground::parse_listen_address(options->serve, error);
+    if (!serve_address) return usage_error("bad --serve address: " + error);
+  }
 
   // Installed before the "listening" line, so that a SIGINT right after it still gives a summary.
   struct sigaction act{};
@@ -167,6 +241,34 @@ int main(int argc, char** argv) {
     if (raw != nullptr && n > 0) std::fwrite(data, 1, static_cast<std::size_t>(n), raw);
   };
 
+  std::unique_ptr<cairn::ground::StationServer> server;
+  if (serve_address) {
+#if !CAIRN_GROUND_SERVE
+    std::fprintf(stderr, "cairn-ground: --serve: this build has no libwebsockets (toolchain/run setup installs it)\n");
+    close(fd);
+    return 1;
+#else
+    cairn::ground::StationServerConfig config;
+    in_addr serve_ip{};
+    serve_ip.s_addr = htonl(serve_address->ipv4_host_order);
+    char serve_host[INET_ADDRSTRLEN] = "?";
+    inet_ntop(AF_INET, &serve_ip, serve_host, sizeof serve_host);
+    config.address = serve_host;
+    config.port = serve_address->port;
+    config.station_dir = station_dir();
+    config.openmct_dir = openmct_dir();
+    server = cairn::ground::StationServer::start(config, error);
+    if (!server) {
+      std::fprintf(stderr, "cairn-ground: %s\n", error.c_str());
+      close(fd);
+      return 1;
+    }
+    std::fprintf(stderr, "cairn-ground: serving http://%s:%u/\n", config.address.c_str(), server->port());
+    std::fflush(stderr);
+#endif
+  }
+  Publisher publisher{server.get()};
+
   cairn::ground::GroundStation station(tum, csv);
   const bool live = options->progress || isatty(STDOUT_FILENO) == 1;
   using Clock = std::chrono::steady_clock;
@@ -191,13 +293,15 @@ int main(int argc, char** argv) {
         break;
       }
       record(buffer.data(), n);
-      station.on_datagram(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)));
+      publisher.packet(station.on_datagram(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n))),
+                       station.summary());
       if (options->packets > 0 && station.summary().datagrams >= options->packets) done = true;
     }
     const auto now = Clock::now();
     if (options->duration_s > 0 && std::chrono::duration<double>(now - start).count() >= options->duration_s) {
       done = true;
     }
+    publisher.ground(station.summary());
     if (live && now - last_status >= std::chrono::milliseconds(250)) {
       std::printf("\r%-100s", station.status_line().c_str());
       std::fflush(stdout);
@@ -209,7 +313,8 @@ int main(int argc, char** argv) {
     const ssize_t n = recv(fd, buffer.data(), buffer.size(), 0);
     if (n < 0) break;
     record(buffer.data(), n);
-    station.on_datagram(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)));
+    publisher.packet(station.on_datagram(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n))),
+                     station.summary());
   }
   if (live) std::printf("\r%-100s\n", station.status_line().c_str());
   close(fd);

@@ -43,7 +43,8 @@ class GroundStation {
  public:
   // Writers are optional (null = not recorded). The station does not own the files.
   GroundStation(std::FILE* tum, std::FILE* csv);
-  void on_datagram(std::span<const std::uint8_t> bytes);
+  // The decoded packet (valid until the next call), or null when the datagram did not decode.
+  const telemetry::DecodedPacket* on_datagram(std::span<const std::uint8_t> bytes);
   [[nodiscard]] const GroundSummary& summary() const noexcept { return summary_; }
   [[nodiscard]] std::string status_line() const;
   [[nodiscard]] nlohmann::json summary_json() const;

@@ -1,0 +1,131 @@
+// The Open MCT station in headless Chromium (puppeteer-core, Debian's /usr/bin/chromium):
+//   node station_browser_check.cjs URL ICD.md SCREENSHOT.png FSW_COMMAND...
+// Loads the page served by cairn-ground --serve, checks that it logs no console error and that its dictionary
+// lists every field of the ICD's pose, health and event tables, then starts the flight program's replay
+// (FSW_COMMAND) and checks that a live pose chart gains points and that the map draws the trajectory. Writes a
+// screenshot. Exit code 0 pass, 1 fail, 77 Chromium cannot start.
+'use strict';
+const fs = require('fs');
+const path = require('path');
+const { spawn } = require('child_process');
+
+const [url, icdPath, screenshot, ...fswCommand] = process.argv.slice(2);
+const modules = process.env.CAIRN_NODE_MODULES;
+const chromium = process.env.CAIRN_CHROMIUM || '/usr/bin/chromium';
+
+function fail(message) {
+  console.error(`FAIL: ${message}`);
+  process.exitCode = 1;
+}
+
+// Field names of the ICD's offset tables in §4 (pose), §5 (health) and §6 (events), framing rows left out.
+function icdFields(text) {
+  const fields = [];
+  let section = '';
+  for (const line of text.split('\n')) {
+    if (line.startsWith('## ')) section = line.slice(3);
+    if (!/^(4\. Pose|5\. Health|6\. Event)/.test(section) || !line.startsWith('|')) continue;
+    const cells = line.split('|').slice(1, -1).map((c) => c.trim());
+    if (cells.length !== 4 || !/^[0-9][0-9 +·i]*$/.test(cells[0])) continue;
+    if (['primary header', 'CUC time', 'headers', 'CRC', 'spare'].includes(cells[2])) continue;
+    fields.push({ packet: section.startsWith('4') ? 'pose' : section.startsWith('5') ? 'health' : 'event', field: cells[2] });
+  }
+  return fields;
+}
+
+async function waitFor(page, what, predicate, timeoutMs) {
+  try {
+    await page.waitForFunction(predicate, { timeout: timeoutMs, polling: 200 });
+    return true;
+  } catch (e) {
+    fail(`${what} (after ${timeoutMs} ms)`);
+    return false;
+  }
+}
+
+async function main() {
+  const puppeteer = require(path.join(modules, 'puppeteer-core'));
+  let browser;
+  try {
+    browser = await puppeteer.launch({
+      executablePath: chromium,
+      headless: true,
+      args: ['--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage', '--window-size=1600,1000']
+    });
+  } catch (e) {
+    console.log(`SKIP: Chromium cannot start (${chromium}): ${e.message.split('\n')[0]}`);
+    process.exit(77);
+  }
+  const consoleErrors = [];
+  try {
+    const page = await browser.newPage();
+    await page.setViewport({ width: 1600, height: 1000 });
+    page.on('console', (m) => {
+      if (m.type() === 'error') consoleErrors.push(`console: ${m.text()} ${JSON.stringify(m.location())}`);
+    });
+    page.on('pageerror', (e) => consoleErrors.push(`page error: ${e.message}`));
+    page.on('requestfailed', (r) => consoleErrors.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
+    const started = Date.now();
+    await page.goto(url, { waitUntil: 'domcontentloaded', timeout: 20000 });
+    await waitFor(page, 'the mission console shows its map', () => document.querySelector('.c-cairn-map') !== null, 15000);
+    console.log(`page loaded in ${Date.now() - started} ms`);
+
+    // The dictionary the page works from lists every ICD field.
+    const icd = icdFields(fs.readFileSync(icdPath, 'utf8'));
+    if (icd.length < 60) fail(`the ICD parsed into only ${icd.length} fields`);
+    const points = await page.evaluate(() => window.cairnStation.dictionary.points.map((p) => ({ packet: p.packet, icd: p.icd_field })));
+    const missing = icd.filter((f) => !points.some((p) => p.packet === f.packet && p.icd === f.field));
+    if (missing.length > 0) fail(`dictionary misses ICD fields: ${missing.map((f) => `${f.packet}/${f.field}`).join(', ')}`);
+    console.log(`dictionary: ${points.length} points cover the ${icd.length} ICD fields`);
+
+    const chartPoints = () => page.evaluate(() => {
+      const el = document.querySelector('.c-cairn-console__chart-position .c-cairn-chart');
+      return el ? Number(el.dataset.points || 0) : -1;
+    });
+    const before = await chartPoints();
+
+    // Live telemetry: the flight program replays into the ground now, while the page is open.
+    const fsw = spawn(fswCommand[0], fswCommand.slice(1), { stdio: ['ignore', 'ignore', 'pipe'] });
+    let fswErr = '';
+    fsw.stderr.on('data', (d) => (fswErr += d));
+    const fswDone = new Promise((resolve) => fsw.on('exit', (code) => resolve(code)));
+    await waitFor(page, 'the live position chart gains points',
+      `(() => { const el = document.querySelector('.c-cairn-console__chart-position .c-cairn-chart');
+                return el && Number(el.dataset.points || 0) > ${Math.max(0, before)} + 10; })()`, 25000);
+    const code = await fswDone;
+    if (code !== 0) fail(`cairn-fsw exited with ${code}: ${fswErr.slice(-500)}`);
+    await waitFor(page, 'the map draws the trajectory (its point count)',
+      () => Number(document.querySelector('.c-cairn-map')?.dataset.points || 0) > 10, 10000);
+    await waitFor(page, 'the status panel reports the link', () => document.querySelector('.c-cairn-status')?.dataset.link !== undefined, 5000);
+    const after = await chartPoints();
+    const mapPoints = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.points));
+    const events = await page.evaluate(() => Number(document.querySelector('.c-cairn-events').dataset.events || 0));
+    console.log(`position chart: ${before} -> ${after} points; map: ${mapPoints} poses; event log: ${events} events`);
+    if (events < 1) fail('the event log shows no event (the flight program sends "executive started" at start)');
+
+    // Pixels: the map's canvas is not blank where the trajectory runs.
+    const drawn = await page.evaluate(() => {
+      const c = document.querySelector('.c-cairn-map canvas');
+      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) if (d[i + 2] > 200 && d[i] < 120) n++; // the trajectory's light blue
+      return n;
+    });
+    console.log(`map: ${drawn} trajectory-coloured pixels`);
+    if (drawn < 20) fail('the map canvas shows no trajectory pixels');
+
+    await new Promise((r) => setTimeout(r, 600)); // one more redraw of every view
+    fs.mkdirSync(path.dirname(screenshot), { recursive: true });
+    await page.screenshot({ path: screenshot });
+    console.log(`screenshot: ${screenshot}`);
+  } catch (e) {
+    fail(e.stack || String(e));
+  } finally {
+    await browser.close();
+  }
+  for (const e of consoleErrors) fail(e);
+}
+
+main().catch((e) => {
+  fail(e.stack || String(e));
+});

@@ -1,0 +1,275 @@
+#include "cairn/ground/telemetry_dictionary.hpp"
+
+#include <array>
+#include <string>
+
+namespace cairn::ground {
+namespace {
+
+using telemetry::DecodedPacket;
+using telemetry::HealthTelemetry;
+using telemetry::PoseTelemetry;
+
+struct Builder {
+  std::vector<DictionaryPoint> points;
+
+  DictionaryPoint& add(Packet packet, std::string key, std::string name, std::string icd_field, std::string units,
+                       std::function<double(const ValueSource&)> read, std::string format = "float") {
+    DictionaryPoint p;
+    p.key = std::string(to_string(packet)) + "." + key;
+    p.name = std::move(name);
+    p.icd_field = std::move(icd_field);
+    p.units = std::move(units);
+    p.packet = packet;
+    p.format = std::move(format);
+    p.read = std::move(read);
+    points.push_back(std::move(p));
+    return points.back();
+  }
+  template <typename Get>
+  DictionaryPoint& pose(std::string key, std::string name, std::string icd, std::string units, Get get,
+                        std::string format = "float") {
+    return add(Packet::kPose, std::move(key), std::move(name), std::move(icd), std::move(units),
+               [get](const ValueSource& s) { return static_cast<double>(get(s.packet->pose)); }, std::move(format));
+  }
+  template <typename Get>
+  DictionaryPoint& health(std::string key, std::string name, std::string icd, std::string units, Get get,
+                          std::string format = "integer") {
+    return add(Packet::kHealth, std::move(key), std::move(name), std::move(icd), std::move(units),
+               [get](const ValueSource& s) { return static_cast<double>(get(s.packet->health)); }, std::move(format));
+  }
+};
+
+DictionaryPoint& limits(DictionaryPoint& p, std::optional<double> low, std::optional<double> high) {
+  p.warn_low = low;
+  p.warn_high = high;
+  return p;
+}
+
+std::vector<DictionaryPoint> build() {
+  Builder b;
+  // ---- Pose (ICD §4) ----
+  const std::array<const char*, 3> axes{"x", "y", "z"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    b.pose(std::string("position_") + axes[i], std::string("position ") + axes[i], std::string("position ") + axes[i],
+           "m", [i](const PoseTelemetry& p) { return p.position[i]; });
+  }
+  const std::array<const char*, 4> quaternion{"w", "x", "y", "z"};
+  for (std::size_t i = 0; i < 4; ++i) {
+    limits(b.pose(std::string("quaternion_") + quaternion[i], std::string("quaternion ") + quaternion[i],
+                  std::string("quaternion ") + quaternion[i], "", [i](const PoseTelemetry& p) { return p.quaternion[i]; }),
+           -1.0, 1.0);
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    b.pose(std::string("velocity_") + axes[i], std::string("velocity ") + axes[i], std::string("velocity ") + axes[i],
+           "m/s", [i](const PoseTelemetry& p) { return p.velocity[i]; });
+  }
+  // Error state [dp (m); dtheta (rad)]: position block m^2, cross terms m*rad, attitude block rad^2.
+  for (std::size_t r = 0; r < 6; ++r) {
+    for (std::size_t c = r; c < 6; ++c) {
+      const std::size_t index = telemetry::upper_triangle_index(r, c);
+      const char* units = c < 3 ? "m²" : (r < 3 ? "m·rad" : "rad²");
+      b.pose("covariance_" + std::to_string(r) + std::to_string(c),
+             "covariance (" + std::to_string(r) + "," + std::to_string(c) + ")",
+             "pose covariance, upper triangle, row-major", units,
+             [index](const PoseTelemetry& p) { return p.covariance[index]; });
+    }
+  }
+  auto& mode = b.pose("estimator_mode", "estimator mode", "estimator mode", "",
+                      [](const PoseTelemetry& p) { return static_cast<int>(p.mode); }, "enum");
+  mode.enumerations = {{0, "uninitialised"}, {1, "initialising"}, {2, "tracking"},
+                       {3, "dead reckoning"}, {4, "camera only"},  {5, "fault"}};
+  limits(mode, 1, 4);
+  b.pose("flags", "flags", "flags", "", [](const PoseTelemetry& p) { return p.flags; }, "integer");
+  b.pose("estimate_sequence", "estimate sequence", "estimate sequence", "",
+         [](const PoseTelemetry& p) { return p.estimate_sequence; }, "integer");
+
+  // ---- Health (ICD §5) ----
+  b.health("frames", "frames", "frames", "", [](const HealthTelemetry& h) { return h.frames; });
+  b.health("cycle_slips", "cycle slips", "cycle slips", "", [](const HealthTelemetry& h) { return h.cycle_slips; });
+  b.health("missed_ticks", "missed ticks", "missed ticks", "", [](const HealthTelemetry& h) { return h.missed_ticks; });
+  b.health("total_overruns", "total overruns", "total overruns", "",
+           [](const HealthTelemetry& h) { return h.total_overruns; });
+  b.health("frame_max", "frame max", "frame max", "ns", [](const HealthTelemetry& h) { return h.frame_max_ns; });
+  b.health("frame_mean", "frame mean", "frame mean", "ns", [](const HealthTelemetry& h) { return h.frame_mean_ns; });
+  b.health("wake_latency_max", "wake latency max", "wake latency max", "ns",
+           [](const HealthTelemetry& h) { return h.wake_latency_max_ns; });
+  b.health("heartbeat_toggles", "heartbeat toggles", "heartbeat toggles", "",
+           [](const HealthTelemetry& h) { return h.heartbeat_toggles; });
+  limits(b.health("task_count", "task count", "task count", "", [](const HealthTelemetry& h) { return h.task_count; }),
+         0, static_cast<double>(telemetry::kHealthTaskSlots));
+  b.health("executive_flags", "executive flags", "executive flags", "",
+           [](const HealthTelemetry& h) { return h.exec_flags; });
+  using TaskField = std::uint32_t telemetry::TaskTiming::*;
+  struct TaskColumn { const char* key; const char* icd; const char* units; TaskField field; };
+  const std::array<TaskColumn, 5> task_columns{{{"runs", "task i runs", "", &telemetry::TaskTiming::runs},
+                                                {"overruns", "task i overruns", "", &telemetry::TaskTiming::overruns},
+                                                {"skipped", "task i skipped", "", &telemetry::TaskTiming::skipped},
+                                                {"max", "task i max", "ns", &telemetry::TaskTiming::max_ns},
+                                                {"mean", "task i mean", "ns", &telemetry::TaskTiming::mean_ns}}};
+  for (std::size_t i = 0; i < telemetry::kHealthTaskSlots; ++i) {
+    for (const TaskColumn& col : task_columns) {
+      const TaskField field = col.field;
+      b.health("task" + std::to_string(i) + "_" + col.key, "task " + std::to_string(i) + " " + col.key, col.icd,
+               col.units, [i, field](const HealthTelemetry& h) { return h.tasks[i].*field; });
+    }
+  }
+  b.health("can_frames", "CAN frames received", "CAN frames received", "",
+           [](const HealthTelemetry& h) { return h.can_frames; });
+  b.health("can_error_frames", "CAN error frames", "CAN error frames", "",
+           [](const HealthTelemetry& h) { return h.can_error_frames; });
+  b.health("can_rx_overflows", "CAN rx overflows", "CAN rx overflows", "",
+           [](const HealthTelemetry& h) { return h.can_rx_overflows; });
+  b.health("camera_frames", "camera frames", "camera frames", "", [](const HealthTelemetry& h) { return h.camera_frames; });
+  b.health("camera_drops", "camera drops", "camera drops", "", [](const HealthTelemetry& h) { return h.camera_drops; });
+  b.health("udp_sent", "UDP datagrams sent", "UDP datagrams sent", "", [](const HealthTelemetry& h) { return h.udp_sent; });
+  b.health("udp_send_failures", "UDP send failures", "UDP send failures", "",
+           [](const HealthTelemetry& h) { return h.udp_send_failures; });
+  auto& bus = b.health("can_bus_state", "CAN bus state", "CAN bus state", "",
+                       [](const HealthTelemetry& h) { return h.can_bus_state; }, "enum");
+  bus.enumerations = {{0, "error-active"}, {1, "error-warning"}, {2, "error-passive"}, {3, "bus-off"}, {4, "down"}};
+  limits(bus, 0, 0);
+  b.health("landmarks_inverse_depth", "landmarks, inverse depth", "landmarks, inverse depth", "",
+           [](const HealthTelemetry& h) { return h.landmarks_inverse_depth; });
+  b.health("landmarks_xyz", "landmarks, XYZ", "landmarks, XYZ", "", [](const HealthTelemetry& h) { return h.landmarks_xyz; });
+  b.health("landmarks_rigid_body", "landmarks, rigid body", "landmarks, rigid body", "",
+           [](const HealthTelemetry& h) { return h.landmarks_rigid_body; });
+  b.health("nis_count", "NIS count", "NIS count", "", [](const HealthTelemetry& h) { return h.nis_count; });
+  b.health("nis_mean", "NIS mean", "NIS mean", "", [](const HealthTelemetry& h) { return h.nis_mean; }, "float");
+  b.health("nis_max", "NIS max", "NIS max", "", [](const HealthTelemetry& h) { return h.nis_max; }, "float");
+  b.health("nis_above_gate", "NIS above gate", "NIS above gate", "",
+           [](const HealthTelemetry& h) { return h.nis_above_gate; });
+  b.health("rejected_inputs", "rejected inputs", "rejected inputs", "",
+           [](const HealthTelemetry& h) { return h.rejected_inputs; });
+  // "0 is the requirement" (ICD §5): anything else is out of limits.
+  limits(b.health("heap_allocs_after_init", "heap allocations after init", "heap allocations after init", "",
+                  [](const HealthTelemetry& h) { return h.heap_allocs_after_init; }),
+         0, 0);
+  limits(b.health("fault_flags", "fault flags", "fault flags", "", [](const HealthTelemetry& h) { return h.fault_flags; }),
+         0, 0);
+  b.health("camera_bad_frames", "camera bad frames", "camera bad frames", "",
+           [](const HealthTelemetry& h) { return h.camera_bad_frames; });
+  b.health("camera_time_errors", "camera time errors", "camera time errors", "",
+           [](const HealthTelemetry& h) { return h.camera_time_errors; });
+  b.health("camera_pool_exhausted", "camera pool exhausted", "camera pool exhausted", "",
+           [](const HealthTelemetry& h) { return h.camera_pool_exhausted; });
+  b.health("can_malformed", "CAN malformed", "CAN malformed", "", [](const HealthTelemetry& h) { return h.can_malformed; });
+  b.health("can_unknown_id", "CAN unknown id", "CAN unknown id", "",
+           [](const HealthTelemetry& h) { return h.can_unknown_id; });
+  b.health("can_wrong_length", "CAN wrong length", "CAN wrong length", "",
+           [](const HealthTelemetry& h) { return h.can_wrong_length; });
+  b.health("can_refused", "CAN refused", "CAN refused", "", [](const HealthTelemetry& h) { return h.can_refused; });
+  b.health("can_time_jumps", "CAN time jumps", "CAN time jumps", "",
+           [](const HealthTelemetry& h) { return h.can_time_jumps; });
+
+  // ---- Events (ICD §6) ----
+  auto& id = b.add(Packet::kEvent, "event_id", "event id", "event id", "",
+                   [](const ValueSource& s) { return static_cast<double>(static_cast<std::uint16_t>(s.packet->event.id)); },
+                   "enum");
+  id.enumerations = event_names();
+  auto& severity = b.add(Packet::kEvent, "severity", "severity", "severity", "",
+                         [](const ValueSource& s) { return static_cast<double>(s.packet->event.severity); }, "enum");
+  severity.enumerations = {{0, "activity"}, {1, "warning low"}, {2, "warning high"}, {3, "fatal"}};
+  limits(severity, 0, 0);
+  limits(b.add(Packet::kEvent, "argument_count", "argument count", "argument count", "",
+               [](const ValueSource& s) { return static_cast<double>(s.packet->event.arg_count); }, "integer"),
+         0, static_cast<double>(telemetry::kMaxEventArgs));
+  for (std::size_t i = 0; i < telemetry::kMaxEventArgs; ++i) {
+    b.add(Packet::kEvent, "argument_" + std::to_string(i), "argument " + std::to_string(i), "argument " + std::to_string(i),
+          "", [i](const ValueSource& s) { return static_cast<double>(s.packet->event.args[i]); }, "integer");
+  }
+
+  // ---- Ground link (cairn-ground's own counters; not in the ICD) ----
+  auto& link = b.add(Packet::kGround, "link_up", "link", "", "", [](const ValueSource& s) { return s.link_up ? 1.0 : 0.0; },
+                     "enum");
+  link.enumerations = {{0, "no signal"}, {1, "receiving"}};
+  limits(link, 1, 1);
+  b.add(Packet::kGround, "datagrams", "datagrams received", "", "",
+        [](const ValueSource& s) { return static_cast<double>(s.ground->datagrams); }, "integer");
+  b.add(Packet::kGround, "packets", "packets decoded", "", "",
+        [](const ValueSource& s) { return static_cast<double>(s.ground->packets); }, "integer");
+  limits(b.add(Packet::kGround, "crc_errors", "CRC errors", "", "",
+               [](const ValueSource& s) { return static_cast<double>(s.ground->crc_errors); }, "integer"),
+         0, 0);
+  limits(b.add(Packet::kGround, "malformed", "malformed packets", "", "",
+               [](const ValueSource& s) { return static_cast<double>(s.ground->malformed); }, "integer"),
+         0, 0);
+  b.add(Packet::kGround, "unknown_apid", "unknown APIDs", "", "",
+        [](const ValueSource& s) { return static_cast<double>(s.ground->unknown_apid); }, "integer");
+  limits(b.add(Packet::kGround, "sequence_gaps", "sequence gaps", "", "",
+               [](const ValueSource& s) { return static_cast<double>(s.ground->sequence_gaps()); }, "integer"),
+         0, 0);
+  b.add(Packet::kGround, "missing_packets", "missing packets", "", "",
+        [](const ValueSource& s) { return static_cast<double>(s.ground->missing_packets()); }, "integer");
+  return std::move(b.points);
+}
+
+}  // namespace
+
+const char* to_string(Packet p) noexcept {
+  switch (p) {
+    case Packet::kPose: return "pose";
+    case Packet::kHealth: return "health";
+    case Packet::kEvent: return "event";
+    case Packet::kGround: return "ground";
+  }
+  return "?";
+}
+
+const std::vector<std::pair<int, std::string>>& event_names() {
+  static const std::vector<std::pair<int, std::string>> names{
+      {1, "executive started"},      {2, "cycle slip"},           {3, "task overrun"},
+      {4, "heartbeat held"},         {5, "real-time setup degraded"}, {6, "CAN bus state changed"},
+      {7, "camera frame dropped"},   {8, "UDP send failing"},     {9, "estimator reset"},
+      {10, "measurement rejected"}};
+  return names;
+}
+
+std::string event_name(std::uint16_t id) {
+  for (const auto& [value, name] : event_names()) {
+    if (value == id) return name;
+  }
+  return "event " + std::to_string(id);
+}
+
+const std::vector<DictionaryPoint>& telemetry_dictionary() {
+  static const std::vector<DictionaryPoint> points = build();
+  return points;
+}
+
+const std::vector<std::size_t>& points_of(Packet p) {
+  static const std::array<std::vector<std::size_t>, kPacketKinds> by_packet = [] {
+    std::array<std::vector<std::size_t>, kPacketKinds> out;
+    const auto& points = telemetry_dictionary();
+    for (std::size_t i = 0; i < points.size(); ++i) out[static_cast<std::size_t>(points[i].packet)].push_back(i);
+    return out;
+  }();
+  return by_packet[static_cast<std::size_t>(p)];
+}
+
+nlohmann::json dictionary_json() {
+  nlohmann::json points = nlohmann::json::array();
+  for (const DictionaryPoint& p : telemetry_dictionary()) {
+    nlohmann::json j{{"key", p.key}, {"name", p.name}, {"packet", to_string(p.packet)}, {"units", p.units},
+                     {"format", p.format}, {"icd_field", p.icd_field}};
+    if (p.warn_low) j["warn_low"] = *p.warn_low;
+    if (p.warn_high) j["warn_high"] = *p.warn_high;
+    if (!p.enumerations.empty()) {
+      nlohmann::json e = nlohmann::json::array();
+      for (const auto& [value, name] : p.enumerations) e.push_back({{"value", value}, {"string", name}});
+      j["enumerations"] = e;
+    }
+    points.push_back(std::move(j));
+  }
+  nlohmann::json events = nlohmann::json::array();
+  for (const auto& [value, name] : event_names()) events.push_back({{"id", value}, {"name", name}});
+  return {{"packets",
+           {{"pose", {{"apid", 0x101}, {"name", "pose"}}},
+            {"health", {{"apid", 0x102}, {"name", "health"}}},
+            {"event", {{"apid", 0x103}, {"name", "events"}}},
+            {"ground", {{"apid", nullptr}, {"name", "ground link"}}}}},
+          {"points", std::move(points)},
+          {"events", std::move(events)}};
+}
+
+}  // namespace cairn::ground

@@ -1,0 +1,162 @@
+// The 2D map: the trajectory (x, y of the pose packets, broken at gaps), the rover's heading, and the 2-sigma
+// ellipse of the position covariance's x-y block. Landmark positions are not in the telemetry (docs/telemetry-icd.md
+// has no map packet); the map shows the landmark counts by type from the health packet instead.
+import { INK, GRID, COLORS, mountCanvas, niceStep, formatNumber } from './canvas.js';
+import { gapThreshold } from './link.js';
+
+export function mapView(link) {
+  let unmount = null;
+  return {
+    show(element) {
+      element.classList.add('c-cairn-map');
+      unmount = mountCanvas(element, (ctx, w, h) => drawMap(ctx, w, h, link, element), link);
+    },
+    destroy() {
+      if (unmount) unmount();
+    }
+  };
+}
+
+// Semi-axes (1 sigma) and angle of the ellipse of a 2x2 covariance [[a, b], [b, c]].
+export function ellipseOf(a, b, c) {
+  const mean = (a + c) / 2;
+  const root = Math.sqrt(((a - c) / 2) ** 2 + b * b);
+  return {
+    major: Math.sqrt(Math.max(0, mean + root)),
+    minor: Math.sqrt(Math.max(0, mean - root)),
+    angle: 0.5 * Math.atan2(2 * b, a - c)
+  };
+}
+
+function yawOf(r) {
+  const w = r['pose.quaternion_w'];
+  const x = r['pose.quaternion_x'];
+  const y = r['pose.quaternion_y'];
+  const z = r['pose.quaternion_z'];
+  return Math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+}
+
+function drawMap(ctx, w, h, link, element) {
+  const poses = link.records.pose;
+  const last = poses[poses.length - 1];
+  let minX = Infinity;
+  let maxX = -Infinity;
+  let minY = Infinity;
+  let maxY = -Infinity;
+  for (const r of poses) {
+    minX = Math.min(minX, r['pose.position_x']);
+    maxX = Math.max(maxX, r['pose.position_x']);
+    minY = Math.min(minY, r['pose.position_y']);
+    maxY = Math.max(maxY, r['pose.position_y']);
+  }
+  if (!Number.isFinite(minX)) {
+    minX = -5;
+    maxX = 5;
+    minY = -5;
+    maxY = 5;
+  }
+  const margin = 40;
+  const span = Math.max(maxX - minX, maxY - minY, 2) * 1.15;
+  const scale = Math.min(w - 2 * margin, h - 2 * margin) / span; // px per metre, the same on both axes
+  const cx = (minX + maxX) / 2;
+  const cy = (minY + maxY) / 2;
+  const px = (x) => w / 2 + (x - cx) * scale;
+  const py = (y) => h / 2 - (y - cy) * scale; // world y up
+
+  // Metre grid
+  const step = niceStep(span, 8);
+  ctx.strokeStyle = GRID;
+  ctx.fillStyle = 'rgba(200, 210, 220, 0.55)';
+  ctx.lineWidth = 1;
+  const x0 = cx - w / 2 / scale;
+  const x1 = cx + w / 2 / scale;
+  const y0 = cy - h / 2 / scale;
+  const y1 = cy + h / 2 / scale;
+  ctx.textAlign = 'left';
+  for (let x = Math.ceil(x0 / step) * step; x <= x1; x += step) {
+    ctx.beginPath();
+    ctx.moveTo(px(x), 0);
+    ctx.lineTo(px(x), h);
+    ctx.stroke();
+    ctx.fillText(`${formatNumber(Number(x.toPrecision(6)))} m`, px(x) + 3, h - 6);
+  }
+  for (let y = Math.ceil(y0 / step) * step; y <= y1; y += step) {
+    ctx.beginPath();
+    ctx.moveTo(0, py(y));
+    ctx.lineTo(w, py(y));
+    ctx.stroke();
+    ctx.fillText(`${formatNumber(Number(y.toPrecision(6)))} m`, 4, py(y) - 3);
+  }
+
+  // Trajectory, broken where poses are missing
+  const gap = gapThreshold(poses.map((r) => r.met));
+  ctx.strokeStyle = COLORS[0];
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  let previous = -Infinity;
+  for (const r of poses) {
+    const X = px(r['pose.position_x']);
+    const Y = py(r['pose.position_y']);
+    if (r.met - previous > gap) ctx.moveTo(X, Y);
+    else ctx.lineTo(X, Y);
+    previous = r.met;
+  }
+  ctx.stroke();
+  if (poses.length > 0) {
+    ctx.fillStyle = '#81c784';
+    ctx.beginPath();
+    ctx.arc(px(poses[0]['pose.position_x']), py(poses[0]['pose.position_y']), 4, 0, 2 * Math.PI);
+    ctx.fill();
+  }
+
+  if (last) {
+    // 2-sigma ellipse of the x-y position covariance (the pose packet's (0,0), (0,1), (1,1)), drawn to scale but at
+    // least a few pixels wide so it stays visible when the estimate is tight.
+    const e = ellipseOf(last['pose.covariance_00'], last['pose.covariance_01'], last['pose.covariance_11']);
+    const X = px(last['pose.position_x']);
+    const Y = py(last['pose.position_y']);
+    ctx.strokeStyle = '#ffb74d';
+    ctx.fillStyle = 'rgba(255, 183, 77, 0.15)';
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    ctx.ellipse(X, Y, Math.max(3, 2 * e.major * scale), Math.max(3, 2 * e.minor * scale), -e.angle, 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.stroke();
+    // Rover: a triangle along its heading
+    const yaw = yawOf(last);
+    ctx.save();
+    ctx.translate(X, Y);
+    ctx.rotate(-yaw);
+    ctx.fillStyle = '#ffffff';
+    ctx.beginPath();
+    ctx.moveTo(11, 0);
+    ctx.lineTo(-7, 6);
+    ctx.lineTo(-4, 0);
+    ctx.lineTo(-7, -6);
+    ctx.closePath();
+    ctx.fill();
+    ctx.restore();
+    element.dataset.ellipseMajor = String(2 * e.major);
+  }
+
+  // Legend: the pose and the landmark counts by type (positions are not in the telemetry)
+  const health = link.latest('health');
+  const lines = [
+    ['trajectory', COLORS[0]],
+    ['2σ position', '#ffb74d'],
+    [last ? `x ${formatNumber(last['pose.position_x'])} m  y ${formatNumber(last['pose.position_y'])} m` : 'no pose yet', INK],
+    [last ? `σx ${formatNumber(Math.sqrt(last['pose.covariance_00']))} m  σy ${formatNumber(Math.sqrt(last['pose.covariance_11']))} m` : '', INK],
+    ['landmarks in the state (counts):', INK],
+    [`  inverse depth ${health ? health['health.landmarks_inverse_depth'] : '—'}`, INK],
+    [`  XYZ ${health ? health['health.landmarks_xyz'] : '—'}`, INK],
+    [`  rigid body ${health ? health['health.landmarks_rigid_body'] : '—'}`, INK],
+    ['  (positions are not in the telemetry)', 'rgba(200, 210, 220, 0.55)']
+  ];
+  ctx.fillStyle = 'rgba(20, 24, 28, 0.8)';
+  ctx.fillRect(w - 232, 8, 224, 16 * lines.length + 8);
+  lines.forEach(([text, color], i) => {
+    ctx.fillStyle = color;
+    ctx.fillText(text, w - 224, 24 + 16 * i);
+  });
+  element.dataset.points = String(poses.length);
+}
