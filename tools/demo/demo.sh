@@ -11,6 +11,7 @@
 #   CAIRN_DEMO_SIM_DIR=DIR     where the rendered recording is cached (default build/sim/default)
 #   CAIRN_DEMO_OUT=DIR         where the report goes (default build/demo)
 #   CAIRN_DEMO_BIN=DIR         the binaries (default build/host/bin)
+# Options: --serve [ADDR:PORT]  serve the Open MCT ground station during the run and after it, until Ctrl-C
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BIN="${CAIRN_DEMO_BIN:-$ROOT/build/host/bin}"
@@ -27,6 +28,20 @@ section() {
   printf '\n\033[1m[demo %d] %s\033[0m  (%d s)\n' "$step" "$*" "$(( $(date +%s) - demo_start ))"
 }
 die() { printf 'demo: %s\n' "$*" >&2; exit 1; }
+# --serve [ADDR:PORT]: the main run's cairn-ground also serves the Open MCT station (default 127.0.0.1:8080), and
+# keeps serving what it recorded after the run, until Ctrl-C.
+SERVE=""
+while [ "$#" -gt 0 ]; do
+  case "$1" in
+    --serve)
+      SERVE="127.0.0.1:8080"
+      if [ "$#" -gt 1 ] && [[ "$2" == *:* ]]; then SERVE="$2"; shift; fi ;;
+    *) die "unknown argument '$1' (usage: toolchain/run demo [--serve [ADDR:PORT]])" ;;
+  esac
+  shift
+done
+STATION_PID="" STATION_URL=""
+trap '[ -n "$STATION_PID" ] && kill -INT "$STATION_PID" 2>/dev/null' EXIT
 for tool in cairn-sim cairn-fsw cairn-ground cairn-eval; do
   [ -x "$BIN/$tool" ] || die "$BIN/$tool was not built (toolchain/run demo builds it; see the build output above)"
 done
@@ -65,15 +80,24 @@ run_fsw() {
   # cairn-ground runs on the flight CPU (realtime.cpu), where the SCHED_FIFO executive preempts it: on a VM, a
   # datagram that wakes a receiver on another, idle vCPU stalls the sender for 1-3 ms, which the executive counts
   # as telemetry and health overruns (tools/demo/README.md, "Overruns"). On the rover the ground is another machine.
+  local serve=()
+  [ -n "$SERVE" ] && [ "$name" = slam ] && serve=(--serve "$SERVE" --keep-serving)
   $GROUND_PIN "$BIN/cairn-ground" --listen 127.0.0.1:0 --tum "$OUT/$name.tum" --csv "$OUT/$name.health.csv" \
-    --summary "$OUT/$name.ground.json" --raw "$OUT/$name.raw" ${GROUND_PROGRESS:-} 2>"$port_file" >>"$ground_out" &
+    --summary "$OUT/$name.ground.json" --raw "$OUT/$name.raw" "${serve[@]}" ${GROUND_PROGRESS:-} \
+    2>"$port_file" >>"$ground_out" &
   local ground=$! port="" i
   for i in $(seq 1 100); do
     port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$port_file" | head -1)
-    [ -n "$port" ] && break
+    [ -n "$port" ] && { [ "${#serve[@]}" -eq 0 ] || grep -q "serving http" "$port_file"; } && break
     sleep 0.05
   done
   [ -n "$port" ] || { kill "$ground" 2>/dev/null; cat "$port_file" >&2; die "cairn-ground did not start"; }
+  if [ "${#serve[@]}" -gt 0 ]; then
+    STATION_URL=$(sed -n 's/.*serving \(http[^ ]*\).*/\1/p' "$port_file" | head -1)
+    [ -n "$STATION_URL" ] || { kill "$ground" 2>/dev/null; cat "$port_file" >&2; die "the ground station did not start"; }
+    STATION_PID=$ground
+    echo "  ground station (Open MCT): $STATION_URL"
+  fi
   local rc=0
   if [ -n "${GROUND_PROGRESS:-}" ]; then  # the main run shows its progress; the baseline runs quietly
     "$BIN/cairn-fsw" --config "$CONFIG" --replay "$REC" --telemetry "127.0.0.1:$port" "$@" \
@@ -84,7 +108,12 @@ run_fsw() {
   fi
   sleep 0.3  # the last datagrams in flight
   kill -INT "$ground" 2>/dev/null
-  wait "$ground" 2>/dev/null
+  if [ "${#serve[@]}" -gt 0 ]; then  # it writes its outputs and goes on serving the page
+    for i in $(seq 1 200); do grep -q "still serving" "$port_file" && break; sleep 0.05; done
+    grep -q "still serving" "$port_file" || die "cairn-ground did not write its outputs; see $port_file"
+  else
+    wait "$ground" 2>/dev/null
+  fi
   [ "$rc" -eq 0 ] || die "cairn-fsw ($name) exited with $rc; see $OUT/$name.fsw.err"
   [ -s "$OUT/$name.tum" ] || die "cairn-ground received no pose ($name); see $port_file"
 }
@@ -119,7 +148,13 @@ gt="$REC/groundtruth.tum"
 /usr/bin/python3 "$ROOT/tools/demo/report.py" --out "$OUT" --recording "$REC" \
   --slam-eval "$OUT/slam.eval.json" --dr-eval "$OUT/dr.eval.json" --ground "$OUT/slam.ground.json" \
   --slam-tum "$OUT/slam.tum" --dr-tum "$OUT/dr.tum" --map "$OUT/map.csv" --fsw-log "$OUT/slam.fsw.err" \
-  || die "the report failed"
+  ${STATION_URL:+--station-url "$STATION_URL"} || die "the report failed"
 printf '\n[demo] report: %s, %s, %s\n' "${OUT#"$ROOT"/}/report.md" "${OUT#"$ROOT"/}/trajectory.png" \
   "${OUT#"$ROOT"/}/summary.json"
 printf '[demo] done in %d s\n' "$(( $(date +%s) - demo_start ))"
+if [ -n "$STATION_PID" ]; then
+  printf '[demo] ground station: %s (the run stays on the page; Ctrl-C ends)\n' "$STATION_URL"
+  trap 'kill -INT "$STATION_PID" 2>/dev/null; wait "$STATION_PID" 2>/dev/null; STATION_PID=""; exit 0' INT TERM
+  wait "$STATION_PID"
+  STATION_PID=""
+fi

@@ -149,6 +149,7 @@ def main():
         ap.add_argument("--" + name, required=True)
     ap.add_argument("--map", default="")
     ap.add_argument("--fsw-log", default="")
+    ap.add_argument("--station-url", default="", help="the Open MCT station of the run (toolchain/run demo --serve)")
     a = ap.parse_args()
 
     with open(a.slam_eval, encoding="utf-8") as f:
@@ -237,6 +238,10 @@ def main():
         f"| telemetry packets / CRC errors / sequence gaps | {fmt(summary['packets'])} / "
         f"{fmt(summary['crc_errors'])} / {fmt(summary['sequence_gaps'])} | |",
         "",
+    ]
+    if a.station_url:
+        lines += [f"Ground station (Open MCT, served by cairn-ground while the demo runs): <{a.station_url}>", ""]
+    lines += [
         "## Targets",
         "",
     ]

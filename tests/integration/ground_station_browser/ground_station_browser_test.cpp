@@ -1,6 +1,6 @@
 // The Open MCT station end to end: cairn-ground --listen --serve, a headless Chromium on its page (puppeteer-core,
 // station_browser_check.cjs), and a real fast replay of a test recording by cairn-fsw into the ground while the
-// page is open. Skips only when Chromium cannot start.
+// page is open, then a restart of the ground under the open page. Skips only when Chromium cannot start.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -34,7 +34,7 @@ std::string read_all(const fs::path& p) {
   return out;
 }
 
-TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealReplay) {
+TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealReplayAndSurvivesAGroundRestart) {
   const auto started = std::chrono::steady_clock::now();
   const fs::path dir = fs::path(CAIRN_TEST_ARTIFACTS) / "run";
   fs::remove_all(dir);
@@ -62,6 +62,11 @@ TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealRepla
   fs::remove(screenshot);
   // The check starts the replay (fast mode, the default without --realtime) once the page is up: data arrives live.
   setenv("CAIRN_NODE_MODULES", node_modules.c_str(), 1);
+  const std::string http_port = url.substr(url.rfind(':') + 1, url.size() - url.rfind(':') - 2);
+  setenv("CAIRN_GROUND_PID", std::to_string(ground.pid()).c_str(), 1);
+  const std::string restart = std::string("[\"") + CAIRN_GROUND_EXE + "\", \"--listen\", \"127.0.0.1:" + udp_port +
+                              "\", \"--serve\", \"127.0.0.1:" + http_port + "\"]";
+  setenv("CAIRN_GROUND_RESTART", restart.c_str(), 1);
   Subprocess check({"node", CAIRN_BROWSER_CHECK, url, std::string(CAIRN_SOURCE_DIR) + "/docs/telemetry-icd.md",
                     screenshot.string(), CAIRN_FSW_EXE, "--config", std::string(CAIRN_SOURCE_DIR) + "/config/rover.yaml",
                     "--replay", (dir / "recording").string(), "--telemetry", "127.0.0.1:" + udp_port},
@@ -69,7 +74,7 @@ TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealRepla
   ASSERT_TRUE(check.ok());
   const int code = check.wait(90000);
   const std::string out = read_all(dir / "check_stdout.txt");
-  kill(ground.pid(), SIGINT);
+  kill(ground.pid(), SIGINT);  // the check has stopped it already for the restart, unless it failed before
   EXPECT_EQ(ground.wait(10000), 0) << ground.stderr_text();
   std::printf("%s%s", out.c_str(), check.stderr_text().c_str());
   if (code == 77) GTEST_SKIP() << out;

@@ -3,7 +3,8 @@
 // Loads the page served by cairn-ground --serve, checks that it logs no console error and that its dictionary
 // lists every field of the ICD's pose, health and event tables, then starts the flight program's replay
 // (FSW_COMMAND) and checks that a live pose chart gains points and that the map draws the trajectory. Writes a
-// screenshot. Exit code 0 pass, 1 fail, 77 Chromium cannot start.
+// screenshot. Then it stops the ground (CAIRN_GROUND_PID), starts it again (CAIRN_GROUND_RESTART, a JSON argv)
+// and checks that the page reconnects by itself and keeps its data. Exit code 0 pass, 1 fail, 77 no Chromium.
 'use strict';
 const fs = require('fs');
 const path = require('path');
@@ -12,6 +13,9 @@ const { spawn } = require('child_process');
 const [url, icdPath, screenshot, ...fswCommand] = process.argv.slice(2);
 const modules = process.env.CAIRN_NODE_MODULES;
 const chromium = process.env.CAIRN_CHROMIUM || '/usr/bin/chromium';
+// The ground to stop (its pid) and how to start it again on the same ports, for the restart check.
+const groundPid = Number(process.env.CAIRN_GROUND_PID || 0);
+const groundCommand = JSON.parse(process.env.CAIRN_GROUND_RESTART || '[]');
 
 function fail(message) {
   console.error(`FAIL: ${message}`);
@@ -114,10 +118,30 @@ async function main() {
     console.log(`map: ${drawn} trajectory-coloured pixels`);
     if (drawn < 20) fail('the map canvas shows no trajectory pixels');
 
-    await new Promise((r) => setTimeout(r, 600)); // one more redraw of every view
+    // The inspector pane off, for a console that uses the window.
+    await page.evaluate(() => document.querySelector('.l-shell__pane-inspector .l-pane__collapse-button')?.click());
+    await new Promise((r) => setTimeout(r, 800)); // one more redraw of every view
     fs.mkdirSync(path.dirname(screenshot), { recursive: true });
     await page.screenshot({ path: screenshot });
     console.log(`screenshot: ${screenshot}`);
+
+    // A ground restart: the page notices, reconnects by itself to the new cairn-ground and keeps what it holds.
+    if (groundPid > 0 && groundCommand.length > 0) {
+      process.kill(groundPid, 'SIGINT');
+      await waitFor(page, 'the status panel shows the ground gone',
+        () => (document.querySelector('.c-cairn-status')?.dataset.link || '').startsWith('ground '), 10000);
+      const restarted = spawn(groundCommand[0], groundCommand.slice(1), { stdio: ['ignore', 'ignore', 'pipe'] });
+      let restartErr = '';
+      restarted.stderr.on('data', (d) => (restartErr += d));
+      const reconnected = await waitFor(page, 'the page reconnects to the restarted ground',
+        () => window.cairnStation.link.state === 'open', 15000);
+      const kept = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.points));
+      console.log(`ground restart: reconnected ${reconnected}; map keeps ${kept} of ${mapPoints} poses`);
+      if (kept < mapPoints) fail('the page lost poses over the ground restart');
+      restarted.kill('SIGINT');
+      await new Promise((resolve) => restarted.on('exit', resolve));
+      if (!restartErr.includes('serving http://')) fail(`the restarted ground did not serve: ${restartErr}`);
+    }
   } catch (e) {
     fail(e.stack || String(e));
   } finally {

@@ -1,5 +1,5 @@
-// cairn-ground --listen ADDR:PORT [--serve ADDR:PORT] [--tum FILE] [--csv FILE] [--summary FILE.json] [--raw FILE]
-//              [--duration S] [--packets N] [--progress]
+// cairn-ground --listen ADDR:PORT [--serve ADDR:PORT [--keep-serving]] [--tum FILE] [--csv FILE]
+//              [--summary FILE.json] [--raw FILE] [--duration S] [--packets N] [--progress]
 // Receives cairn telemetry (CCSDS space packets over UDP), checks CRCs and sequence gaps, records poses (TUM) and
 // health (CSV), shows a live status line, and prints a summary at exit (SIGINT/SIGTERM, --duration, --packets).
 // With --serve it also serves the Open MCT station (tools/ground/station) with live and historical telemetry.
@@ -32,6 +32,7 @@ namespace cairn::ground {
 // Built without libwebsockets: --serve is refused at start.
 struct StationServer {
   void publish(Packet, double, double, std::vector<double>) {}
+  [[nodiscard]] std::uint16_t port() const { return 0; }
 };
 }  // namespace cairn::ground
 #endif
@@ -42,10 +43,11 @@ volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 constexpr const char* kUsage =
-    "usage: cairn-ground --listen ADDR:PORT [--serve ADDR:PORT] [--tum FILE] [--csv FILE] [--summary FILE.json]\n"
-    "                    [--raw FILE] [--duration SECONDS] [--packets N] [--progress]\n"
+    "usage: cairn-ground --listen ADDR:PORT [--serve ADDR:PORT [--keep-serving]] [--tum FILE] [--csv FILE]\n"
+    "                    [--summary FILE.json] [--raw FILE] [--duration SECONDS] [--packets N] [--progress]\n"
     "  --listen    IPv4 address and UDP port to receive on (port 0: any free port, printed at start)\n"
     "  --serve     serve the Open MCT station on this IPv4 address and TCP port (port 0: any free port, printed)\n"
+    "  --keep-serving  with --serve: after the stop, write the outputs, then keep serving until the next signal\n"
     "  --tum       write poses as 't x y z qx qy qz qw' lines\n"
     "  --csv       write health packets as CSV\n"
     "  --summary   write the exit summary as JSON\n"
@@ -64,6 +66,7 @@ struct Options {
   double duration_s = 0;
   std::uint64_t packets = 0;
   bool progress = false;
+  bool keep_serving = false;
 };
 
 int usage_error(const std::string& message) {
@@ -89,6 +92,8 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       return std::nullopt;
     } else if (arg == "--progress") {
       o.progress = true;
+    } else if (arg == "--keep-serving") {
+      o.keep_serving = true;
     } else if (arg == "--listen" || arg == "--serve" || arg == "--tum" || arg == "--csv" || arg == "--summary" || arg == "--raw" ||
                arg == "--duration" || arg == "--packets") {
       const auto v = value(arg.c_str());
@@ -121,6 +126,10 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
     exit_code = usage_error("--listen ADDR:PORT is required");
     return std::nullopt;
   }
+  if (o.keep_serving && o.serve.empty()) {
+    exit_code = usage_error("--keep-serving needs --serve ADDR:PORT");
+    return std::nullopt;
+  }
   return o;
 }
 
@@ -136,6 +145,14 @@ std::string openmct_dir() {
 }
 
 #endif
+
+std::string serve_host_of(const cairn::ground::ListenAddress& address) {
+  in_addr ip{};
+  ip.s_addr = htonl(address.ipv4_host_order);
+  char host[INET_ADDRSTRLEN] = "?";
+  inet_ntop(AF_INET, &ip, host, sizeof host);
+  return host;
+}
 
 double unix_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -249,11 +266,7 @@ int main(int argc, char** argv) {
     return 1;
 #else
     cairn::ground::StationServerConfig config;
-    in_addr serve_ip{};
-    serve_ip.s_addr = htonl(serve_address->ipv4_host_order);
-    char serve_host[INET_ADDRSTRLEN] = "?";
-    inet_ntop(AF_INET, &serve_ip, serve_host, sizeof serve_host);
-    config.address = serve_host;
+    config.address = serve_host_of(*serve_address);
     config.port = serve_address->port;
     config.station_dir = station_dir();
     config.openmct_dir = openmct_dir();
@@ -330,6 +343,17 @@ int main(int argc, char** argv) {
     if (!out) {
       std::fprintf(stderr, "cairn-ground: cannot write summary '%s'\n", options->summary.c_str());
       return 1;
+    }
+  }
+  if (server && options->keep_serving) {
+    // The run's outputs are complete; the page keeps what was recorded until the next signal.
+    std::fprintf(stderr, "cairn-ground: run ended, outputs written; still serving http://%s:%u/ (Ctrl-C ends)\n",
+                 serve_host_of(*serve_address).c_str(), server->port());
+    std::fflush(stderr);
+    g_stop = 0;
+    while (g_stop == 0) {
+      usleep(200'000);
+      publisher.ground(station.summary());
     }
   }
   return 0;

@@ -140,12 +140,16 @@ std::string StationServer::Impl::history_json(const std::string& key, double sta
 std::string StationServer::Impl::answer(const std::string& path, lws* wsi) {
   if (path == "/dictionary") return dictionary_json().dump();
   if (path == "/history") {
-    char key[128] = "";
-    char start[64] = "";
-    char end[64] = "";
-    if (lws_get_urlarg_by_name(wsi, "key=", key, sizeof key) == nullptr) return "[]";
-    const double t0 = lws_get_urlarg_by_name(wsi, "start=", start, sizeof start) ? std::atof(start) : -1e300;
-    const double t1 = lws_get_urlarg_by_name(wsi, "end=", end, sizeof end) ? std::atof(end) : 1e300;
+    // Each argument's value (the returned pointer; the buffer holds "name=value"); an empty bound is open.
+    char key_buf[160] = "";
+    char start_buf[64] = "";
+    char end_buf[64] = "";
+    const char* key = lws_get_urlarg_by_name(wsi, "key=", key_buf, sizeof key_buf);
+    const char* start = lws_get_urlarg_by_name(wsi, "start=", start_buf, sizeof start_buf);
+    const char* end = lws_get_urlarg_by_name(wsi, "end=", end_buf, sizeof end_buf);
+    if (key == nullptr) return "[]";
+    const double t0 = start != nullptr && *start != '\0' ? std::atof(start) : -1e300;
+    const double t1 = end != nullptr && *end != '\0' ? std::atof(end) : 1e300;
     return history_json(key, t0, t1);
   }
   return {};

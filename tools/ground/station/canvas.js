@@ -50,6 +50,12 @@ export function niceStep(span, count) {
 export function formatNumber(v) {
   if (v === null || v === undefined || Number.isNaN(v)) return '—';
   const a = Math.abs(v);
+  if (Number.isInteger(v) && a < 1e15) return String(v); // counters and codes exactly
   if (a !== 0 && (a >= 1e6 || a < 1e-3)) return v.toExponential(2);
   return Number.isInteger(v) ? String(v) : v.toFixed(a >= 100 ? 1 : 3);
+}
+
+// An axis tick: the step's own digits, without float noise (0.30000000000000004 -> 0.3).
+export function tickLabel(v) {
+  return String(Number(v.toPrecision(6)));
 }

@@ -1,7 +1,7 @@
 // A time chart of dictionary points against the rover's time (s). Series break where data is missing (gapThreshold).
 // Chart objects name their series in `series: [{key, label}]`; optional `budgets` draws a dashed line per series
 // from the budget of the last overrun event of that task (budgets are not in the health packet).
-import { COLORS, INK, GRID, mountCanvas, niceStep, formatNumber } from './canvas.js';
+import { COLORS, INK, GRID, mountCanvas, niceStep, formatNumber, tickLabel } from './canvas.js';
 import { gapThreshold } from './link.js';
 
 export function chartView(link, dictionary, domainObject) {
@@ -73,19 +73,20 @@ function drawChart(ctx, w, h, link, dictionary, domainObject, element) {
     ctx.moveTo(pad.left, y(v));
     ctx.lineTo(w - pad.right, y(v));
     ctx.stroke();
-    ctx.fillText(formatNumber(Number(v.toPrecision(6))), pad.left - 4, y(v) + 4);
+    ctx.fillText(tickLabel(v), pad.left - 4, y(v) + 4);
   }
-  const tStep = niceStep(Math.max(1, tEnd - tStart), Math.max(2, Math.floor((w - pad.left) / 80)));
+  const tStep = niceStep(Math.max(1, tEnd - tStart), Math.max(3, Math.floor((w - pad.left) / 45)));
   ctx.textAlign = 'center';
   for (let t = Math.ceil(tStart / tStep) * tStep; t <= tEnd; t += tStep) {
     ctx.beginPath();
     ctx.moveTo(x(t), pad.top);
     ctx.lineTo(x(t), h - pad.bottom);
     ctx.stroke();
-    ctx.fillText(`${formatNumber(Number(t.toPrecision(6)))} s`, x(t), h - 6);
+    ctx.fillText(`${tickLabel(t)} s`, x(t), h - 6);
   }
   ctx.textAlign = 'left';
-  ctx.fillText(domainObject.units ? `${domainObject.axisLabel || ''} [${domainObject.units}]` : domainObject.axisLabel || '', 4, 12);
+  const axisLabel = domainObject.units ? `${domainObject.axisLabel || ''} [${domainObject.units}]` : domainObject.axisLabel || '';
+  ctx.fillText(axisLabel, 4, 12);
 
   // Budget lines
   ctx.setLineDash([5, 4]);
@@ -122,16 +123,17 @@ function drawChart(ctx, w, h, link, dictionary, domainObject, element) {
     ctx.stroke();
   }
   // Legend with the latest value
-  let lx = pad.left + 6;
+  let lx = Math.max(pad.left + 6, 4 + ctx.measureText(axisLabel).width + 12);
   const latest = visible[visible.length - 1];
   for (const s of series) {
     const value = latest ? latest[s.key] : undefined;
     const text = `${s.label} ${value === undefined ? '—' : formatNumber(value * scale)}`;
+    if (lx + ctx.measureText(text).width + 14 > w) break; // no room for more legend entries
     ctx.fillStyle = s.color;
     ctx.fillRect(lx, 6, 10, 3);
     ctx.fillStyle = INK;
     ctx.fillText(text, lx + 14, 12);
-    lx += ctx.measureText(text).width + 26;
+    lx += ctx.measureText(text).width + 22;
   }
   element.dataset.points = String(drawn);
   element.dataset.gapThreshold = String(gap);

@@ -1,7 +1,7 @@
 // The 2D map: the trajectory (x, y of the pose packets, broken at gaps), the rover's heading, and the 2-sigma
 // ellipse of the position covariance's x-y block. Landmark positions are not in the telemetry (docs/telemetry-icd.md
 // has no map packet); the map shows the landmark counts by type from the health packet instead.
-import { INK, GRID, COLORS, mountCanvas, niceStep, formatNumber } from './canvas.js';
+import { INK, GRID, COLORS, mountCanvas, niceStep, formatNumber, tickLabel } from './canvas.js';
 import { gapThreshold } from './link.js';
 
 export function mapView(link) {
@@ -56,20 +56,22 @@ function drawMap(ctx, w, h, link, element) {
     maxY = 5;
   }
   const margin = 40;
+  const legendWidth = w > 460 ? 214 : 0; // the legend gets its own strip on the right when there is room
+  const plotWidth = w - legendWidth;
   const span = Math.max(maxX - minX, maxY - minY, 2) * 1.15;
-  const scale = Math.min(w - 2 * margin, h - 2 * margin) / span; // px per metre, the same on both axes
+  const scale = Math.min(plotWidth - 2 * margin, h - 2 * margin) / span; // px per metre, the same on both axes
   const cx = (minX + maxX) / 2;
   const cy = (minY + maxY) / 2;
-  const px = (x) => w / 2 + (x - cx) * scale;
+  const px = (x) => plotWidth / 2 + (x - cx) * scale;
   const py = (y) => h / 2 - (y - cy) * scale; // world y up
 
   // Metre grid
-  const step = niceStep(span, 8);
+  const step = niceStep(span, Math.max(3, Math.floor(Math.min(plotWidth, h) / 70)));
   ctx.strokeStyle = GRID;
   ctx.fillStyle = 'rgba(200, 210, 220, 0.55)';
   ctx.lineWidth = 1;
-  const x0 = cx - w / 2 / scale;
-  const x1 = cx + w / 2 / scale;
+  const x0 = cx - plotWidth / 2 / scale;
+  const x1 = cx + plotWidth / 2 / scale;
   const y0 = cy - h / 2 / scale;
   const y1 = cy + h / 2 / scale;
   ctx.textAlign = 'left';
@@ -78,14 +80,14 @@ function drawMap(ctx, w, h, link, element) {
     ctx.moveTo(px(x), 0);
     ctx.lineTo(px(x), h);
     ctx.stroke();
-    ctx.fillText(`${formatNumber(Number(x.toPrecision(6)))} m`, px(x) + 3, h - 6);
+    ctx.fillText(`${tickLabel(x)} m`, px(x) + 3, h - 6);
   }
   for (let y = Math.ceil(y0 / step) * step; y <= y1; y += step) {
     ctx.beginPath();
     ctx.moveTo(0, py(y));
-    ctx.lineTo(w, py(y));
+    ctx.lineTo(plotWidth, py(y));
     ctx.stroke();
-    ctx.fillText(`${formatNumber(Number(y.toPrecision(6)))} m`, 4, py(y) - 3);
+    ctx.fillText(`${tickLabel(y)} m`, 4, py(y) - 3);
   }
 
   // Trajectory, broken where poses are missing
@@ -146,17 +148,18 @@ function drawMap(ctx, w, h, link, element) {
     ['2σ position', '#ffb74d'],
     [last ? `x ${formatNumber(last['pose.position_x'])} m  y ${formatNumber(last['pose.position_y'])} m` : 'no pose yet', INK],
     [last ? `σx ${formatNumber(Math.sqrt(last['pose.covariance_00']))} m  σy ${formatNumber(Math.sqrt(last['pose.covariance_11']))} m` : '', INK],
-    ['landmarks in the state (counts):', INK],
+    ['landmarks in the state:', INK],
     [`  inverse depth ${health ? health['health.landmarks_inverse_depth'] : '—'}`, INK],
     [`  XYZ ${health ? health['health.landmarks_xyz'] : '—'}`, INK],
     [`  rigid body ${health ? health['health.landmarks_rigid_body'] : '—'}`, INK],
-    ['  (positions are not in the telemetry)', 'rgba(200, 210, 220, 0.55)']
+    ['  (positions: not in the telemetry)', 'rgba(200, 210, 220, 0.55)']
   ];
-  ctx.fillStyle = 'rgba(20, 24, 28, 0.8)';
-  ctx.fillRect(w - 232, 8, 224, 16 * lines.length + 8);
+  const left = legendWidth > 0 ? plotWidth : w - 232;
+  ctx.fillStyle = legendWidth > 0 ? '#1a1e22' : 'rgba(20, 24, 28, 0.8)';
+  ctx.fillRect(left, legendWidth > 0 ? 0 : 8, legendWidth > 0 ? legendWidth : 224, legendWidth > 0 ? h : 18 * lines.length + 8);
   lines.forEach(([text, color], i) => {
     ctx.fillStyle = color;
-    ctx.fillText(text, w - 224, 24 + 16 * i);
+    ctx.fillText(text, left + 10, 24 + 18 * i);
   });
   element.dataset.points = String(poses.length);
 }
