@@ -410,6 +410,13 @@ void FlightSoftware::TelemetryTask::run(const exec::TickContext& context) noexce
   }
   f_.report_episodes(context.frame_start);
   if (f_.telemetry_runs_++ % f_.pose_divisor_ == 0) f_.send_pose();
+  f_.send_map_chunk(context.frame_start);
+}
+
+void FlightSoftware::send_map_chunk(Timestamp now) noexcept {
+  if (!map_sender_.next(slam_->estimator(), now, map_packet_)) return;
+  const Result<std::size_t> n = encoder_.encode(map_packet_, packet_);
+  if (n.ok()) send(std::span<const std::uint8_t>(packet_.data(), n.value()));
 }
 
 // ---- health ------------------------------------------------------------------------------------------------
@@ -547,12 +554,12 @@ bool write_map_csv(const slam::RoverSlam& slam, const std::string& path) {
   for (const estimation::LandmarkEntry& l : est.landmarks().entries()) {
     switch (l.type) {
       case estimation::LandmarkType::kXyz: {
-        const Eigen::Vector3d p = x.segment<3>(l.offset);
+        const Eigen::Vector3d p = landmark_position(x, l);
         std::fprintf(f, "%u,xyz,%.6f,%.6f,%.6f\n", static_cast<unsigned>(l.id), p.x(), p.y(), p.z());
         break;
       }
       case estimation::LandmarkType::kInverseDepth: {
-        const Eigen::Vector3d p = estimation::inverse_depth_point(x.segment<6>(l.offset));
+        const Eigen::Vector3d p = landmark_position(x, l);
         std::fprintf(f, "%u,inverse_depth,%.6f,%.6f,%.6f\n", static_cast<unsigned>(l.id), p.x(), p.y(), p.z());
         break;
       }

@@ -4,6 +4,8 @@
 #include "cairn/telemetry/byte_io.hpp"
 #include "cairn/telemetry/crc16.hpp"
 
+#include <cmath>
+
 namespace cairn::telemetry {
 
 const char* to_string(DecodeError e) noexcept {
@@ -92,6 +94,34 @@ void read_event(ByteReader& r, Event& e) noexcept {
   for (std::int64_t& a : e.args) a = r.i64();
 }
 
+// False when a field is out of range: a chunk beyond the count, too many entries, an unknown type, or a
+// non-zero unused entry (so that every accepted packet encodes back to the same bytes).
+bool read_map(ByteReader& r, MapTelemetry& m) noexcept {
+  m.snapshot = r.u32();
+  m.chunk = r.u16();
+  m.chunk_count = r.u16();
+  m.landmarks = r.u16();
+  m.entry_count = r.u8();
+  const bool spare_zero = r.u8() == 0;
+  bool unused_zero = true;
+  bool types_known = true;
+  for (std::size_t i = 0; i < kMapEntriesPerChunk; ++i) {
+    MapEntry& e = m.entries[i];
+    e.id = r.u32();
+    const std::uint8_t type = r.u8();
+    for (float& v : e.position) v = r.f32();
+    e.type = static_cast<MapLandmarkType>(type);
+    types_known = types_known && type <= static_cast<std::uint8_t>(MapLandmarkType::kRigidBody);
+    if (i >= m.entry_count) {
+      unused_zero = unused_zero && e.id == 0 && type == 0 && e.position[0] == 0 && e.position[1] == 0 &&
+                    e.position[2] == 0 && !std::signbit(e.position[0]) && !std::signbit(e.position[1]) &&
+                    !std::signbit(e.position[2]);
+    }
+  }
+  return spare_zero && unused_zero && types_known && m.entry_count <= kMapEntriesPerChunk && m.chunk_count > 0 &&
+         m.chunk < m.chunk_count;
+}
+
 }  // namespace
 
 Status decode_packet(std::span<const std::uint8_t> bytes, DecodedPacket& out, DecodeError& error) noexcept {
@@ -120,6 +150,7 @@ Status decode_packet(std::span<const std::uint8_t> bytes, DecodedPacket& out, De
     case Apid::kPose: expected = kPosePacketSize; break;
     case Apid::kHealth: expected = kHealthPacketSize; break;
     case Apid::kEvents: expected = kEventPacketSize; break;
+    case Apid::kMap: expected = kMapPacketSize; break;
     default: return reject(DecodeError::kUnknownApid, error);
   }
   if (n != expected) return reject(DecodeError::kWrongSizeForApid, error);
@@ -147,6 +178,10 @@ Status decode_packet(std::span<const std::uint8_t> bytes, DecodedPacket& out, De
           static_cast<std::uint8_t>(out.event.severity) > static_cast<std::uint8_t>(EventSeverity::kFatal)) {
         return reject(DecodeError::kBadField, error);
       }
+      break;
+    case Apid::kMap:
+      if (!read_map(r, out.map)) return reject(DecodeError::kBadField, error);
+      out.map.time = out.time;
       break;
   }
   if (!r.ok() || r.position() + kPrimaryHeaderSize + kCrcSize != n) return reject(DecodeError::kWrongSizeForApid, error);

@@ -109,4 +109,24 @@ Result<std::size_t> PacketEncoder::encode(const Event& e, std::span<std::uint8_t
                });
 }
 
+Result<std::size_t> PacketEncoder::encode(const MapTelemetry& m, std::span<std::uint8_t> out) noexcept {
+  if (m.entry_count > kMapEntriesPerChunk || m.chunk_count == 0 || m.chunk >= m.chunk_count) {
+    return Status::kInvalidInput;
+  }
+  return frame(Apid::kMap, sequence_[apid_index(Apid::kMap)], m.time, kMapPacketSize, out, [&m](ByteWriter& w) {
+    w.u32(m.snapshot);
+    w.u16(m.chunk);
+    w.u16(m.chunk_count);
+    w.u16(m.landmarks);
+    w.u8(m.entry_count);
+    w.u8(0);  // spare
+    for (std::size_t i = 0; i < kMapEntriesPerChunk; ++i) {
+      const MapEntry e = i < m.entry_count ? m.entries[i] : MapEntry{};
+      w.u32(e.id);
+      w.u8(static_cast<std::uint8_t>(e.type));
+      for (const float v : e.position) w.f32(v);
+    }
+  });
+}
+
 }  // namespace cairn::telemetry

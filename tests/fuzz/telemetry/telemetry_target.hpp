@@ -24,6 +24,7 @@ inline Result<std::size_t> reencode(const DecodedPacket& d, std::span<std::uint8
     case Apid::kPose: return enc.encode(d.pose, out);
     case Apid::kHealth: return enc.encode(d.health, out);
     case Apid::kEvents: return enc.encode(d.event, out);
+    case Apid::kMap: return enc.encode(d.map, out);
   }
   return Status::kInvalidInput;
 }

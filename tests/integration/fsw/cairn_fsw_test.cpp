@@ -10,9 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -235,6 +237,53 @@ TEST_F(CairnFsw, AFastReplayReachesTheGroundWithNoCrcErrorsNoOverrunsAndNoHeapAf
   EXPECT_NE(err.find(", 0 heap allocations after init"), std::string::npos) << err;
   // The 0 above means something only while the counter intercepts the allocations.
   EXPECT_EQ(err.find("the heap counter is not active"), std::string::npos) << err;
+}
+
+TEST_F(CairnFsw, TheMapGoesDownOnceASecondInCompleteChunkedSnapshotsOfTheLandmarksInTheState) {
+  TestRecordingOptions o;
+  o.duration_s = 4.0;
+  const FlightRun run = fly("map", config(), recording(o));
+  std::map<std::uint32_t, std::vector<telemetry::MapTelemetry>> snapshots;
+  std::vector<telemetry::HealthTelemetry> health;
+  for (const auto& p : run.packets) {
+    if (p.apid == telemetry::Apid::kMap) snapshots[p.map.snapshot].push_back(p.map);
+    if (p.apid == telemetry::Apid::kHealth) health.push_back(p.health);
+  }
+  // One snapshot a second of the 4-s run (the first at the first telemetry run), each chunk in order, none lost;
+  // the last one may be cut short by the end of the run.
+  ASSERT_GE(snapshots.size(), 4u);
+  ASSERT_LE(snapshots.size(), 5u);
+  std::size_t largest = 0;
+  for (const auto& [id, chunks] : snapshots) {
+    ASSERT_FALSE(chunks.empty());
+    const std::uint16_t count = chunks.front().chunk_count;
+    if (id == snapshots.rbegin()->first && chunks.size() < count) continue;  // the run ended during the last one
+    ASSERT_EQ(chunks.size(), count) << "snapshot " << id;
+    std::set<std::uint32_t> ids;
+    std::size_t entries = 0;
+    for (std::size_t i = 0; i < chunks.size(); ++i) {
+      EXPECT_EQ(chunks[i].chunk, i);
+      EXPECT_EQ(chunks[i].chunk_count, count);
+      for (std::size_t k = 0; k < chunks[i].entry_count; ++k) {
+        ids.insert(chunks[i].entries[k].id);
+        for (const float v : chunks[i].entries[k].position) EXPECT_TRUE(std::isfinite(v));
+      }
+      entries += chunks[i].entry_count;
+    }
+    EXPECT_EQ(entries, chunks.front().landmarks) << "snapshot " << id;
+    EXPECT_EQ(ids.size(), entries) << "a landmark twice in snapshot " << id;
+    largest = std::max(largest, entries);
+  }
+  // The map is the state's: about as large as the health packets' landmark counts say.
+  std::size_t most_in_health = 0;
+  for (const auto& h : health) {
+    most_in_health = std::max<std::size_t>(
+        most_in_health, h.landmarks_inverse_depth + h.landmarks_xyz + h.landmarks_rigid_body);
+  }
+  // (They are read at other times, so only roughly.)
+  EXPECT_GT(largest, telemetry::kMapEntriesPerChunk) << "the drive's map needs more than one chunk";
+  EXPECT_LE(largest, 2 * most_in_health);
+  EXPECT_GE(2 * largest, most_in_health);
 }
 
 TEST_F(CairnFsw, TwoFastReplaysGiveByteIdenticalTelemetry) {

@@ -73,6 +73,7 @@ TEST(FlightSoftware, ALongFastReplayTouchesNoHeapAfterInit) {
 
   const FlightSummary s = flight->summary();
   EXPECT_GE(frames, 1999u);  // 20 s of 10 ms frames
+  EXPECT_GE(flight->map_snapshots(), 20u);  // the map packet's snapshots, once a second, ran under the guard
   EXPECT_EQ(s.camera_frames, 50u);
   EXPECT_EQ(s.frames_processed, 50u);
   EXPECT_EQ(s.can_frames, 2001u + 4001u);

@@ -22,17 +22,18 @@ function fail(message) {
   process.exitCode = 1;
 }
 
-// Field names of the ICD's offset tables in §4 (pose), §5 (health) and §6 (events), framing rows left out.
+// Field names of the ICD's offset tables in §4 (pose), §5 (health), §6 (events) and §6b (map), framing left out.
 function icdFields(text) {
   const fields = [];
   let section = '';
   for (const line of text.split('\n')) {
     if (line.startsWith('## ')) section = line.slice(3);
-    if (!/^(4\. Pose|5\. Health|6\. Event)/.test(section) || !line.startsWith('|')) continue;
+    if (!/^(4\. Pose|5\. Health|6\. Event|6b\. Map)/.test(section) || !line.startsWith('|')) continue;
     const cells = line.split('|').slice(1, -1).map((c) => c.trim());
     if (cells.length !== 4 || !/^[0-9][0-9 +·i]*$/.test(cells[0])) continue;
     if (['primary header', 'CUC time', 'headers', 'CRC', 'spare'].includes(cells[2])) continue;
-    fields.push({ packet: section.startsWith('4') ? 'pose' : section.startsWith('5') ? 'health' : 'event', field: cells[2] });
+    const packet = { 4: 'pose', 5: 'health', 6: 'event', '6b': 'map' }[section.split('.')[0]];
+    fields.push({ packet, field: cells[2] });
   }
   return fields;
 }
@@ -61,11 +62,16 @@ async function main() {
     process.exit(77);
   }
   const consoleErrors = [];
+  // While the ground is down for the restart check, Chromium logs each refused reconnection attempt as an error.
+  let groundDown = false;
+  const expectedWhileDown = (text) => groundDown && /WebSocket connection to .* failed/.test(text);
   try {
     const page = await browser.newPage();
     await page.setViewport({ width: 1600, height: 1000 });
     page.on('console', (m) => {
-      if (m.type() === 'error') consoleErrors.push(`console: ${m.text()} ${JSON.stringify(m.location())}`);
+      if (m.type() === 'error' && !expectedWhileDown(m.text())) {
+        consoleErrors.push(`console: ${m.text()} ${JSON.stringify(m.location())}`);
+      }
     });
     page.on('pageerror', (e) => consoleErrors.push(`page error: ${e.message}`));
     page.on('requestfailed', (r) => consoleErrors.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
@@ -100,11 +106,15 @@ async function main() {
     if (code !== 0) fail(`cairn-fsw exited with ${code}: ${fswErr.slice(-500)}`);
     await waitFor(page, 'the map draws the trajectory (its point count)',
       () => Number(document.querySelector('.c-cairn-map')?.dataset.points || 0) > 10, 10000);
+    await waitFor(page, 'the map shows the landmarks of a map snapshot (APID 0x104)',
+      () => Number(document.querySelector('.c-cairn-map')?.dataset.landmarks || 0) > 0, 10000);
     await waitFor(page, 'the status panel reports the link', () => document.querySelector('.c-cairn-status')?.dataset.link !== undefined, 5000);
     const after = await chartPoints();
     const mapPoints = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.points));
     const events = await page.evaluate(() => Number(document.querySelector('.c-cairn-events').dataset.events || 0));
-    console.log(`position chart: ${before} -> ${after} points; map: ${mapPoints} poses; event log: ${events} events`);
+    const landmarks = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.landmarks));
+    console.log(`position chart: ${before} -> ${after} points; map: ${mapPoints} poses, ${landmarks} landmarks; ` +
+      `event log: ${events} events`);
     if (events < 1) fail('the event log shows no event (the flight program sends "executive started" at start)');
 
     // Pixels: the map's canvas is not blank where the trajectory runs.
@@ -127,6 +137,7 @@ async function main() {
 
     // A ground restart: the page notices, reconnects by itself to the new cairn-ground and keeps what it holds.
     if (groundPid > 0 && groundCommand.length > 0) {
+      groundDown = true;
       process.kill(groundPid, 'SIGINT');
       await waitFor(page, 'the status panel shows the ground gone',
         () => (document.querySelector('.c-cairn-status')?.dataset.link || '').startsWith('ground '), 10000);
@@ -135,6 +146,8 @@ async function main() {
       restarted.stderr.on('data', (d) => (restartErr += d));
       const reconnected = await waitFor(page, 'the page reconnects to the restarted ground',
         () => window.cairnStation.link.state === 'open', 15000);
+      await new Promise((r) => setTimeout(r, 300)); // a refusal logged just before the connection counts as down
+      groundDown = false;
       const kept = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.points));
       console.log(`ground restart: reconnected ${reconnected}; map keeps ${kept} of ${mapPoints} poses`);
       if (kept < mapPoints) fail('the page lost poses over the ground restart');

@@ -1,4 +1,4 @@
-// The station's dictionary against the ICD: every field row of the pose, health and event tables of
+// The station's dictionary against the ICD: every field row of the pose, health, event and map tables of
 // docs/telemetry-icd.md has a dictionary point (a task row one per slot), every event id has its name, and the
 // points read the field they name from a packet that went through the encoder and the decoder.
 #include <gtest/gtest.h>
@@ -103,6 +103,7 @@ TEST(StationDictionary, ListsEveryHealthFieldOfTheIcdWithEveryTaskSlot) {
   expect_every_field_listed("5. Health", Packet::kHealth, 41);
 }
 TEST(StationDictionary, ListsEveryEventFieldOfTheIcd) { expect_every_field_listed("6. Event", Packet::kEvent, 7); }
+TEST(StationDictionary, ListsEveryMapFieldOfTheIcd) { expect_every_field_listed("6b. Map", Packet::kMap, 10); }
 
 TEST(StationDictionary, NamesEveryEventIdOfTheIcd) {
   std::size_t ids = 0;

@@ -50,6 +50,8 @@ const telemetry::DecodedPacket* GroundStation::on_datagram(std::span<const std::
     case Apid::kEvents:
       ++summary_.events;
       break;
+    case Apid::kMap:
+      break;
   }
   return &scratch_;
 }
@@ -152,7 +154,7 @@ nlohmann::json GroundStation::summary_json() const {
   j["sequence_gaps"] = s.sequence_gaps();
   j["missing_packets"] = s.missing_packets();
   j["events"] = s.events;
-  const std::array<const char*, telemetry::kApidCount> names{"pose", "health", "events"};
+  const std::array<const char*, telemetry::kApidCount> names{"pose", "health", "events", "map"};
   for (std::size_t i = 0; i < names.size(); ++i) {
     const ApidStats& a = s.apid[i];
     j["apid"][names[i]] = {{"apid", 0x101 + i},         {"packets", a.packets},
@@ -207,7 +209,7 @@ std::string GroundStation::summary_text() const {
     << "  datagrams " << s.datagrams << ", packets " << s.packets << ", CRC errors " << s.crc_errors
     << ", malformed " << s.malformed << ", unknown APID " << s.unknown_apid << "\n"
     << "  sequence gaps " << s.sequence_gaps() << " (" << s.missing_packets() << " packets missing)\n";
-  const std::array<const char*, telemetry::kApidCount> names{"pose  ", "health", "events"};
+  const std::array<const char*, telemetry::kApidCount> names{"pose  ", "health", "events", "map   "};
   for (std::size_t i = 0; i < names.size(); ++i) {
     const ApidStats& a = s.apid[i];
     o << "  " << names[i] << " (APID 0x" << std::hex << 0x101 + i << std::dec << "): " << a.packets << " packets, "

@@ -31,7 +31,7 @@
 namespace cairn::ground {
 // Built without libwebsockets: --serve is refused at start.
 struct StationServer {
-  void publish(Packet, double, double, std::vector<double>) {}
+  void publish(Packet, double, double, std::vector<double>, std::string) {}
   [[nodiscard]] std::uint16_t port() const { return 0; }
 };
 }  // namespace cairn::ground
@@ -170,10 +170,15 @@ struct Publisher {
     if (server == nullptr || p == nullptr) return;
     last_packet = std::chrono::steady_clock::now();
     last_met_s = static_cast<double>(p->time.ns) * 1e-9;
-    const Packet kind = p->apid == cairn::telemetry::Apid::kPose     ? Packet::kPose
-                        : p->apid == cairn::telemetry::Apid::kHealth ? Packet::kHealth
-                                                                     : Packet::kEvent;
-    publish(kind, cairn::ground::ValueSource{p, &summary, true});
+    Packet kind = Packet::kEvent;
+    switch (p->apid) {
+      case cairn::telemetry::Apid::kPose: kind = Packet::kPose; break;
+      case cairn::telemetry::Apid::kHealth: kind = Packet::kHealth; break;
+      case cairn::telemetry::Apid::kEvents: kind = Packet::kEvent; break;
+      case cairn::telemetry::Apid::kMap: kind = Packet::kMap; break;
+    }
+    publish(kind, cairn::ground::ValueSource{p, &summary, true},
+            kind == Packet::kMap ? cairn::ground::map_entries_json(p->map) : std::string());
   }
   // The link counters at 1 Hz; the link is up while a packet came within the last 2 s (health comes at 1 Hz).
   void ground(const cairn::ground::GroundSummary& summary) {
@@ -184,12 +189,12 @@ struct Publisher {
     publish(cairn::ground::Packet::kGround,
             cairn::ground::ValueSource{nullptr, &summary, now - last_packet < std::chrono::seconds(2)});
   }
-  void publish(cairn::ground::Packet kind, const cairn::ground::ValueSource& source) {
+  void publish(cairn::ground::Packet kind, const cairn::ground::ValueSource& source, std::string extra = {}) {
     const auto& points = cairn::ground::telemetry_dictionary();
     const auto& indices = cairn::ground::points_of(kind);
     std::vector<double> values(indices.size());
     for (std::size_t i = 0; i < indices.size(); ++i) values[i] = points[indices[i]].read(source);
-    server->publish(kind, unix_ms(), last_met_s, std::move(values));
+    server->publish(kind, unix_ms(), last_met_s, std::move(values), std::move(extra));
   }
 };
 

@@ -22,6 +22,7 @@ struct Record {
   double utc_ms;
   double met_s;
   std::vector<double> values;
+  std::string extra;
 };
 
 void append_number(std::string& out, double v) {
@@ -80,7 +81,7 @@ struct StationServer::Impl {
 };
 
 std::string record_json(Packet packet, double utc_ms, double met_s, const std::vector<double>& values,
-                        const std::string& only) {
+                        const std::string& only, const std::string& extra) {
   const auto& points = telemetry_dictionary();
   const auto& indices = points_of(packet);
   std::string out = "{\"packet\":\"";
@@ -91,7 +92,7 @@ std::string record_json(Packet packet, double utc_ms, double met_s, const std::v
   append_number(out, met_s);
   for (std::size_t i = 0; i < indices.size() && i < values.size(); ++i) {
     const DictionaryPoint& p = points[indices[i]];
-    if (!only.empty() && p.key != only) continue;
+    if ((!only.empty() && p.key != only) || p.format == "array") continue;
     out += ",\"";
     out += p.key;
     out += "\":";
@@ -100,6 +101,7 @@ std::string record_json(Packet packet, double utc_ms, double met_s, const std::v
       out += ",\"event.name\":\"" + event_name(static_cast<std::uint16_t>(values[i])) + "\"";
     }
   }
+  if (!extra.empty() && only.empty()) out += "," + extra;
   out += "}";
   return out;
 }
@@ -131,7 +133,7 @@ std::string StationServer::Impl::history_json(const std::string& key, double sta
   std::size_t n = 0;
   for (auto it = first; it < last; it += static_cast<std::ptrdiff_t>(std::min<std::size_t>(stride, last - it))) {
     if (n++ > 0) out += ",";
-    out += record_json(*packet, it->utc_ms, it->met_s, it->values, only);
+    out += record_json(*packet, it->utc_ms, it->met_s, it->values, only, it->extra);
   }
   out += "]";
   return out;
@@ -349,12 +351,13 @@ StationServer::~StationServer() {
 
 std::uint16_t StationServer::port() const noexcept { return impl_->port; }
 
-void StationServer::publish(Packet packet, double utc_ms, double met_s, std::vector<double> values) {
-  std::string text = record_json(packet, utc_ms, met_s, values);
+void StationServer::publish(Packet packet, double utc_ms, double met_s, std::vector<double> values,
+                            std::string extra) {
+  std::string text = record_json(packet, utc_ms, met_s, values, {}, extra);
   {
     std::lock_guard lock(impl_->mutex);
     auto& records = impl_->history[static_cast<std::size_t>(packet)];
-    records.push_back({utc_ms, met_s, std::move(values)});
+    records.push_back({utc_ms, met_s, std::move(values), std::move(extra)});
     while (records.size() > impl_->config.history_per_packet) records.pop_front();
     impl_->live.push_back(std::move(text));
     while (impl_->live.size() > kLiveBacklog) {

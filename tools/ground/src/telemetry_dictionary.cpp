@@ -1,6 +1,8 @@
 #include "cairn/ground/telemetry_dictionary.hpp"
 
 #include <array>
+#include <cstdio>
+#include <limits>
 #include <string>
 
 namespace cairn::ground {
@@ -179,6 +181,28 @@ std::vector<DictionaryPoint> build() {
           "", [i](const ValueSource& s) { return static_cast<double>(s.packet->event.args[i]); }, "integer");
   }
 
+  // ---- Map (ICD §6b): the chunk's header as points; the entries go as an array beside them ----
+  const auto map_field = [](auto get) {
+    return [get](const ValueSource& s) { return static_cast<double>(get(s.packet->map)); };
+  };
+  b.add(Packet::kMap, "snapshot", "snapshot", "snapshot", "", map_field([](const auto& m) { return m.snapshot; }), "integer");
+  b.add(Packet::kMap, "chunk", "chunk", "chunk", "", map_field([](const auto& m) { return m.chunk; }), "integer");
+  b.add(Packet::kMap, "chunk_count", "chunk count", "chunk count", "",
+        map_field([](const auto& m) { return m.chunk_count; }), "integer");
+  b.add(Packet::kMap, "landmarks", "landmarks in the snapshot", "landmarks", "",
+        map_field([](const auto& m) { return m.landmarks; }), "integer");
+  limits(b.add(Packet::kMap, "entry_count", "entries in the chunk", "entry count", "",
+               map_field([](const auto& m) { return m.entry_count; }), "integer"),
+         0, static_cast<double>(telemetry::kMapEntriesPerChunk));
+  const auto no_value = [](const ValueSource&) { return std::numeric_limits<double>::quiet_NaN(); };
+  b.add(Packet::kMap, "entry_id", "landmark id", "entry i landmark id", "", no_value, "array");
+  auto& type = b.add(Packet::kMap, "entry_type", "landmark type", "entry i type", "", no_value, "array");
+  type.enumerations = {{0, "inverse depth"}, {1, "XYZ"}, {2, "rigid body"}};
+  for (const char* axis : {"x", "y", "z"}) {
+    b.add(Packet::kMap, std::string("entry_") + axis, std::string("landmark ") + axis, std::string("entry i ") + axis, "m",
+          no_value, "array");
+  }
+
   // ---- Ground link (cairn-ground's own counters; not in the ICD) ----
   auto& link = b.add(Packet::kGround, "link_up", "link", "", "", [](const ValueSource& s) { return s.link_up ? 1.0 : 0.0; },
                      "enum");
@@ -211,6 +235,7 @@ const char* to_string(Packet p) noexcept {
     case Packet::kPose: return "pose";
     case Packet::kHealth: return "health";
     case Packet::kEvent: return "event";
+    case Packet::kMap: return "map";
     case Packet::kGround: return "ground";
   }
   return "?";
@@ -247,6 +272,20 @@ const std::vector<std::size_t>& points_of(Packet p) {
   return by_packet[static_cast<std::size_t>(p)];
 }
 
+std::string map_entries_json(const telemetry::MapTelemetry& map) {
+  std::string out = "\"entries\":[";
+  char buf[128];
+  for (std::size_t i = 0; i < map.entry_count && i < map.entries.size(); ++i) {
+    const telemetry::MapEntry& e = map.entries[i];
+    std::snprintf(buf, sizeof buf, "%s[%u,%u,%.9g,%.9g,%.9g]", i > 0 ? "," : "", static_cast<unsigned>(e.id),
+                  static_cast<unsigned>(e.type), static_cast<double>(e.position[0]), static_cast<double>(e.position[1]),
+                  static_cast<double>(e.position[2]));
+    out += buf;
+  }
+  out += "]";
+  return out;
+}
+
 nlohmann::json dictionary_json() {
   nlohmann::json points = nlohmann::json::array();
   for (const DictionaryPoint& p : telemetry_dictionary()) {
@@ -267,6 +306,7 @@ nlohmann::json dictionary_json() {
            {{"pose", {{"apid", 0x101}, {"name", "pose"}}},
             {"health", {{"apid", 0x102}, {"name", "health"}}},
             {"event", {{"apid", 0x103}, {"name", "events"}}},
+            {"map", {{"apid", 0x104}, {"name", "map"}}},
             {"ground", {{"apid", nullptr}, {"name", "ground link"}}}}},
           {"points", std::move(points)},
           {"events", std::move(events)}};

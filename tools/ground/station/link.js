@@ -1,11 +1,11 @@
 // The page's one connection to cairn-ground: records (decoded by cairn-ground, never CCSDS here) arrive over a
-// WebSocket and are kept per packet kind ('pose', 'health', 'event', 'ground'); the past comes from /api/history.
+// WebSocket and are kept per packet kind ('pose', 'health', 'event', 'map', 'ground'); the past comes from /api/history.
 // After a ground restart the socket reconnects by itself with a growing delay and the missing span is fetched again.
 const MAX_RECORDS = 20000; // per packet kind, in the page; the oldest go first
 
 export class Link {
   constructor() {
-    this.records = { pose: [], health: [], event: [], ground: [] };
+    this.records = { pose: [], health: [], event: [], map: [], ground: [] };
     this.listeners = new Set(); // (packet, record) => void
     this.stateListeners = new Set(); // (state) => void
     this.state = 'connecting';

@@ -1,6 +1,5 @@
-// The 2D map: the trajectory (x, y of the pose packets, broken at gaps), the rover's heading, and the 2-sigma
-// ellipse of the position covariance's x-y block. Landmark positions are not in the telemetry (docs/telemetry-icd.md
-// has no map packet); the map shows the landmark counts by type from the health packet instead.
+// The 2D map: the trajectory (x, y of the pose packets, broken at gaps), the rover's heading, the 2-sigma ellipse
+// of the position covariance's x-y block, and the landmarks of the latest complete map snapshot (APID 0x104) by type.
 import { INK, GRID, COLORS, mountCanvas, niceStep, formatNumber, tickLabel } from './canvas.js';
 import { gapThreshold } from './link.js';
 
@@ -36,9 +35,36 @@ function yawOf(r) {
   return Math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
 }
 
+const LANDMARK_STYLE = [
+  { name: 'inverse depth', color: '#90a4ae', size: 2 },
+  { name: 'XYZ', color: '#ffb74d', size: 3 },
+  { name: 'rigid body', color: '#81c784', size: 5 }
+];
+
+// The landmarks of the newest snapshot whose chunks all arrived (else the newest one, as far as it came).
+export function latestSnapshot(mapRecords) {
+  let partial = null;
+  for (let i = mapRecords.length - 1, seen = 0; i >= 0 && seen < 3; ) {
+    const id = mapRecords[i]['map.snapshot'];
+    const chunks = new Map();
+    let count = mapRecords[i]['map.chunk_count'];
+    while (i >= 0 && mapRecords[i]['map.snapshot'] === id) {
+      chunks.set(mapRecords[i]['map.chunk'], mapRecords[i].entries || []);
+      count = mapRecords[i]['map.chunk_count'];
+      i--;
+    }
+    seen++;
+    const snapshot = { id, complete: chunks.size >= count, entries: [...chunks.values()].flat() };
+    if (snapshot.complete) return snapshot;
+    partial = partial || snapshot;
+  }
+  return partial || { id: 0, complete: false, entries: [] };
+}
+
 function drawMap(ctx, w, h, link, element) {
   const poses = link.records.pose;
   const last = poses[poses.length - 1];
+  const snapshot = latestSnapshot(link.records.map);
   let minX = Infinity;
   let maxX = -Infinity;
   let minY = Infinity;
@@ -55,8 +81,17 @@ function drawMap(ctx, w, h, link, element) {
     minY = -5;
     maxY = 5;
   }
+  // Landmarks widen the view up to half a drive-span (at least 3 m) beyond the trajectory; farther ones are off-map.
+  const reach = Math.max(3, 0.5 * Math.max(maxX - minX, maxY - minY));
+  for (const [, , x, y] of snapshot.entries) {
+    if (x < minX - reach || x > maxX + reach || y < minY - reach || y > maxY + reach) continue;
+    minX = Math.min(minX, x);
+    maxX = Math.max(maxX, x);
+    minY = Math.min(minY, y);
+    maxY = Math.max(maxY, y);
+  }
   const margin = 40;
-  const legendWidth = w > 460 ? 214 : 0; // the legend gets its own strip on the right when there is room
+  const legendWidth = w > 800 ? 214 : 0; // the legend gets its own strip on the right when there is room
   const plotWidth = w - legendWidth;
   const span = Math.max(maxX - minX, maxY - minY, 2) * 1.15;
   const scale = Math.min(plotWidth - 2 * margin, h - 2 * margin) / span; // px per metre, the same on both axes
@@ -89,6 +124,26 @@ function drawMap(ctx, w, h, link, element) {
     ctx.stroke();
     ctx.fillText(`${tickLabel(y)} m`, 4, py(y) - 3);
   }
+
+  // Landmarks by type
+  const byType = [0, 0, 0];
+  for (const [, type, x, y] of snapshot.entries) {
+    const style = LANDMARK_STYLE[type] || LANDMARK_STYLE[0];
+    byType[type] = (byType[type] || 0) + 1;
+    ctx.fillStyle = style.color;
+    if (type === 2) {
+      ctx.beginPath();
+      ctx.moveTo(px(x), py(y) - style.size);
+      ctx.lineTo(px(x) + style.size, py(y));
+      ctx.lineTo(px(x), py(y) + style.size);
+      ctx.lineTo(px(x) - style.size, py(y));
+      ctx.closePath();
+      ctx.fill();
+    } else {
+      ctx.fillRect(px(x) - style.size / 2, py(y) - style.size / 2, style.size, style.size);
+    }
+  }
+  element.dataset.landmarks = String(snapshot.entries.length);
 
   // Trajectory, broken where poses are missing
   const gap = gapThreshold(poses.map((r) => r.met));
@@ -148,18 +203,19 @@ function drawMap(ctx, w, h, link, element) {
     ['2σ position', '#ffb74d'],
     [last ? `x ${formatNumber(last['pose.position_x'])} m  y ${formatNumber(last['pose.position_y'])} m` : 'no pose yet', INK],
     [last ? `σx ${formatNumber(Math.sqrt(last['pose.covariance_00']))} m  σy ${formatNumber(Math.sqrt(last['pose.covariance_11']))} m` : '', INK],
-    ['landmarks in the state:', INK],
-    [`  inverse depth ${health ? health['health.landmarks_inverse_depth'] : '—'}`, INK],
-    [`  XYZ ${health ? health['health.landmarks_xyz'] : '—'}`, INK],
-    [`  rigid body ${health ? health['health.landmarks_rigid_body'] : '—'}`, INK],
-    ['  (positions: not in the telemetry)', 'rgba(200, 210, 220, 0.55)']
+    [`landmarks (map ${snapshot.id}${snapshot.complete ? '' : ', partial'}):`, INK],
+    ...LANDMARK_STYLE.map((style, type) => [`  ${style.name} ${byType[type]}` +
+      (health ? ` (health ${health[['health.landmarks_inverse_depth', 'health.landmarks_xyz', 'health.landmarks_rigid_body'][type]]})` : ''),
+      style.color])
   ];
-  const left = legendWidth > 0 ? plotWidth : w - 232;
-  ctx.fillStyle = legendWidth > 0 ? '#1a1e22' : 'rgba(20, 24, 28, 0.8)';
-  ctx.fillRect(left, legendWidth > 0 ? 0 : 8, legendWidth > 0 ? legendWidth : 224, legendWidth > 0 ? h : 18 * lines.length + 8);
+  // In a strip on the right, or over the map's lower right corner.
+  const left = legendWidth > 0 ? plotWidth : w - 222;
+  const top = legendWidth > 0 ? 0 : h - 18 * lines.length - 30;
+  ctx.fillStyle = legendWidth > 0 ? '#1a1e22' : 'rgba(20, 24, 28, 0.85)';
+  ctx.fillRect(left, top, legendWidth > 0 ? legendWidth : 214, legendWidth > 0 ? h : 18 * lines.length + 8);
   lines.forEach(([text, color], i) => {
     ctx.fillStyle = color;
-    ctx.fillText(text, left + 10, 24 + 18 * i);
+    ctx.fillText(text, left + 10, top + 18 + 18 * i);
   });
   element.dataset.points = String(poses.length);
 }

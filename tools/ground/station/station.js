@@ -66,11 +66,11 @@ function buildObjects(dictionary) {
   add('events', { name: 'Events (table)', type: 'cairn.telemetry', packet: 'event',
     telemetry: { values: telemetryValues(dictionary.byPacket.event, dictionary) } }, 'rover');
   const folders = { pose: 'Pose (APID 0x101)', health: 'Health (APID 0x102)', event: 'Event fields (APID 0x103)',
-    ground: 'Ground link' };
+    map: 'Map chunks (APID 0x104)', ground: 'Ground link' };
   for (const [packet, name] of Object.entries(folders)) {
     add(`folder.${packet}`, { name, type: 'folder', composition: [] }, 'rover');
     if (packet === 'health') add('folder.tasks', { name: 'Task slots', type: 'folder', composition: [] }, 'folder.health');
-    for (const p of dictionary.byPacket[packet]) {
+    for (const p of dictionary.byPacket[packet].filter((q) => q.format !== 'array')) {
       const parent = /^health\.task\d+_/.test(p.key) ? 'folder.tasks' : `folder.${packet}`;
       add(p.key, { name: p.name, type: 'cairn.telemetry', packet, point: p.key,
         telemetry: { values: telemetryValues([p], dictionary) } }, parent);
@@ -184,7 +184,7 @@ function consoleView(link, dictionary, objects) {
 async function main() {
   const dictionary = await (await fetch('api/dictionary')).json();
   dictionary.byKey = Object.fromEntries(dictionary.points.map((p) => [p.key, p]));
-  dictionary.byPacket = { pose: [], health: [], event: [], ground: [] };
+  dictionary.byPacket = { pose: [], health: [], event: [], map: [], ground: [] };
   for (const p of dictionary.points) dictionary.byPacket[p.packet].push(p);
   const link = new Link();
   link.start();

@@ -22,6 +22,7 @@
 
 #include "cairn/app/decoded_faults.hpp"
 #include "cairn/app/fsw_config.hpp"
+#include "cairn/app/map_telemetry.hpp"
 #include "cairn/core/status.hpp"
 #include "cairn/exec/executive.hpp"
 #include "cairn/exec/realtime.hpp"
@@ -147,6 +148,7 @@ class FlightSoftware {
   [[nodiscard]] const odometry::OdometryTracker& tracker() const noexcept { return tracker_; }
   [[nodiscard]] const odometry::RoverFrameDecoder& decoder() const noexcept { return decoder_; }
   [[nodiscard]] const telemetry::HealthTelemetry& last_health() const noexcept { return health_packet_; }
+  [[nodiscard]] std::uint32_t map_snapshots() const noexcept { return map_sender_.snapshots(); }  // APID 0x104
   [[nodiscard]] Timestamp start_time() const noexcept { return start_; }
   [[nodiscard]] const integrity::IntegrityMonitor& integrity() const noexcept { return monitor_; }
   [[nodiscard]] const integrity::InputGate& input_gate() const noexcept { return gate_; }
@@ -201,6 +203,7 @@ class FlightSoftware {
   [[nodiscard]] Timestamp data_end() const noexcept;
   bool send(std::span<const std::uint8_t> packet) noexcept;
   void send_pose() noexcept;
+  void send_map_chunk(Timestamp now) noexcept;
   void send_health() noexcept;
   void fill_input_drops(telemetry::HealthTelemetry& h) const noexcept;
   void send_event(const telemetry::Event& event) noexcept;
@@ -237,6 +240,8 @@ class FlightSoftware {
   telemetry::PacketEncoder encoder_;
   std::array<std::uint8_t, telemetry::kMaxPacketSize> packet_{};
   telemetry::HealthTelemetry health_packet_{};
+  MapTelemetrySender map_sender_;
+  telemetry::MapTelemetry map_packet_{};
 
   Timestamp start_{};
   Timestamp last_frame_time_ = Timestamp::invalid();

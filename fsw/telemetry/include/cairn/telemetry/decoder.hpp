@@ -31,6 +31,7 @@ struct DecodedPacket {
   PoseTelemetry pose{};
   HealthTelemetry health{};
   Event event{};
+  MapTelemetry map{};
 };
 
 // kOk, or kInvalidInput (malformed, CRC) / kNotFound (valid framing, unknown APID), with the reason in `error`.

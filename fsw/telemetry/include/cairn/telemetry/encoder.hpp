@@ -19,6 +19,7 @@ class PacketEncoder {
   [[nodiscard]] Result<std::size_t> encode(const PoseTelemetry& pose, std::span<std::uint8_t> out) noexcept;
   [[nodiscard]] Result<std::size_t> encode(const HealthTelemetry& health, std::span<std::uint8_t> out) noexcept;
   [[nodiscard]] Result<std::size_t> encode(const Event& event, std::span<std::uint8_t> out) noexcept;
+  [[nodiscard]] Result<std::size_t> encode(const MapTelemetry& map, std::span<std::uint8_t> out) noexcept;
 
   [[nodiscard]] std::uint16_t next_sequence(Apid apid) const noexcept { return sequence_[apid_index(apid)]; }
   // Sets the next sequence count of an APID (tests, or continuing a count across a restart).

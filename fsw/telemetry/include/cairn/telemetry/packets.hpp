@@ -9,8 +9,8 @@
 
 namespace cairn::telemetry {
 
-enum class Apid : std::uint16_t { kPose = 0x101, kHealth = 0x102, kEvents = 0x103 };
-inline constexpr std::size_t kApidCount = 3;
+enum class Apid : std::uint16_t { kPose = 0x101, kHealth = 0x102, kEvents = 0x103, kMap = 0x104 };
+inline constexpr std::size_t kApidCount = 4;
 [[nodiscard]] constexpr std::size_t apid_index(Apid a) noexcept {
   return static_cast<std::size_t>(static_cast<std::uint16_t>(a) - static_cast<std::uint16_t>(Apid::kPose));
 }
@@ -151,6 +151,26 @@ struct Event {
   std::array<std::int64_t, kMaxEventArgs> args{};
 };
 
+// ---- Map (APID 0x104): landmark positions, one snapshot a second sent in chunks ----
+inline constexpr std::size_t kMapEntriesPerChunk = 24;
+enum class MapLandmarkType : std::uint8_t { kInverseDepth = 0, kXyz = 1, kRigidBody = 2 };
+
+struct MapEntry {
+  std::uint32_t id = 0;                          // the estimator's landmark id
+  MapLandmarkType type = MapLandmarkType::kInverseDepth;
+  std::array<float, 3> position{};               // map frame, m (a rigid body: its frame's origin)
+};
+
+struct MapTelemetry {
+  Timestamp time{};
+  std::uint32_t snapshot = 0;     // counts snapshots; every chunk of one snapshot carries the same number
+  std::uint16_t chunk = 0;        // 0 .. chunk_count - 1
+  std::uint16_t chunk_count = 0;  // chunks of this snapshot (at least 1)
+  std::uint16_t landmarks = 0;    // landmarks in the snapshot
+  std::uint8_t entry_count = 0;   // valid entries of this chunk; the rest are sent as zeros
+  std::array<MapEntry, kMapEntriesPerChunk> entries{};
+};
+
 // Total packet sizes (headers + user data + CRC), fixed per APID.
 inline constexpr std::size_t kPoseUserDataSize = 3 * 8 + 4 * 8 + 3 * 8 + kPoseCovarianceTerms * 4 + 1 + 1 + 4;
 inline constexpr std::size_t kHealthUserDataSize =
@@ -159,6 +179,10 @@ inline constexpr std::size_t kEventUserDataSize = 2 + 1 + 1 + kMaxEventArgs * 8;
 inline constexpr std::size_t kPosePacketSize = 14 + kPoseUserDataSize + 2;
 inline constexpr std::size_t kHealthPacketSize = 14 + kHealthUserDataSize + 2;
 inline constexpr std::size_t kEventPacketSize = 14 + kEventUserDataSize + 2;
+inline constexpr std::size_t kMapEntrySize = 4 + 1 + 3 * 4;
+inline constexpr std::size_t kMapUserDataSize = 4 + 2 + 2 + 2 + 1 + 1 + kMapEntriesPerChunk * kMapEntrySize;
+inline constexpr std::size_t kMapPacketSize = 14 + kMapUserDataSize + 2;
+static_assert(kMapPacketSize <= kHealthPacketSize, "kMaxPacketSize covers every APID");
 inline constexpr std::size_t kMaxPacketSize = kHealthPacketSize;
 
 }  // namespace cairn::telemetry

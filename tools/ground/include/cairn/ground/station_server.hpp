@@ -32,7 +32,8 @@ class StationServer {
   [[nodiscard]] std::uint16_t port() const noexcept;
   // One record: its packet kind, the ground receive time (Unix ms), the rover time (s, from the CUC time) and the
   // values of points_of(packet), in that order. Stored for history and sent to every live client.
-  void publish(Packet packet, double utc_ms, double met_s, std::vector<double> values);
+  // `extra` is more JSON members for the record (the map packet's "entries").
+  void publish(Packet packet, double utc_ms, double met_s, std::vector<double> values, std::string extra = {});
 
   struct Impl;
 
@@ -44,6 +45,6 @@ class StationServer {
 // The JSON text of one record as the page receives it: {"packet":..,"utc":..,"met":..,"<key>":value,...}; event
 // records also carry "event.name". `only` limits the values to one point key (empty: all).
 [[nodiscard]] std::string record_json(Packet packet, double utc_ms, double met_s, const std::vector<double>& values,
-                                      const std::string& only = {});
+                                      const std::string& only = {}, const std::string& extra = {});
 
 }  // namespace cairn::ground

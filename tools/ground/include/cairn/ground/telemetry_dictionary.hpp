@@ -15,8 +15,8 @@
 
 namespace cairn::ground {
 
-enum class Packet : std::uint8_t { kPose, kHealth, kEvent, kGround };
-inline constexpr std::size_t kPacketKinds = 4;
+enum class Packet : std::uint8_t { kPose, kHealth, kEvent, kMap, kGround };
+inline constexpr std::size_t kPacketKinds = 5;
 [[nodiscard]] const char* to_string(Packet p) noexcept;
 
 // What a value is read from: a decoded packet, or (for Packet::kGround) the station's counters.
@@ -32,7 +32,7 @@ struct DictionaryPoint {
   std::string icd_field;  // the field column of the ICD table this point comes from ("task i max" for every slot)
   std::string units;      // SI symbol or "" for counts and codes
   Packet packet = Packet::kPose;
-  std::string format = "float";  // "float", "integer" or "enum"
+  std::string format = "float";  // "float", "integer", "enum", or "array" (a map entry column: in "entries")
   std::optional<double> warn_low, warn_high;  // limits where the ICD gives them (inclusive bounds of "normal")
   std::vector<std::pair<int, std::string>> enumerations;  // value -> name, for "enum"
   std::function<double(const ValueSource&)> read;
@@ -45,6 +45,8 @@ struct DictionaryPoint {
 // Event names (docs/telemetry-icd.md §6), "event N" for an id the table does not know.
 [[nodiscard]] std::string event_name(std::uint16_t id);
 [[nodiscard]] const std::vector<std::pair<int, std::string>>& event_names();
+// The map packet's landmarks as JSON: "entries":[[id,type,x,y,z],...] (type: 0 inverse depth, 1 XYZ, 2 rigid body).
+[[nodiscard]] std::string map_entries_json(const telemetry::MapTelemetry& map);
 // The whole dictionary as the station's JSON: {"packets": {...}, "points": [...], "events": [...]}.
 [[nodiscard]] nlohmann::json dictionary_json();
 
