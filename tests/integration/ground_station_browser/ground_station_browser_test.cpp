@@ -67,10 +67,11 @@ TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealRepla
   const std::string restart = std::string("[\"") + CAIRN_GROUND_EXE + "\", \"--listen\", \"127.0.0.1:" + udp_port +
                               "\", \"--serve\", \"127.0.0.1:" + http_port + "\"]";
   setenv("CAIRN_GROUND_RESTART", restart.c_str(), 1);
-  Subprocess check({"node", CAIRN_BROWSER_CHECK, url, std::string(CAIRN_SOURCE_DIR) + "/docs/telemetry-icd.md",
-                    screenshot.string(), CAIRN_FSW_EXE, "--config", std::string(CAIRN_SOURCE_DIR) + "/config/rover.yaml",
-                    "--replay", (dir / "recording").string(), "--telemetry", "127.0.0.1:" + udp_port},
-                   (dir / "check_stdout.txt").string());
+  Subprocess check(
+      {"node", CAIRN_BROWSER_CHECK, url, std::string(CAIRN_SOURCE_DIR) + "/docs/telemetry-icd.md", screenshot.string(),
+       CAIRN_FSW_EXE, "--config", std::string(CAIRN_SOURCE_DIR) + "/config/rover.yaml", "--replay",
+       (dir / "recording").string(), "--telemetry", "127.0.0.1:" + udp_port},
+      (dir / "check_stdout.txt").string());
   ASSERT_TRUE(check.ok());
   const int code = check.wait(90000);
   const std::string out = read_all(dir / "check_stdout.txt");

@@ -66,7 +66,8 @@ std::vector<std::string> icd_fields(const std::string& section_prefix) {
     for (const auto& row : rows) {
       if (row.size() != 4 || row[0].find_first_not_of("0123456789 +·i") != std::string::npos) continue;  // offsets only
       const std::string& field = row[2];
-      if (field == "primary header" || field == "CUC time" || field == "headers" || field == "CRC" || field == "spare") {
+      if (field == "primary header" || field == "CUC time" || field == "headers" || field == "CRC" ||
+          field == "spare") {
         continue;
       }
       fields.push_back(field);
@@ -77,7 +78,8 @@ std::vector<std::string> icd_fields(const std::string& section_prefix) {
 
 std::size_t points_with_icd_field(Packet packet, const std::string& field) {
   std::size_t n = 0;
-  for (const DictionaryPoint& p : cairn::ground::telemetry_dictionary()) n += p.packet == packet && p.icd_field == field;
+  for (const DictionaryPoint& p : cairn::ground::telemetry_dictionary())
+    n += p.packet == packet && p.icd_field == field;
   return n;
 }
 
@@ -86,7 +88,7 @@ void expect_every_field_listed(const std::string& section, Packet packet, std::s
   ASSERT_EQ(fields.size(), expected_rows) << "the ICD's " << section << " table did not parse as expected";
   std::set<std::string> icd(fields.begin(), fields.end());
   for (const std::string& field : fields) {
-    const std::size_t want = field.rfind("task i ", 0) == 0 ? cairn::telemetry::kHealthTaskSlots
+    const std::size_t want = field.rfind("task i ", 0) == 0           ? cairn::telemetry::kHealthTaskSlots
                              : field.rfind("pose covariance", 0) == 0 ? cairn::telemetry::kPoseCovarianceTerms
                                                                       : 1;
     EXPECT_EQ(points_with_icd_field(packet, field), want) << "ICD field '" << field << "' of " << section;
@@ -98,12 +100,18 @@ void expect_every_field_listed(const std::string& section, Packet packet, std::s
   }
 }
 
-TEST(StationDictionary, ListsEveryPoseFieldOfTheIcd) { expect_every_field_listed("4. Pose", Packet::kPose, 14); }
+TEST(StationDictionary, ListsEveryPoseFieldOfTheIcd) {
+  expect_every_field_listed("4. Pose", Packet::kPose, 14);
+}
 TEST(StationDictionary, ListsEveryHealthFieldOfTheIcdWithEveryTaskSlot) {
   expect_every_field_listed("5. Health", Packet::kHealth, 41);
 }
-TEST(StationDictionary, ListsEveryEventFieldOfTheIcd) { expect_every_field_listed("6. Event", Packet::kEvent, 7); }
-TEST(StationDictionary, ListsEveryMapFieldOfTheIcd) { expect_every_field_listed("6b. Map", Packet::kMap, 10); }
+TEST(StationDictionary, ListsEveryEventFieldOfTheIcd) {
+  expect_every_field_listed("6. Event", Packet::kEvent, 7);
+}
+TEST(StationDictionary, ListsEveryMapFieldOfTheIcd) {
+  expect_every_field_listed("6b. Map", Packet::kMap, 10);
+}
 
 TEST(StationDictionary, NamesEveryEventIdOfTheIcd) {
   std::size_t ids = 0;
@@ -152,7 +160,8 @@ TEST(StationDictionary, PointsReadTheFieldTheyNameFromADecodedPacket) {
   cairn::telemetry::HealthTelemetry health;
   health.time = cairn::Timestamp::from_seconds(13);
   health.task_count = 5;
-  for (std::size_t i = 0; i < health.tasks.size(); ++i) health.tasks[i].max_ns = static_cast<std::uint32_t>(1000 * i + 7);
+  for (std::size_t i = 0; i < health.tasks.size(); ++i)
+    health.tasks[i].max_ns = static_cast<std::uint32_t>(1000 * i + 7);
   health.nis_mean = 1.5F;
   health.landmarks_rigid_body = 9;
   health.can_time_jumps = 31;
@@ -175,7 +184,8 @@ TEST(StationDictionary, PointsReadTheFieldTheyNameFromADecodedPacket) {
 
   const auto health_size = encoder.encode(health, buffer);
   ASSERT_TRUE(health_size.ok());
-  ASSERT_TRUE(cairn::ok(cairn::telemetry::decode_packet(std::span(buffer.data(), health_size.value()), decoded, error)));
+  ASSERT_TRUE(
+      cairn::ok(cairn::telemetry::decode_packet(std::span(buffer.data(), health_size.value()), decoded, error)));
   const cairn::ground::ValueSource health_source{&decoded, nullptr, true};
   EXPECT_EQ(value_of("health.task_count", health_source), 5);
   EXPECT_EQ(value_of("health.task0_max", health_source), 7);

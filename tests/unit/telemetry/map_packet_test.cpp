@@ -122,14 +122,14 @@ TEST(MapPacket, TheDecoderRefusesOutOfRangeFieldsAndNonZeroUnusedEntries) {
     const Status s = decode_packet(std::span(b).first(n), d, why);
     return s == Status::kInvalidInput && why == DecodeError::kBadField;
   };
-  EXPECT_TRUE(refused(good, 19, 3));        // chunk 3 of 3
-  EXPECT_TRUE(refused(good, 21, 0));        // chunk count 0
-  EXPECT_TRUE(refused(good, 24, 25));       // 25 entries
-  EXPECT_TRUE(refused(good, 25, 1));        // spare not zero
-  EXPECT_TRUE(refused(good, 26 + 4, 3));    // type 3
+  EXPECT_TRUE(refused(good, 19, 3));           // chunk 3 of 3
+  EXPECT_TRUE(refused(good, 21, 0));           // chunk count 0
+  EXPECT_TRUE(refused(good, 24, 25));          // 25 entries
+  EXPECT_TRUE(refused(good, 25, 1));           // spare not zero
+  EXPECT_TRUE(refused(good, 26 + 4, 3));       // type 3
   EXPECT_TRUE(refused(good, 26 + 17 * 6, 1));  // an unused entry with an id
-  EXPECT_TRUE(refused(good, 433, 0x80));    // an unused entry's -0.0
-  EXPECT_FALSE(refused(good, 26 + 5, 0x41));  // a used entry's position may be anything
+  EXPECT_TRUE(refused(good, 433, 0x80));       // an unused entry's -0.0
+  EXPECT_FALSE(refused(good, 26 + 5, 0x41));   // a used entry's position may be anything
 }
 
 TEST(MapPacket, EncodingAndDecodingDoNotTouchTheHeap) {

@@ -94,7 +94,8 @@ std::optional<Options> parse(int argc, char** argv, int& exit_code) {
       o.progress = true;
     } else if (arg == "--keep-serving") {
       o.keep_serving = true;
-    } else if (arg == "--listen" || arg == "--serve" || arg == "--tum" || arg == "--csv" || arg == "--summary" || arg == "--raw" ||
+    } else if (arg == "--listen" || arg == "--serve" || arg == "--tum" || arg == "--csv" || arg == "--summary" ||
+               arg == "--raw" ||
                arg == "--duration" || arg == "--packets") {
       const auto v = value(arg.c_str());
       if (!v) return std::nullopt;

@@ -51,9 +51,9 @@ struct WsSession {
   std::uint64_t next;
 };
 
-constexpr std::size_t kLiveBacklog = 8192;       // messages kept for slow clients, then they skip ahead
-constexpr std::size_t kRecordsPerMessage = 64;   // records batched into one WebSocket message
-constexpr std::size_t kMaxHistoryPoints = 50000; // a history answer is thinned to at most this many records
+constexpr std::size_t kLiveBacklog = 8192;        // messages kept for slow clients, then they skip ahead
+constexpr std::size_t kRecordsPerMessage = 64;    // records batched into one WebSocket message
+constexpr std::size_t kMaxHistoryPoints = 50000;  // a history answer is thinned to at most this many records
 
 }  // namespace
 
@@ -124,8 +124,8 @@ std::string StationServer::Impl::history_json(const std::string& key, double sta
   if (!packet) return "[]";
   std::lock_guard lock(mutex);
   const auto& records = history[static_cast<std::size_t>(*packet)];
-  const auto first = std::lower_bound(records.begin(), records.end(), start,
-                                      [](const Record& r, double t) { return r.utc_ms < t; });
+  const auto first =
+      std::lower_bound(records.begin(), records.end(), start, [](const Record& r, double t) { return r.utc_ms < t; });
   const auto last = std::upper_bound(first, records.end(), end, [](double t, const Record& r) { return t < r.utc_ms; });
   const auto count = static_cast<std::size_t>(std::distance(first, last));
   const std::size_t stride = count > kMaxHistoryPoints ? (count + kMaxHistoryPoints - 1) / kMaxHistoryPoints : 1;
@@ -195,9 +195,8 @@ int callback_api(lws* wsi, lws_callback_reasons reason, void* user, void* in, st
       std::memcpy(buf.data() + LWS_PRE, session->body->data() + session->sent, n);
       session->sent += n;
       const bool final = session->sent >= session->body->size();
-      if (lws_write(wsi, buf.data() + LWS_PRE, n, final ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP) != static_cast<int>(n)) {
-        return 1;
-      }
+      const lws_write_protocol kind = final ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP;
+      if (lws_write(wsi, buf.data() + LWS_PRE, n, kind) != static_cast<int>(n)) return 1;
       if (final) {
         delete session->body;
         session->body = nullptr;
@@ -213,8 +212,7 @@ int callback_api(lws* wsi, lws_callback_reasons reason, void* user, void* in, st
         session->body = nullptr;
       }
       break;
-    default:
-      break;
+    default: break;
   }
   return lws_callback_http_dummy(wsi, reason, user, in, len);
 }
@@ -257,14 +255,13 @@ int callback_live(lws* wsi, lws_callback_reasons reason, void* user, void*, std:
       if (more) lws_callback_on_writable(wsi);
       break;
     }
-    default:
-      break;
+    default: break;
   }
   return 0;
 }
 
 bool is_directory(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   return stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
@@ -288,9 +285,11 @@ std::unique_ptr<StationServer> StationServer::start(const StationServerConfig& c
   s.protocols[2] = {nullptr, nullptr, 0, 0, 0, nullptr, 0};
 
   // lws knows .html, .js, .css, .png, .svg and fonts; these it does not.
-  static const std::array<std::pair<const char*, const char*>, 5> extra{
-      {{".json", "application/json"}, {".map", "application/json"}, {".mjs", "text/javascript"},
-       {".woff2", "font/woff2"}, {".md", "text/plain; charset=utf-8"}}};
+  static const std::array<std::pair<const char*, const char*>, 5> extra{{{".json", "application/json"},
+                                                                         {".map", "application/json"},
+                                                                         {".mjs", "text/javascript"},
+                                                                         {".woff2", "font/woff2"},
+                                                                         {".md", "text/plain; charset=utf-8"}}};
   s.mimetypes.resize(extra.size());
   for (std::size_t i = 0; i < extra.size(); ++i) {
     s.mimetypes[i] = {i + 1 < extra.size() ? &s.mimetypes[i + 1] : nullptr, nullptr, extra[i].first, extra[i].second};
@@ -349,10 +348,11 @@ StationServer::~StationServer() {
   lws_context_destroy(impl_->context);
 }
 
-std::uint16_t StationServer::port() const noexcept { return impl_->port; }
+std::uint16_t StationServer::port() const noexcept {
+  return impl_->port;
+}
 
-void StationServer::publish(Packet packet, double utc_ms, double met_s, std::vector<double> values,
-                            std::string extra) {
+void StationServer::publish(Packet packet, double utc_ms, double met_s, std::vector<double> values, std::string extra) {
   std::string text = record_json(packet, utc_ms, met_s, values, {}, extra);
   {
     std::lock_guard lock(impl_->mutex);

@@ -14,10 +14,10 @@
 namespace cairn::ground {
 
 struct StationServerConfig {
-  std::string address = "127.0.0.1";  // IPv4 address to serve on
-  std::uint16_t port = 0;             // 0: any free port
-  std::string station_dir;            // index.html and the plugin's files
-  std::string openmct_dir;            // Open MCT's dist folder
+  std::string address = "127.0.0.1";        // IPv4 address to serve on
+  std::uint16_t port = 0;                   // 0: any free port
+  std::string station_dir;                  // index.html and the plugin's files
+  std::string openmct_dir;                  // Open MCT's dist folder
   std::size_t history_per_packet = 100000;  // records kept per packet kind; the oldest go first
 };
 
