@@ -1,6 +1,6 @@
 // The Open MCT station end to end: cairn-ground --listen --serve, a headless Chromium on its page (puppeteer-core,
-// station_browser_check.cjs), and a real fast replay of a test recording by cairn-fsw into the ground while the
-// page is open, then a restart of the ground under the open page. Skips only when Chromium cannot start.
+// station_browser_check.cjs), and a real-time replay of a test recording by cairn-fsw into the ground while the
+// page is open, with a restart of the ground in the middle of it. Skips only when Chromium cannot start.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -47,6 +47,23 @@ TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealRepla
   recording.duration_s = 8.0;
   recording.yaw_rate_radps = 0.3;
   ASSERT_EQ(cairn::test::write_test_recording(dir / "recording", recording), "");
+  // The default rover in real time, but without the real-time section (SCHED_FIFO, pinning, mlockall): a test on a
+  // shared machine replays at wall speed and nothing more.
+  std::string config = read_all(fs::path(CAIRN_SOURCE_DIR) / "config/rover.yaml");
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"  lock_memory: true", "  lock_memory: false"},
+                                 {"  fifo_priority: 80", "  fifo_priority: 0"},
+                                 {"  cpu: 1 ", "  cpu: -1 "}}) {
+    const auto at = config.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    config.replace(at, from.size(), to);
+  }
+  {
+    std::FILE* f = std::fopen((dir / "rover.yaml").c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(config.c_str(), f);
+    std::fclose(f);
+  }
+  fs::copy_file(fs::path(CAIRN_SOURCE_DIR) / "config/rover.dbc", dir / "rover.dbc");
 
   Subprocess ground({CAIRN_GROUND_EXE, "--listen", "127.0.0.1:0", "--serve", "127.0.0.1:0"},
                     (dir / "ground_stdout.txt").string());
@@ -60,7 +77,7 @@ TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealRepla
 
   const fs::path screenshot = fs::path(CAIRN_TEST_ARTIFACTS) / "ground_station.png";
   fs::remove(screenshot);
-  // The check starts the replay (fast mode, the default without --realtime) once the page is up: data arrives live.
+  // The check starts the replay once the page is up, so the data arrives live, and restarts the ground during it.
   setenv("CAIRN_NODE_MODULES", node_modules.c_str(), 1);
   const std::string http_port = url.substr(url.rfind(':') + 1, url.size() - url.rfind(':') - 2);
   setenv("CAIRN_GROUND_PID", std::to_string(ground.pid()).c_str(), 1);
@@ -69,8 +86,8 @@ TEST(GroundStationBrowser, PageShowsLiveTelemetryMapAndEveryIcdFieldOfARealRepla
   setenv("CAIRN_GROUND_RESTART", restart.c_str(), 1);
   Subprocess check(
       {"node", CAIRN_BROWSER_CHECK, url, std::string(CAIRN_SOURCE_DIR) + "/docs/telemetry-icd.md", screenshot.string(),
-       CAIRN_FSW_EXE, "--config", std::string(CAIRN_SOURCE_DIR) + "/config/rover.yaml", "--replay",
-       (dir / "recording").string(), "--telemetry", "127.0.0.1:" + udp_port},
+       CAIRN_FSW_EXE, "--config", (dir / "rover.yaml").string(), "--replay", (dir / "recording").string(),
+       "--realtime", "--telemetry", "127.0.0.1:" + udp_port},
       (dir / "check_stdout.txt").string());
   ASSERT_TRUE(check.ok());
   const int code = check.wait(90000);

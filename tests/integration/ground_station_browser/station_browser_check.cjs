@@ -1,10 +1,11 @@
 // The Open MCT station in headless Chromium (puppeteer-core, Debian's /usr/bin/chromium):
 //   node station_browser_check.cjs URL ICD.md SCREENSHOT.png FSW_COMMAND...
 // Loads the page served by cairn-ground --serve, checks that it logs no console error and that its dictionary
-// lists every field of the ICD's pose, health and event tables, then starts the flight program's replay
-// (FSW_COMMAND) and checks that a live pose chart gains points and that the map draws the trajectory. Writes a
-// screenshot. Then it stops the ground (CAIRN_GROUND_PID), starts it again (CAIRN_GROUND_RESTART, a JSON argv)
-// and checks that the page reconnects by itself and keeps its data. Exit code 0 pass, 1 fail, 77 no Chromium.
+// lists every field of the ICD's pose, health, event and map tables, then starts the flight program's replay
+// (FSW_COMMAND, real time) and checks that a live pose chart gains points. In the middle of the run it stops the
+// ground (CAIRN_GROUND_PID) and starts it again (CAIRN_GROUND_RESTART, a JSON argv): the page must reconnect by
+// itself, keep its data, get the rest of the run and show the outage as a gap. Then the map must show the
+// trajectory and landmarks. Writes a screenshot. Exit code 0 pass, 1 fail, 77 Chromium cannot start.
 'use strict';
 const fs = require('fs');
 const path = require('path');
@@ -94,28 +95,57 @@ async function main() {
     });
     const before = await chartPoints();
 
-    // Live telemetry: the flight program replays into the ground now, while the page is open.
+    // Live telemetry: the flight program replays (in real time) into the ground now, while the page is open.
     const fsw = spawn(fswCommand[0], fswCommand.slice(1), { stdio: ['ignore', 'ignore', 'pipe'] });
     let fswErr = '';
     fsw.stderr.on('data', (d) => (fswErr += d));
     const fswDone = new Promise((resolve) => fsw.on('exit', (code) => resolve(code)));
     await waitFor(page, 'the live position chart gains points',
       `(() => { const el = document.querySelector('.c-cairn-console__chart-position .c-cairn-chart');
-                return el && Number(el.dataset.points || 0) > ${Math.max(0, before)} + 10; })()`, 25000);
+                return el && Number(el.dataset.points || 0) > ${Math.max(0, before)} + 60; })()`, 25000);
+    const live = await chartPoints();
+    console.log(`position chart: ${before} -> ${live} points live`);
+
+    // A ground restart in the middle of the run: the page notices, reconnects by itself to the new cairn-ground,
+    // keeps what it holds, and shows the time without data as a gap in its lines.
+    let restarted = null;
+    let restartErr = '';
+    let heldBefore = 0;
+    if (groundPid > 0 && groundCommand.length > 0) {
+      heldBefore = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.points));
+      groundDown = true;
+      process.kill(groundPid, 'SIGINT');
+      await waitFor(page, 'the status panel shows the ground gone',
+        () => (document.querySelector('.c-cairn-status')?.dataset.link || '').startsWith('ground '), 10000);
+      await new Promise((r) => setTimeout(r, 1000)); // a second of telemetry that nobody receives
+      restarted = spawn(groundCommand[0], groundCommand.slice(1), { stdio: ['ignore', 'ignore', 'pipe'] });
+      restarted.stderr.on('data', (d) => (restartErr += d));
+      const reconnected = await waitFor(page, 'the page reconnects to the restarted ground',
+        () => window.cairnStation.link.state === 'open', 15000);
+      await new Promise((r) => setTimeout(r, 300)); // a refusal logged just before the connection counts as down
+      groundDown = false;
+      console.log(`ground restart: reconnected ${reconnected}`);
+    }
     const code = await fswDone;
     if (code !== 0) fail(`cairn-fsw exited with ${code}: ${fswErr.slice(-500)}`);
     await waitFor(page, 'the map draws the trajectory (its point count)',
       () => Number(document.querySelector('.c-cairn-map')?.dataset.points || 0) > 10, 10000);
     await waitFor(page, 'the map shows the landmarks of a map snapshot (APID 0x104)',
       () => Number(document.querySelector('.c-cairn-map')?.dataset.landmarks || 0) > 0, 10000);
-    await waitFor(page, 'the status panel reports the link', () => document.querySelector('.c-cairn-status')?.dataset.link !== undefined, 5000);
+    await new Promise((r) => setTimeout(r, 600)); // the last records in flight
     const after = await chartPoints();
     const mapPoints = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.points));
     const events = await page.evaluate(() => Number(document.querySelector('.c-cairn-events').dataset.events || 0));
     const landmarks = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.landmarks));
-    console.log(`position chart: ${before} -> ${after} points; map: ${mapPoints} poses, ${landmarks} landmarks; ` +
-      `event log: ${events} events`);
+    const segments = await page.evaluate(() =>
+      Number(document.querySelector('.c-cairn-console__chart-position .c-cairn-chart').dataset.segments || 0));
+    console.log(`position chart: ${after} points in ${segments} segments; map: ${mapPoints} poses (${heldBefore} ` +
+      `before the restart), ${landmarks} landmarks; event log: ${events} events`);
     if (events < 1) fail('the event log shows no event (the flight program sends "executive started" at start)');
+    if (restarted) {
+      if (mapPoints <= heldBefore) fail('no poses arrived after the ground restart, or the page lost some');
+      if (segments < 2) fail('the chart draws a line across the time the ground was down (expected a gap)');
+    }
 
     // Pixels: the map's canvas is not blank where the trajectory runs.
     const drawn = await page.evaluate(() => {
@@ -134,23 +164,7 @@ async function main() {
     fs.mkdirSync(path.dirname(screenshot), { recursive: true });
     await page.screenshot({ path: screenshot });
     console.log(`screenshot: ${screenshot}`);
-
-    // A ground restart: the page notices, reconnects by itself to the new cairn-ground and keeps what it holds.
-    if (groundPid > 0 && groundCommand.length > 0) {
-      groundDown = true;
-      process.kill(groundPid, 'SIGINT');
-      await waitFor(page, 'the status panel shows the ground gone',
-        () => (document.querySelector('.c-cairn-status')?.dataset.link || '').startsWith('ground '), 10000);
-      const restarted = spawn(groundCommand[0], groundCommand.slice(1), { stdio: ['ignore', 'ignore', 'pipe'] });
-      let restartErr = '';
-      restarted.stderr.on('data', (d) => (restartErr += d));
-      const reconnected = await waitFor(page, 'the page reconnects to the restarted ground',
-        () => window.cairnStation.link.state === 'open', 15000);
-      await new Promise((r) => setTimeout(r, 300)); // a refusal logged just before the connection counts as down
-      groundDown = false;
-      const kept = await page.evaluate(() => Number(document.querySelector('.c-cairn-map').dataset.points));
-      console.log(`ground restart: reconnected ${reconnected}; map keeps ${kept} of ${mapPoints} poses`);
-      if (kept < mapPoints) fail('the page lost poses over the ground restart');
+    if (restarted) {
       restarted.kill('SIGINT');
       await new Promise((resolve) => restarted.on('exit', resolve));
       if (!restartErr.includes('serving http://')) fail(`the restarted ground did not serve: ${restartErr}`);

@@ -103,7 +103,8 @@ function drawChart(ctx, w, h, link, dictionary, domainObject, element) {
   const times = visible.map((r) => r.met);
   const gap = gapThreshold(times);
   let drawn = 0;
-  for (const s of series) {
+  let segments = 0;
+  for (const [index, s] of series.entries()) {
     ctx.strokeStyle = s.color;
     ctx.lineWidth = 1.5;
     ctx.beginPath();
@@ -114,8 +115,12 @@ function drawChart(ctx, w, h, link, dictionary, domainObject, element) {
       if (v === null || v === undefined || r.met - previous > gap) pen = false;
       previous = r.met;
       if (v === null || v === undefined) continue;
-      if (pen) ctx.lineTo(x(r.met), y(v * scale));
-      else ctx.moveTo(x(r.met), y(v * scale));
+      if (pen) {
+        ctx.lineTo(x(r.met), y(v * scale));
+      } else {
+        ctx.moveTo(x(r.met), y(v * scale));
+        if (index === 0) segments++;
+      }
       if (visible.length < 3) ctx.fillRect(x(r.met) - 1.5, y(v * scale) - 1.5, 3, 3);
       pen = true;
       drawn++;
@@ -136,6 +141,7 @@ function drawChart(ctx, w, h, link, dictionary, domainObject, element) {
     lx += ctx.measureText(text).width + 22;
   }
   element.dataset.points = String(drawn);
+  element.dataset.segments = String(segments); // lines of the first series: 1 + the gaps in view
   element.dataset.gapThreshold = String(gap);
 }
 
