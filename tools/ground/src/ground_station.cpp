@@ -22,7 +22,7 @@ std::uint64_t GroundSummary::missing_packets() const noexcept {
 
 GroundStation::GroundStation(std::FILE* tum, std::FILE* csv) : tum_(tum), csv_(csv) {}
 
-void GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
+const telemetry::DecodedPacket* GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
   ++summary_.datagrams;
   DecodeError why = DecodeError::kNone;
   const Status s = telemetry::decode_packet(bytes, scratch_, why);
@@ -34,7 +34,7 @@ void GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
     } else {
       ++summary_.malformed;
     }
-    return;
+    return nullptr;
   }
   ++summary_.packets;
   track_sequence(scratch_.apid, scratch_.header.sequence_count);
@@ -50,7 +50,10 @@ void GroundStation::on_datagram(std::span<const std::uint8_t> bytes) {
     case Apid::kEvents:
       ++summary_.events;
       break;
+    case Apid::kMap:
+      break;
   }
+  return &scratch_;
 }
 
 void GroundStation::track_sequence(Apid apid, std::uint16_t count) {
@@ -151,7 +154,7 @@ nlohmann::json GroundStation::summary_json() const {
   j["sequence_gaps"] = s.sequence_gaps();
   j["missing_packets"] = s.missing_packets();
   j["events"] = s.events;
-  const std::array<const char*, telemetry::kApidCount> names{"pose", "health", "events"};
+  const std::array<const char*, telemetry::kApidCount> names{"pose", "health", "events", "map"};
   for (std::size_t i = 0; i < names.size(); ++i) {
     const ApidStats& a = s.apid[i];
     j["apid"][names[i]] = {{"apid", 0x101 + i},         {"packets", a.packets},
@@ -206,7 +209,7 @@ std::string GroundStation::summary_text() const {
     << "  datagrams " << s.datagrams << ", packets " << s.packets << ", CRC errors " << s.crc_errors
     << ", malformed " << s.malformed << ", unknown APID " << s.unknown_apid << "\n"
     << "  sequence gaps " << s.sequence_gaps() << " (" << s.missing_packets() << " packets missing)\n";
-  const std::array<const char*, telemetry::kApidCount> names{"pose  ", "health", "events"};
+  const std::array<const char*, telemetry::kApidCount> names{"pose  ", "health", "events", "map   "};
   for (std::size_t i = 0; i < names.size(); ++i) {
     const ApidStats& a = s.apid[i];
     o << "  " << names[i] << " (APID 0x" << std::hex << 0x101 + i << std::dec << "): " << a.packets << " packets, "

@@ -24,6 +24,7 @@
 #include "cairn/app/decoded_faults.hpp"
 #include "cairn/app/fsw_config.hpp"
 #include "cairn/app/mavlink_output.hpp"
+#include "cairn/app/map_telemetry.hpp"
 #include "cairn/core/status.hpp"
 #include "cairn/exec/executive.hpp"
 #include "cairn/exec/realtime.hpp"
@@ -152,6 +153,7 @@ class FlightSoftware {
   [[nodiscard]] const odometry::RoverFrameDecoder& decoder() const noexcept { return decoder_; }
   [[nodiscard]] const telemetry::HealthTelemetry& last_health() const noexcept { return health_packet_; }
   [[nodiscard]] const telemetry::PoseTelemetry& last_pose() const noexcept { return pose_packet_; }
+  [[nodiscard]] std::uint32_t map_snapshots() const noexcept { return map_sender_.snapshots(); }  // APID 0x104
   [[nodiscard]] Timestamp start_time() const noexcept { return start_; }
   [[nodiscard]] const integrity::IntegrityMonitor& integrity() const noexcept { return monitor_; }
   [[nodiscard]] const integrity::InputGate& input_gate() const noexcept { return gate_; }
@@ -208,6 +210,7 @@ class FlightSoftware {
   [[nodiscard]] Timestamp data_end() const noexcept;
   bool send(std::span<const std::uint8_t> packet) noexcept;
   void send_pose() noexcept;
+  void send_map_chunk(Timestamp now) noexcept;
   void send_health() noexcept;
   void fill_input_drops(telemetry::HealthTelemetry& h) const noexcept;
   void send_event(const telemetry::Event& event) noexcept;
@@ -248,6 +251,8 @@ class FlightSoftware {
   telemetry::HealthTelemetry health_packet_{};
   telemetry::PoseTelemetry pose_packet_{};
   MavlinkOutput mavlink_{};
+  MapTelemetrySender map_sender_;
+  telemetry::MapTelemetry map_packet_{};
 
   Timestamp start_{};
   Timestamp last_frame_time_ = Timestamp::invalid();
