@@ -2,7 +2,7 @@
 import { formatNumber } from './canvas.js';
 
 const FAULT_BITS = ['heartbeat held', 'CAN bus-off', 'camera lost', 'UDP failing', 'estimator fault',
-  'heap after init', 'real-time degraded', 'clock failure', 'vision lost'];
+  'heap after init', 'real-time degraded', 'clock failure', 'vision lost', 'covariance repaired'];
 const SEVERITIES = ['activity', 'warning low', 'warning high', 'fatal'];
 
 function enumName(dictionary, key, value) {
