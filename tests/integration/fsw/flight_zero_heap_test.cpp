@@ -22,6 +22,7 @@
 #include "cairn/replay/replay_can_bus.hpp"
 #include "cairn/replay/replay_clock.hpp"
 #include "cairn/test/alloc_guard.hpp"
+#include "cairn/test/covariance_checks.hpp"
 #include "cairn/test/shared_data.hpp"
 #include "cairn/udp/udp_link.hpp"
 #include "test_recording.hpp"
@@ -362,17 +363,8 @@ TEST(FlightSoftware, AnInjectedIndefiniteCovarianceIsRepairedFlaggedAndResetAndT
         const double t = (rig.clock.now() - flight->start_time()).seconds_f();
         const estimation::Estimator& est = flight->slam().estimator();
         if (run == 1 && !upset && t >= 9.0 && est.landmarks().size() > 0) {
-          estimation::EkfState& s = const_cast<estimation::Estimator&>(est).mutable_state();
-          const int a = 0, b = est.landmarks().at(0).offset, c = b + 1;
-          for (int k : {a, b, c}) {
-            for (int j = 0; j < s.dim(); ++j) {
-              if (j != k) s.set_cov(k, j, 0.0);
-            }
-          }
-          const double sa = std::sqrt(s.cov(a, a)), sb = std::sqrt(s.cov(b, b)), sc = std::sqrt(s.cov(c, c));
-          s.set_cov(a, b, 0.9 * sa * sb);
-          s.set_cov(a, c, 0.9 * sa * sc);
-          s.set_cov(b, c, -0.9 * sb * sc);
+          const int b = est.landmarks().at(0).offset;
+          test::inject_indefinite_triple(const_cast<estimation::Estimator&>(est).mutable_state(), 0, b, b + 1);
           landmarks_at_upset = est.landmarks().size();
           upset = true;
         }

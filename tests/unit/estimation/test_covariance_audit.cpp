@@ -11,6 +11,7 @@
 
 #include "cairn/estimation/ekf_state.hpp"
 #include "cairn/estimation/landmark_table.hpp"
+#include "cairn/test/covariance_checks.hpp"
 
 namespace cairn::estimation {
 namespace {
@@ -24,33 +25,8 @@ Eigen::MatrixXd random_spd(int n, std::mt19937& rng) {
   return a * a.transpose() / n + Eigen::MatrixXd::Identity(n, n) * 0.05;
 }
 
-// The minimal-coordinate covariance of the whole state: every quaternion's four entries as three attitude errors.
 Eigen::MatrixXd minimal_dense(const EkfState& state, const LandmarkTable& table) {
-  const int n = state.dim();
-  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(n, n);
-  int r = 0;
-  auto plain = [&](int off, int w) {
-    for (int i = 0; i < w; ++i) t(r++, off + i) = 1.0;
-  };
-  auto quat = [&](int off) {
-    const double* q = state.mean_data() + off;
-    Eigen::Matrix<double, 3, 4> g;
-    g << -q[1], q[0], q[3], -q[2], -q[2], -q[3], q[0], q[1], -q[3], q[2], -q[1], q[0];
-    t.block(r, off, 3, 4) = 2.0 * g;
-    r += 3;
-  };
-  plain(0, 3);
-  quat(3);
-  for (const LandmarkEntry& e : table.entries()) {
-    if (e.type == LandmarkType::kRigidBody) {
-      plain(e.offset, 3);
-      quat(e.offset + 3);
-    } else {
-      plain(e.offset, e.dim());
-    }
-  }
-  const Eigen::MatrixXd tm = t.topRows(r);
-  return tm * state.covariance_dense() * tm.transpose();
+  return test::minimal_covariance(state, table, kRobotDim);
 }
 
 class CovarianceAuditTest : public ::testing::Test {
@@ -73,18 +49,7 @@ class CovarianceAuditTest : public ::testing::Test {
     const Eigen::MatrixXd p = random_spd(n, rng);
     ASSERT_EQ(state.reset(x.data(), view(p)), Status::kOk);
   }
-  // Correlations r01, r02, r12 between three coordinates that each pass as a pair but not together.
-  void inject_three_way_defect(int a, int b, int c) {
-    for (int i : {a, b, c}) {
-      for (int j = 0; j < state.dim(); ++j) {
-        if (j != i) state.set_cov(i, j, 0.0);
-      }
-    }
-    const double sa = std::sqrt(state.cov(a, a)), sb = std::sqrt(state.cov(b, b)), sc = std::sqrt(state.cov(c, c));
-    state.set_cov(a, b, 0.9 * sa * sb);
-    state.set_cov(a, c, 0.9 * sa * sc);
-    state.set_cov(b, c, -0.9 * sb * sc);
-  }
+  void inject_three_way_defect(int a, int b, int c) { test::inject_indefinite_triple(state, a, b, c); }
   std::mt19937 rng{11};
   EkfState state;
   LandmarkTable table;

@@ -15,6 +15,7 @@
 #include "cairn/integrity/integrity_monitor.hpp"
 #include "cairn/integrity/nis_window.hpp"
 #include "cairn/test/alloc_guard.hpp"
+#include "cairn/test/covariance_checks.hpp"
 #include "cairn/vision/lens_models.hpp"
 
 namespace cairn::integrity {
@@ -524,16 +525,7 @@ TEST_F(MonitorTest, NonFiniteAndIndefiniteCovariancesAndABadQuaternionAreDiverge
 TEST_F(MonitorTest, ACovarianceTheEstimatorHadToRepairIsADivergenceEvenThoughItIsPositiveNow) {
   EXPECT_EQ(drive(1.0), Divergence::kNone);
   // x, y and v_x correlated 0.9, 0.9, −0.9: every 2×2 minor is fine, the three together are indefinite.
-  estimation::EkfState& s = writable().mutable_state();
-  const int a = 0, b = 1, c = estimation::robot::kVelocity;
-  for (int k : {a, b, c}) {
-    for (int j = 0; j < s.dim(); ++j) {
-      if (j != k) s.set_cov(k, j, 0.0);
-    }
-  }
-  s.set_cov(a, b, 0.9 * std::sqrt(s.cov(a, a) * s.cov(b, b)));
-  s.set_cov(a, c, 0.9 * std::sqrt(s.cov(a, a) * s.cov(c, c)));
-  s.set_cov(b, c, -0.9 * std::sqrt(s.cov(b, b) * s.cov(c, c)));
+  test::inject_indefinite_triple(writable().mutable_state(), 0, 1, estimation::robot::kVelocity);
   writable().audit_covariance();  // as end_frame() does
   ASSERT_EQ(slam_->estimator().health().covariance_repairs, 1u);
   // The robot block passes every check of its own now; the repair itself is what the monitor acts on.

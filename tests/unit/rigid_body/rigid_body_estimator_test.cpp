@@ -4,6 +4,10 @@
 // criterion, and the body is then observed by virtual observations (and body points when few match).
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cstdio>
 #include <memory>
 #include <random>
 
@@ -11,6 +15,7 @@
 #include "cairn/estimation/estimator.hpp"
 #include "cairn/estimation/rigid_body_lifecycle.hpp"
 #include "cairn/test/alloc_guard.hpp"
+#include "cairn/test/covariance_checks.hpp"
 
 namespace cairn::estimation {
 namespace {
@@ -147,6 +152,68 @@ TEST(RigidBodyInEstimator, CommonModePointsAreFusedIntoOneBodyThatVirtualObserva
   EXPECT_TRUE(rig.est->covariance_sane());
   // The camera stays where it is (it does not move): the body pins it down.
   EXPECT_LT((rig.est->robot_pose().t - rig.camera_truth.t).norm(), 0.05);
+}
+
+// The smallest eigenvalue of the whole covariance's correlation matrix in minimal coordinates.
+double smallest_relative_eigenvalue(const Estimator& est) {
+  return test::smallest_correlation_eigenvalue(
+      test::minimal_covariance(est.state(), est.landmarks(), est.config().robot_dim));
+}
+
+// Both covariance-split criteria, over random point layouts and camera uncertainties: the joint covariance right
+// after the fusion (the body's P_77, its cross-covariance J_p P_po and the rest) is positive semi-definite, the
+// covariance audit finds nothing to repair, and it stays so over 100 virtual-observation updates.
+TEST(RigidBodyInEstimator, TheJointCovarianceAfterFusionIsPositiveSemiDefiniteForBothCriteria) {
+  const ConstantVelocityModel model(ConstantVelocityConfig{0.05, 0.02});
+  for (const CovarianceSplit split : {CovarianceSplit::kMaxPoseCovariance, CovarianceSplit::kMaxBodyPointCovariance}) {
+    int fused = 0;
+    double worst = 1.0;
+    for (int trial = 0; trial < 20; ++trial) {
+      Rig rig;
+      rig.rng.seed(100 + static_cast<unsigned>(trial));
+      ASSERT_EQ(rig.init(), Status::kOk);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      for (int i = 0; i < kPoints; ++i) {
+        const Eigen::Vector2d z(10.0 + 300.0 * u(rig.rng), 10.0 + 180.0 * u(rig.rng));
+        Result<LandmarkId> id = rig.est->add_inverse_depth_landmark(z, Eigen::Matrix2d::Identity(), Descriptor{});
+        ASSERT_TRUE(id.ok());
+        ASSERT_EQ(rig.est->convert_to_xyz(id.value()), Status::kOk);
+      }
+      RigidBodyLifecycleConfig config;
+      config.generation.window = kPoints;
+      config.generation.normalised = true;
+      config.generation.threshold = 1.0;  // fuse whatever the layout: the test is of the covariance, not the criterion
+      config.fusion.split = split;
+      Result<LandmarkId> id = create_rigid_body_if_rigid(*rig.est, config, workspace());
+      if (!id.ok()) continue;  // a near-collinear layout is refused (min_inertia_ratio)
+      ++fused;
+      rig.body = id.value();
+      const LandmarkEntry* e = rig.est->landmark(rig.body);
+      PointQuaternion land;
+      land.t = rig.est->state().segment<3>(e->offset);
+      land.q = rig.est->state().segment<4>(e->offset + 3);
+      for (int i = 0; i < kPoints; ++i) {
+        rig.body_points_map[static_cast<std::size_t>(i)] =
+            land.transop(rig.est->rigid_body_shape(rig.body)->body_points[static_cast<std::size_t>(i)]);
+      }
+      const double after_fusion = smallest_relative_eigenvalue(*rig.est);
+      EXPECT_GT(after_fusion, -1e-9) << "trial " << trial << ", criterion " << static_cast<int>(split);
+      rig.est->audit_covariance();
+      EXPECT_EQ(rig.est->health().covariance_repairs, 0u) << "trial " << trial;
+      for (int k = 0; k < 100; ++k) {
+        ASSERT_EQ(rig.est->predict(model, MotionInput{}, 1.0 / 30), Status::kOk);
+        UpdateResult ur;
+        RigidBodyMeasurementResult rr;
+        ASSERT_EQ(rig.rigid_body_update(kPoints, VirtualObservationForm::kLocal6, ur, rr), Status::kOk);
+      }
+      rig.est->audit_covariance();
+      EXPECT_EQ(rig.est->health().covariance_repairs, 0u) << "trial " << trial;
+      worst = std::min({worst, after_fusion, smallest_relative_eigenvalue(*rig.est)});
+    }
+    EXPECT_GE(fused, 15) << "criterion " << static_cast<int>(split);
+    std::printf("[ RB ] criterion %d: %d fusions, smallest relative eigenvalue %.3g\n", static_cast<int>(split), fused,
+                worst);
+  }
 }
 
 TEST(RigidBodyInEstimator, CreationAndThousandVirtualObservationCyclesDoNotTouchTheHeap) {
