@@ -240,15 +240,21 @@ struct ReplayRig {
   bool ok_ = false;
 };
 
-TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
-  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_divergence_" + std::to_string(getpid()));
+// The drive of the upset tests (16 s, camera at 2.5 Hz) written to `dir`, and the rover's configuration.
+void prepare_upset_run(const fs::path& dir, FswConfig& config) {
   test::TestRecordingOptions o;
   o.duration_s = 16.0;
   o.camera_rate_hz = 2.5;
   ASSERT_EQ(test::write_test_recording(dir, o), "");
-  FswConfig config;
   std::string error;
   ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
+}
+
+TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
+  const fs::path dir = fs::temp_directory_path() / ("cairn_flight_divergence_" + std::to_string(getpid()));
+  FswConfig config;
+  ASSERT_NO_FATAL_FAILURE(prepare_upset_run(dir, config));
+  std::string error;
 
   // Runs: clean; upset with the default policy (re-initialise); upset with the dead-reckoning policy (vision off
   // for 3 s after the reset).
@@ -335,13 +341,9 @@ TEST(FlightSoftware, AnInjectedDivergenceIsResetAndTheEstimateRecovers) {
 
 TEST(FlightSoftware, AnInjectedIndefiniteCovarianceIsRepairedFlaggedAndResetAndTheEstimateRecovers) {
   const fs::path dir = fs::temp_directory_path() / ("cairn_flight_indefinite_" + std::to_string(getpid()));
-  test::TestRecordingOptions o;
-  o.duration_s = 16.0;
-  o.camera_rate_hz = 2.5;
-  ASSERT_EQ(test::write_test_recording(dir, o), "");
   FswConfig config;
+  ASSERT_NO_FATAL_FAILURE(prepare_upset_run(dir, config));
   std::string error;
-  ASSERT_TRUE(load_fsw_config((fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.yaml").string(), config, error)) << error;
 
   // Run 0 clean, run 1 with the upset: three correlations between the robot's x and two coordinates of a
   // landmark, each within ±1 (so no 2×2 minor and no variance shows it) but together indefinite.
