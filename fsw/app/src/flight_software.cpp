@@ -520,6 +520,8 @@ void FlightSoftware::send_health() noexcept {
                                                     monitor_.counters().resets > resets_at_last_health_);
   resets_at_last_health_ = monitor_.counters().resets;
   flag(telemetry::fault_flags::kCovarianceRepaired, e.covariance_repairs > repairs_at_last_health_);
+  h.covariance_repairs = telemetry::wrap32(e.covariance_repairs);
+  h.mirrored_removed = telemetry::wrap32(e.mirrored_removed);
   repairs_at_last_health_ = e.covariance_repairs;
   flag(telemetry::fault_flags::kRealtimeDegraded, options_.realtime_degraded);
   const std::uint64_t failures = hal_.link->counters().send_failures;

@@ -489,7 +489,7 @@ void report_run(const app::FlightSoftware& flight, const app::FlightSummary& s) 
                "cairn-fsw: estimator: landmarks_created=%llu rigid_bodies_created=%llu id_to_xyz=%llu deleted=%llu "
                "associations=%llu accepted_blocks=%llu gated_blocks=%llu nis_mean=%.3f faults=%llu lost_events=%llu "
                "recoveries=%llu frames_lost=%llu relocalisations=%llu relocalisations_confirmed=%llu "
-               "covariance_slices=%llu covariance_repairs=%llu\n",
+               "covariance_slices=%llu covariance_repairs=%llu mirrored_removed=%llu\n",
                static_cast<unsigned long long>(sh.landmarks_created),
                static_cast<unsigned long long>(est.rigid_bodies_created), static_cast<unsigned long long>(est.id_to_xyz),
                static_cast<unsigned long long>(est.deleted), static_cast<unsigned long long>(sh.associations),
@@ -499,7 +499,8 @@ void report_run(const app::FlightSoftware& flight, const app::FlightSummary& s) 
                static_cast<unsigned long long>(sh.relocalisations),
                static_cast<unsigned long long>(sh.relocalisations_confirmed),
                static_cast<unsigned long long>(est.covariance_slices_checked),
-               static_cast<unsigned long long>(est.covariance_repairs));
+               static_cast<unsigned long long>(est.covariance_repairs),
+               static_cast<unsigned long long>(est.mirrored_removed));
   const app::InputDrops d = flight.input_drops();
   std::fprintf(stderr,
                "cairn-fsw: inputs: camera_drops=%llu camera_bad_frames=%llu can_rejected=%llu rejected_inputs=%llu "

@@ -25,9 +25,10 @@ Status EkfState::init(int capacity) {
   pack_.reset(new (std::nothrow) double[syrk_pack_size(capacity, kMaxMeasurementRows)]());
   diag_.reset(new (std::nothrow) double[cap]());
   s_.reset(new (std::nothrow) double[static_cast<std::size_t>(kMaxMeasurementRows) * kMaxMeasurementRows]());
+  prior_.reset(new (std::nothrow) double[cap]());
   // Quaternion blocks are 4 apart at least inside the state, so capacity / 4 of them at most.
   qjac_.reset(new (std::nothrow) double[(cap / 4) * 16]());
-  if (!x_ || !p_ || !pht_ || !pack_ || !diag_ || !s_ || !qjac_) {
+  if (!x_ || !p_ || !pht_ || !pack_ || !diag_ || !s_ || !prior_ || !qjac_) {
     capacity_ = 0;
     return Status::kConfig;
   }

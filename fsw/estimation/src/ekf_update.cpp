@@ -76,7 +76,7 @@ int gate_blocks(const EkfState& state, std::span<const MeasurementBlock> blocks,
     const double nis = yi.dot(llt.solve(yi));
     const auto kind = static_cast<std::size_t>(b.kind);
     if (bi < outcomes.size()) outcomes[bi].nis = nis;
-    if (!(nis <= config.chi2_gate[static_cast<std::size_t>(b.chi2_dof)])) {
+    if (config.gate && !(nis <= config.chi2_gate[static_cast<std::size_t>(b.chi2_dof)])) {
       ++result.gated;
       ++result.gated_by_kind[kind];
       continue;
@@ -188,6 +188,17 @@ Status batched_update(EkfState& state, std::span<const MeasurementBlock> blocks,
     double t = y[static_cast<std::size_t>(k)];
     for (int l = 0; l < k; ++l) t -= s[k + static_cast<std::ptrdiff_t>(l) * lds] * v[static_cast<std::size_t>(l)];
     v[static_cast<std::size_t>(k)] = t / s[k + static_cast<std::ptrdiff_t>(k) * lds];
+  }
+  if (!config.update_covariance) {
+    double* x = state.mean_data();
+    kernels::mean_and_diagonal(x, state.workspace_diag(), pht, n, m, v.data());  // the diagonal is scratch here
+    for (const int o : quaternion_offsets) {
+      if (o < 0 || o + 4 > n) return Status::kOutOfRange;
+      const double nq = std::sqrt(x[o] * x[o] + x[o + 1] * x[o + 1] + x[o + 2] * x[o + 2] + x[o + 3] * x[o + 3]);
+      if (!(nq > 1e-12) || !std::isfinite(nq)) return Status::kNumerical;
+      for (int i = 0; i < 4; ++i) x[o + i] /= nq;
+    }
+    return Status::kOk;
   }
   // 7. P ← P − X Xᵀ (lower triangle), with the instability check fused; its new diagonal is computed in the
   // same pass over X as the mean update of step 6.

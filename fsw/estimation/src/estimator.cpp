@@ -138,8 +138,10 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
                          UpdateResult* result_out) noexcept {
   ++frame_;
   int nb = 0;
+  int np = 0;  // point blocks
   // Build the point blocks; non-finite observations never reach the state.
-  for (const PointObservation& ob : points) {
+  for (std::size_t pi = 0; pi < points.size(); ++pi) {
+    const PointObservation& ob = points[pi];
     if (nb >= kMaxMeasurementBlocks) {
       ++health_.overflow;
       continue;
@@ -153,9 +155,12 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
       ++health_.unknown_landmarks;
       continue;
     }
-    const Status s = make_point_block(state_, landmarks_.at(li), rig_, ob.z, ob.r, blocks_[static_cast<std::size_t>(nb)]);
+    const Status s = make_point_block(state_, landmarks_.at(li), rig_, ob.z, ob.r, blocks_[static_cast<std::size_t>(nb)],
+                                    config_.second_order_inverse_depth);
     if (s == Status::kOk) {
+      block_source_[static_cast<std::size_t>(nb)] = static_cast<int>(pi);
       ++nb;
+      ++np;
     } else if (s == Status::kInvalidInput) {
       ++health_.rejected_inputs;
     }
@@ -165,6 +170,7 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
       ++health_.overflow;
       continue;
     }
+    block_source_[static_cast<std::size_t>(nb)] = -1;
     blocks_[static_cast<std::size_t>(nb++)] = b;
   }
   // Quaternions to normalise: the robot's and every rigid body's.
@@ -174,10 +180,13 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
   for (const LandmarkEntry& e : landmarks_.entries()) {
     if (e.type == LandmarkType::kRigidBody) quats[static_cast<std::size_t>(nq++)] = e.offset + rigid_body::kQuaternion;
   }
+  const std::span<const int> quat_span(quats.data(), static_cast<std::size_t>(nq));
   UpdateResult result;
-  const Status s = batched_update(state_, std::span<const MeasurementBlock>(blocks_.data(), static_cast<std::size_t>(nb)),
-                                  std::span<const int>(quats.data(), static_cast<std::size_t>(nq)), config_.update,
-                                  result, std::span<BlockOutcome>(outcomes_.data(), static_cast<std::size_t>(nb)));
+  const bool iterate = config_.update_iterations > 1 && np > 0;
+  const Status s = iterate ? iterated_update(points, nb, quat_span, result)
+                           : batched_update(state_, std::span<const MeasurementBlock>(blocks_.data(), static_cast<std::size_t>(nb)),
+                                            quat_span, config_.update, result,
+                                            std::span<BlockOutcome>(outcomes_.data(), static_cast<std::size_t>(nb)));
   health_.rejected_inputs += static_cast<std::uint64_t>(result.invalid);
   health_.gated += static_cast<std::uint64_t>(result.gated);
   health_.overflow += static_cast<std::uint64_t>(result.overflow);
@@ -188,7 +197,13 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
     return s;
   }
   ++health_.updates;
-  // NIS running mean (per dof) and landmark hits.
+  if (!iterate) record_outcomes(nb);
+  after_state_change(result.instability);
+  return Status::kOk;
+}
+
+// The NIS running mean (per dof) and the landmark hits of blocks_[0, nb) from outcomes_ (the prior's gate).
+void Estimator::record_outcomes(int nb) noexcept {
   for (int i = 0; i < nb; ++i) {
     const BlockOutcome& o = outcomes_[static_cast<std::size_t>(i)];
     if (!o.accepted) continue;
@@ -207,7 +222,74 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
       }
     }
   }
-  after_state_change(result.instability);
+}
+
+// The iterated EKF over blocks_[0, nb) (EstimatorConfig::update_iterations). Pass 0 gates at the prior x⁻ and moves
+// the mean only; the accepted blocks are kept, the rejected ones dropped. Each further pass relinearises the point
+// blocks at the current mean x_i, writes their residual against x⁻ (z − h(x_i) − H_i (x⁻ − x_i)), and starts again
+// from x⁻; the last pass updates P too. A block that cannot be relinearised (its point left the image) keeps its
+// previous linearisation, which is still a valid one against x⁻. On a numerical failure the mean goes back to x⁻
+// and P is unchanged.
+Status Estimator::iterated_update(std::span<const PointObservation> points, int nb, std::span<const int> quats,
+                                  UpdateResult& result) noexcept {
+  const int n = state_.dim();
+  double* x = state_.mean_data();
+  double* x0 = state_.workspace_prior();
+  std::copy(x, x + n, x0);
+  UpdateConfig inner = config_.update;
+  inner.update_covariance = false;
+  Status s = batched_update(state_, std::span<const MeasurementBlock>(blocks_.data(), static_cast<std::size_t>(nb)), quats,
+                            inner, result, std::span<BlockOutcome>(outcomes_.data(), static_cast<std::size_t>(nb)));
+  if (!ok(s)) {
+    std::copy(x0, x0 + n, x);
+    return s;
+  }
+  record_outcomes(nb);
+  if (result.accepted == 0) return Status::kOk;
+  int na = 0;
+  for (int i = 0; i < nb; ++i) {
+    if (!outcomes_[static_cast<std::size_t>(i)].accepted) continue;
+    if (na != i) {
+      blocks_[static_cast<std::size_t>(na)] = blocks_[static_cast<std::size_t>(i)];
+      block_source_[static_cast<std::size_t>(na)] = block_source_[static_cast<std::size_t>(i)];
+    }
+    ++na;
+  }
+  inner.gate = false;
+  const int passes = std::min(config_.update_iterations, kMaxUpdateIterations);
+  const std::span<const MeasurementBlock> accepted(blocks_.data(), static_cast<std::size_t>(na));
+  for (int pass = 1; pass < passes; ++pass) {
+    // Relinearise at x_i (the mean now).
+    MeasurementBlock fresh;
+    for (int i = 0; i < na; ++i) {
+      const int src = block_source_[static_cast<std::size_t>(i)];
+      if (src < 0) continue;
+      const PointObservation& ob = points[static_cast<std::size_t>(src)];
+      const int li = landmarks_.find(ob.id);
+      if (li < 0 || !ok(make_point_block(state_, landmarks_.at(li), rig_, ob.z, ob.r, fresh, config_.second_order_inverse_depth))) continue;
+      int col = 0;
+      for (int sg = 0; sg < fresh.segment_count; ++sg) {
+        const auto& seg = fresh.segments[static_cast<std::size_t>(sg)];
+        for (int c = 0; c < seg.width; ++c) {
+          const double dx = x0[seg.offset + c] - x[seg.offset + c];
+          for (int r = 0; r < fresh.dim; ++r) fresh.residual[r] -= fresh.h(r, col + c) * dx;
+        }
+        col += seg.width;
+      }
+      blocks_[static_cast<std::size_t>(i)] = fresh;
+    }
+    const bool last = pass + 1 == passes;
+    std::copy(x0, x0 + n, x);
+    UpdateResult step;
+    inner.update_covariance = last;
+    s = batched_update(state_, accepted, quats, inner, step, {});
+    if (!ok(s)) {
+      std::copy(x0, x0 + n, x);
+      return s;
+    }
+    result.instability = step.instability;
+    if (last) break;
+  }
   return Status::kOk;
 }
 
@@ -226,7 +308,8 @@ Status Estimator::predict_point(LandmarkId id, const Eigen::Matrix2d& r, Eigen::
   const int li = landmarks_.find(id);
   if (li < 0) return Status::kNotFound;
   MeasurementBlock b;
-  const Status st = make_point_block(state_, landmarks_.at(li), rig_, Eigen::Vector2d::Zero(), r, b);
+  const Status st = make_point_block(state_, landmarks_.at(li), rig_, Eigen::Vector2d::Zero(), r, b,
+                                     config_.second_order_inverse_depth);
   if (!ok(st)) return st;
   z = -b.residual.head<2>();
   // S = H P Hᵀ + R on the block's own segments.
@@ -248,7 +331,7 @@ Status Estimator::predict_point(LandmarkId id, const Eigen::Matrix2d& r, Eigen::
   Eigen::Matrix<double, 2, MeasurementBlock::kMaxColumns> hp;
   hp.leftCols(w).noalias() = h.lazyProduct(p.topLeftCorner(w, w));
   s.noalias() = hp.leftCols(w).lazyProduct(h.transpose());
-  s += r;
+  s += b.r.topLeftCorner<2, 2>();  // r, with the second-order term when configured
   return Status::kOk;
 }
 
@@ -354,6 +437,19 @@ Status Estimator::end_frame() noexcept {
     const double ld = inverse_depth_linearity_index(state_.segment<6>(e.offset), sigma_rho, centre);
     if (ld < config_.linearity_threshold) (void)convert_to_xyz(e.id);
   }
+  // The mirrored branch: an inverse-depth landmark confidently behind its anchor (ρ + kσ_ρ < 0, marginal σ_ρ).
+  health_.mirrored_now = 0;
+  if (config_.mirrored_sigmas > 0.0) {
+    for (int i = landmarks_.size() - 1; i >= 0; --i) {
+      if (!behind_anchor(landmarks_.at(i))) continue;
+      ++health_.mirrored_now;
+      // Removal hands the feature back to initialisation; where none can follow (creation off, as after the
+      // paper's "constrain to K landmarks"), the landmark is only counted: removing it would only lose the map.
+      if (config_.remove_mirrored && creation_enabled_ && ok(remove_at(i))) ++health_.mirrored_removed;
+    }
+    health_.mirrored_max = std::max(health_.mirrored_max, health_.mirrored_now);
+    health_.mirrored_frames += health_.mirrored_now > 0 ? 1U : 0U;
+  }
   // Step 8: delete landmarks that were expected but missed too often (bounded: at most one pass).
   for (int i = landmarks_.size() - 1; i >= 0; --i) {
     const LandmarkEntry& e = landmarks_.at(i);
@@ -362,6 +458,12 @@ Status Estimator::end_frame() noexcept {
   }
   audit_covariance();
   return Status::kOk;
+}
+
+bool Estimator::behind_anchor(const LandmarkEntry& e) const noexcept {
+  if (e.type != LandmarkType::kInverseDepth || !(config_.mirrored_sigmas > 0.0)) return false;
+  const int rho = e.offset + inverse_depth::kInverseDistance;
+  return state_.mean_data()[rho] + config_.mirrored_sigmas * std::sqrt(std::max(0.0, state_.cov(rho, rho))) < 0.0;
 }
 
 void Estimator::audit_covariance() noexcept {

@@ -72,7 +72,7 @@ bool predict_map_point(const CameraRig& rig, const PointQuaternion& eta_map_robo
 }
 
 bool predict_inverse_depth_point(const CameraRig& rig, const PointQuaternion& eta_map_robot, const Vector6d& id,
-                                 Eigen::Vector2d& z, Matrix27d* h_pose, Matrix26d* h_id) noexcept {
+                                 Eigen::Vector2d& z, Matrix27d* h_pose, Matrix26d* h_id, Matrix23d* dz_du_out) noexcept {
   if (rig.projection == nullptr) return false;
   const double th = id[kAzimuth], ph = id[kElevation], rho = id[kInverseDistance];
   const Eigen::Matrix3d f = inverse_depth_frame();
@@ -86,6 +86,7 @@ bool predict_inverse_depth_point(const CameraRig& rig, const PointQuaternion& et
   Matrix23d dz_dh;
   if (!rig.projection->project(h_c, z, &dz_dh)) return false;
   const Matrix23d dz_du = dz_dh * rc_t * rr_t;
+  if (dz_du_out != nullptr) *dz_du_out = dz_du;
   if (h_pose != nullptr) {
     h_pose->leftCols<3>() = -rho * dz_du;
     h_pose->rightCols<4>() = dz_dh * rc_t * d_inv_rotate_d_quat(eta_map_robot.q, u);
@@ -100,7 +101,8 @@ bool predict_inverse_depth_point(const CameraRig& rig, const PointQuaternion& et
 }
 
 Status make_point_block(const EkfState& state, const LandmarkEntry& lm, const CameraRig& rig,
-                        const Eigen::Vector2d& z, const Eigen::Matrix2d& r, MeasurementBlock& out) noexcept {
+                        const Eigen::Vector2d& z, const Eigen::Matrix2d& r, MeasurementBlock& out,
+                        bool second_order) noexcept {
   if (!z.allFinite() || !r.allFinite()) return Status::kInvalidInput;
   const PointQuaternion pose = robot_pose(state);
   Eigen::Vector2d h;
@@ -115,8 +117,32 @@ Status make_point_block(const EkfState& state, const LandmarkEntry& lm, const Ca
     out.h.block<2, 3>(0, c1) = h_l;
   } else if (lm.type == LandmarkType::kInverseDepth) {
     Matrix26d h_l;
-    if (!predict_inverse_depth_point(rig, pose, state.segment<6>(lm.offset), h, &h_pose, &h_l)) {
+    Matrix23d dz_du;
+    if (!predict_inverse_depth_point(rig, pose, state.segment<6>(lm.offset), h, &h_pose, &h_l, &dz_du)) {
       return Status::kOutOfRange;
+    }
+    if (second_order) {
+      // d = a − t; the moments of δρ·δd for (δρ, δd) jointly Gaussian: E = c, Cov = σ_ρ² Σ_d + c cᵀ.
+      const int a = lm.offset + inverse_depth::kAnchor, rho = lm.offset + inverse_depth::kInverseDistance;
+      Eigen::Matrix3d sd;
+      Eigen::Vector3d c;
+      for (int i = 0; i < 3; ++i) {
+        c[i] = state.cov(rho, a + i) - state.cov(rho, robot::kPosition + i);
+        for (int j = 0; j < 3; ++j) {
+          sd(i, j) = state.cov(a + i, a + j) - state.cov(a + i, robot::kPosition + j) -
+                     state.cov(robot::kPosition + i, a + j) + state.cov(robot::kPosition + i, robot::kPosition + j);
+        }
+      }
+      h += dz_du * c;
+      const Eigen::Matrix2d extra = dz_du * (state.cov(rho, rho) * sd + c * c.transpose()) * dz_du.transpose();
+      out.reset(MeasurementKind::kInverseDepthPoint, lm.id, 2, 2);
+      const int c0 = out.add_segment(robot::kPosition, robot::kPoseDim);
+      const int c1 = out.add_segment(lm.offset, 6);
+      out.h.block<2, 7>(0, c0) = h_pose;
+      out.h.block<2, 6>(0, c1) = h_l;
+      out.residual.head<2>() = z - h;
+      out.r.topLeftCorner<2, 2>() = r + 0.5 * (extra + extra.transpose());
+      return Status::kOk;
     }
     out.reset(MeasurementKind::kInverseDepthPoint, lm.id, 2, 2);
     const int c0 = out.add_segment(robot::kPosition, robot::kPoseDim);

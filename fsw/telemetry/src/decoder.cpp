@@ -85,6 +85,8 @@ void read_health(ByteReader& r, HealthTelemetry& h) noexcept {
   h.can_wrong_length = r.u32();
   h.can_refused = r.u32();
   h.can_time_jumps = r.u32();
+  h.covariance_repairs = r.u32();
+  h.mirrored_removed = r.u32();
 }
 
 void read_event(ByteReader& r, Event& e) noexcept {

@@ -95,6 +95,8 @@ Result<std::size_t> PacketEncoder::encode(const HealthTelemetry& h, std::span<st
                  w.u32(h.can_wrong_length);
                  w.u32(h.can_refused);
                  w.u32(h.can_time_jumps);
+                 w.u32(h.covariance_repairs);
+                 w.u32(h.mirrored_removed);
                });
 }
 

@@ -359,6 +359,7 @@ TEST(FlightSoftware, AnInjectedIndefiniteCovarianceIsRepairedFlaggedAndResetAndT
     ASSERT_EQ(flight->start(error), Status::kOk) << error;
     bool upset = false, pose_flag = false, health_flag = false;
     int landmarks_at_upset = 0;
+    std::uint64_t repairs_before_upset = 0, repairs_after_upset = 0;
     EXPECT_NO_HEAP({
       for (int i = 0; i < 100'000 && !(rig.can.finished() && rig.camera.finished()); ++i) {
         if (!ok(flight->step())) break;
@@ -366,10 +367,12 @@ TEST(FlightSoftware, AnInjectedIndefiniteCovarianceIsRepairedFlaggedAndResetAndT
         const estimation::Estimator& est = flight->slam().estimator();
         if (run == 1 && !upset && t >= 9.0 && est.landmarks().size() > 0) {
           const int b = est.landmarks().at(0).offset;
+          repairs_before_upset = est.health().covariance_repairs;
           test::inject_indefinite_triple(const_cast<estimation::Estimator&>(est).mutable_state(), 0, b, b + 1);
           landmarks_at_upset = est.landmarks().size();
           upset = true;
         }
+        if (upset && t < 9.5) repairs_after_upset = est.health().covariance_repairs;
         pose_flag = pose_flag || (flight->last_pose().flags & telemetry::pose_flags::kCovarianceRepaired) != 0;
         health_flag = health_flag || (flight->last_health().fault_flags & telemetry::fault_flags::kCovarianceRepaired) != 0;
       }
@@ -386,6 +389,12 @@ TEST(FlightSoftware, AnInjectedIndefiniteCovarianceIsRepairedFlaggedAndResetAndT
       EXPECT_FALSE(health_flag);
     } else {
       ASSERT_TRUE(upset) << "no landmark in the state after 9 s";
+      // The upset is repaired where it is first seen: by the update's instability check, by the audit at the end
+      // of the same frame, or by both (each counts one), and nothing needs repair before it or after it.
+      EXPECT_EQ(repairs_before_upset, 0u);
+      EXPECT_GE(repairs_after_upset, 1u);
+      EXPECT_LE(repairs_after_upset, 2u);
+      EXPECT_EQ(flight->slam().estimator().health().covariance_repairs, repairs_after_upset) << "a repair long after the upset";
       EXPECT_GT(landmarks_at_upset, 0);
       EXPECT_TRUE(pose_flag) << "pose flag bit 2 (covariance repaired) never sent";
       EXPECT_TRUE(health_flag) << "health fault bit 9 (covariance repaired) never sent";
@@ -397,7 +406,7 @@ TEST(FlightSoftware, AnInjectedIndefiniteCovarianceIsRepairedFlaggedAndResetAndT
   }
   fs::remove_all(dir);
   EXPECT_EQ(repairs[0], 0u) << "the clean run must need no repair";
-  EXPECT_EQ(repairs[1], 1u);
+  EXPECT_GE(repairs[1], 1u);
   EXPECT_EQ(summary[0].resets, 0u);
   EXPECT_EQ(summary[1].resets, 1u);
   EXPECT_EQ(summary[1].heap_allocations, 0u);

@@ -114,7 +114,7 @@ TEST(VisualSlamKitti07, CameraOnlyTracksAll160FramesWithinTwoPercentOfThePath) {
   EXPECT_LE(json_number(r.eval, "ate_pct_of_length"), 2.0);      // measured 0.71 %
 }
 
-TEST(VisualSlamEurocV101, GyroAidedStillCameraDriftsLessThanCentimetreAndHalfDegree) {
+TEST(VisualSlamEurocV101, GyroAidedStillCameraDriftsLessThanTwoCentimetresAndHalfDegree) {
   CAIRN_REQUIRE_SHARED_DATA(src, "euroc-v1_01-micro");
   fs::create_directories(kWork);
   const fs::path rec = convert("euroc", src, "euroc_v101");
@@ -125,7 +125,9 @@ TEST(VisualSlamEurocV101, GyroAidedStillCameraDriftsLessThanCentimetreAndHalfDeg
   EXPECT_GE(json_number(r.slam, "match_rate"), 0.6);  // measured 0.81
   const Drift d = drift(kWork / "euroc_v101.tum", rec / "groundtruth.tum");
   std::printf("euroc drift: position %.4f m, attitude %.3f deg\n", d.max_position_m, d.max_attitude_deg);
-  EXPECT_LT(d.max_position_m, 0.01);     // measured 0.0088 m
+  // Measured 0.0151 m; 0.0088 m before mirrored landmarks were removed: a still camera leaves ρ unobservable, and
+  // the one landmark removed here shifts the map (fsw/estimation README, "The mirrored branch").
+  EXPECT_LT(d.max_position_m, 0.02);
   EXPECT_LT(d.max_attitude_deg, 0.5);    // measured 0.25 deg
   // The gyro alone (its bias unknown) drifts by tens of degrees: the images hold the attitude.
   run(std::string(CAIRN_SLAM) + " --recording " + rec.string() + " --out " + (kWork / "euroc_dr.tum").string() +
@@ -155,7 +157,9 @@ TEST(VisualSlamKitti07, ASecondOfBlackFramesIsDeclaredLostAndTheMapIsRebuilt) {
   EXPECT_LE(json_number(r.slam, "frames_lost"), black - 5 + 2);
   EXPECT_GE(json_number(r.slam, "frames_tracked"), 160 - black - 4);
   EXPECT_EQ(json_number(r.eval, "matched"), 160);   // a pose for every frame: the prediction went on
-  EXPECT_LE(json_number(r.eval, "ate_pct_of_length"), 6.0);  // measured 4.3 % (9.1 % without --lost-reinit)
+  // Measured 6.05 % (47 mirrored landmarks removed, most in the rebuilt map); 4.30 % when they are kept, 9.1 %
+  // without --lost-reinit (fsw/estimation README, "The mirrored branch").
+  EXPECT_LE(json_number(r.eval, "ate_pct_of_length"), 7.0);
 }
 
 TEST(SlamVisualCli, BadInputIsReportedWithTheFileAndAnExitStatus) {

@@ -104,7 +104,7 @@ TEST(StationDictionary, ListsEveryPoseFieldOfTheIcd) {
   expect_every_field_listed("4. Pose", Packet::kPose, 14);
 }
 TEST(StationDictionary, ListsEveryHealthFieldOfTheIcdWithEveryTaskSlot) {
-  expect_every_field_listed("5. Health", Packet::kHealth, 41);
+  expect_every_field_listed("5. Health", Packet::kHealth, 43);
 }
 TEST(StationDictionary, ListsEveryEventFieldOfTheIcd) {
   expect_every_field_listed("6. Event", Packet::kEvent, 7);

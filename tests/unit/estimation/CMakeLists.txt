@@ -6,6 +6,7 @@ cairn_add_test(cairn_test_motion_model SOURCES test_motion_model.cpp DEPS cairn_
 cairn_add_test(cairn_test_point_measurement SOURCES test_point_measurement.cpp DEPS cairn_estimation)
 cairn_add_test(cairn_test_ekf_update SOURCES test_ekf_update.cpp DEPS cairn_estimation)
 cairn_add_test(cairn_test_update_bit_identity SOURCES test_update_bit_identity.cpp DEPS cairn_estimation)
+cairn_add_test(cairn_test_iterated_update SOURCES test_iterated_update.cpp DEPS cairn_estimation)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_estimator_lifecycle.cpp)
   cairn_add_test(cairn_test_estimator_lifecycle SOURCES test_estimator_lifecycle.cpp DEPS cairn_estimation)
 endif()

@@ -64,6 +64,8 @@ struct Case {
   const char* name;
   bool rover;          // the wheel + gyro model, else the constant-velocity camera
   bool inverse_depth;  // the non-prior points as undelayed inverse-depth landmarks, else as XYZ priors
+  int update_iterations = 1;  // EstimatorConfig::update_iterations: 1 the plain EKF, more the iterated EKF
+  bool second_order = false;  // EstimatorConfig::second_order_inverse_depth
 };
 
 // The truth of a run: the robot block in the estimator's layout, the points, the camera's noise.
@@ -130,6 +132,8 @@ TEST_P(ConsistencySuite, PoseAndLandmarkNeesStayInsideThe95PercentBand) {
     cfg.rho0 = 0.1;
     cfg.sigma_rho = 0.05;
     cfg.delete_after_misses = 1000;  // the suite follows the same landmarks all along
+    cfg.update_iterations = c.update_iterations;
+    cfg.second_order_inverse_depth = c.second_order;
     for (int i = 0; i < rd; ++i) {
       double var = 1e-10;  // the gauge: the start pose is exact
       if (i >= robot::kVelocity && i < robot::kAngularVelocity) var = c.rover ? 1e-10 : 0.01;
@@ -281,6 +285,21 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ConsistencySuite,
 INSTANTIATE_TEST_SUITE_P(DISABLED_InverseDepth, ConsistencySuite,
                          ::testing::Values(Case{"inverse_depth_constant_velocity", false, true},
                                            Case{"inverse_depth_wheel_gyro", true, true}),
+                         [](const auto& info) { return std::string(info.param.name); });
+// The iterated EKF (EstimatorConfig::update_iterations = 3) on the same scenes is further outside (docs/consistency.md):
+//   inverse_depth_constant_velocity: pose 64.4 / 51.2 / 29.2, landmarks 4.05 / 4.35 / 4.35;
+//   inverse_depth_wheel_gyro:        pose 8.83 / 8.53 / 8.20, landmarks 0.84 / 1.05 / 1.09.
+INSTANTIATE_TEST_SUITE_P(DISABLED_IteratedInverseDepth, ConsistencySuite,
+                         ::testing::Values(Case{"inverse_depth_constant_velocity_iterated", false, true, 3},
+                                           Case{"inverse_depth_wheel_gyro_iterated", true, true, 3}),
+                         [](const auto& info) { return std::string(info.param.name); });
+// With the second-order moments of the bilinear term ρ(a − t) in R (EstimatorConfig::second_order_inverse_depth),
+// barely different:
+//   inverse_depth_constant_velocity: pose 14.7 / 10.8 / 7.64, landmarks 1.34 / 1.38 / 1.38;
+//   inverse_depth_wheel_gyro:        pose 7.20 / 6.90 / 6.95, landmarks 0.82 / 1.01 / 1.06.
+INSTANTIATE_TEST_SUITE_P(DISABLED_SecondOrderInverseDepth, ConsistencySuite,
+                         ::testing::Values(Case{"inverse_depth_constant_velocity_second_order", false, true, 1, true},
+                                           Case{"inverse_depth_wheel_gyro_second_order", true, true, 1, true}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

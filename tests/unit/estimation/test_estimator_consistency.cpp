@@ -115,17 +115,66 @@ INSTANTIATE_TEST_SUITE_P(DISABLED_InverseDepth, EstimatorConsistency,
 // this filter would be inconsistent too; it is inside the band, so the plain filter's overconfidence comes from
 // where its Jacobians are evaluated (the bilinear ρ·(anchor − t) term of the ID projection linearised at two
 // uncertain estimates). Measured: 5.56 at frame 20, 5.99 at frame 40.
+// Where the diagnostic takes the measurement Jacobians: the robot at the truth or at its estimate; the landmarks at
+// the truth, or at their first estimates (an XYZ prior's mean, an ID landmark's anchor, bearing and ρ0 when made,
+// an XYZ point's value at its conversion), optionally with ρ at its current estimate.
+struct JacobianPoint {
+  bool robot_at_truth = true;
+  bool landmarks_at_truth = true;
+  bool current_rho = false;
+  bool landmarks_at_estimate = false;  // instead of the two above: every landmark at its current estimate
+};
+
+// The diagnostic scene below with the measurement Jacobians at `where`; returns the average NEES at frames 20, 40.
+std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_created);
+
 TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansAtTheTruth) {
+  int id_created = 0;
+  const std::array<double, 2> anees = inverse_depth_scene_nees(JacobianPoint{}, id_created);
+  EXPECT_GT(id_created, 10 * 50);  // the scene really is an inverse-depth scene
+  const double lo = chi2_quantile(50 * 6, -1.959964) / 50;
+  const double hi = chi2_quantile(50 * 6, 1.959964) / 50;
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_GT(anees[static_cast<std::size_t>(c)], lo) << "frame " << (c == 0 ? 20 : 40);
+    EXPECT_LT(anees[static_cast<std::size_t>(c)], hi) << "frame " << (c == 0 ? 20 : 40);
+    std::printf("[ NEES ] inverse depth, Jacobians at the truth, frame %d: average NEES %.3f, 95%% band [%.3f, %.3f]\n",
+                c == 0 ? 20 : 40, anees[static_cast<std::size_t>(c)], lo, hi);
+  }
+}
+
+// Which linearisation point matters (a study for docs/consistency.md, not a requirement: it prints what it
+// measures). First-estimates Jacobians (FEJ, Huang, Mourikis and Roumeliotis) for the landmarks, with the robot at
+// its estimate or at the truth, and with ρ fixed at ρ0 or at its current estimate. Measured (frames 20 / 40, band
+// [5.08, 7.00]): robot estimate + landmark first estimates 5.74 / 8.05; the same with current ρ 8.86 / 7.95; robot
+// truth + landmark first estimates 5.74 / 8.45; robot truth + first estimates with current ρ 6.27 / 6.01 (the plain
+// EKF: 8.64 / 7.86).
+TEST(EstimatorConsistencyDiagnostic, DISABLED_WhichLinearisationPointMatters) {
+  for (const bool robot_truth : {false, true}) {
+    int created = 0;
+    const std::array<double, 2> split = inverse_depth_scene_nees(
+        robot_truth ? JacobianPoint{true, false, false, true} : JacobianPoint{false, true, false, false}, created);
+    std::printf("[ NEES ] robot at %s, landmarks at %s: frame 20 %.3f, frame 40 %.3f\n",
+                robot_truth ? "the truth" : "its estimate", robot_truth ? "their estimates" : "the truth", split[0], split[1]);
+    for (const bool current_rho : {false, true}) {
+      int id_created = 0;
+      const std::array<double, 2> anees =
+          inverse_depth_scene_nees(JacobianPoint{robot_truth, false, current_rho}, id_created);
+      std::printf("[ NEES ] robot at %s, landmarks at first estimates%s: frame 20 %.3f, frame 40 %.3f\n",
+                  robot_truth ? "the truth" : "its estimate", current_rho ? " with current rho" : "", anees[0], anees[1]);
+    }
+  }
+}
+
+std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_created) {
   constexpr int kRuns = 50;
   constexpr int kFrames = 40;
-  constexpr int kDof = 6;
   constexpr int kNewPerFrame = 3;
   const double sigma_v = 0.1, sigma_w = 0.02, dt = 1.0 / 30, sigma_p = 0.1;
   std::array<double, 2> nees_sum{};
-  int id_created = 0;
+  id_created = 0;
   auto est = std::make_unique<Estimator>();
   auto truth = std::make_unique<EkfState>();
-  ASSERT_EQ(truth->init(256), Status::kOk);
+  EXPECT_EQ(truth->init(256), Status::kOk);
   std::vector<MeasurementBlock> blocks(test::SimScene::kMaxPoints);
   for (int run = 0; run < kRuns; ++run) {
     test::SimScene scene;
@@ -142,18 +191,22 @@ TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansA
     cfg.rho0 = 0.1;
     cfg.sigma_rho = 0.03;
     const CameraRig rig{&scene.projection, {}};
-    ASSERT_EQ(est->init(cfg, rig), Status::kOk);
+    EXPECT_EQ(est->init(cfg, rig), Status::kOk);
     std::array<Vector6d, test::SimScene::kMaxPoints> id_truth{};
+    std::array<Vector6d, test::SimScene::kMaxPoints> first{};  // each landmark's estimate when it was made
+    std::array<LandmarkType, test::SimScene::kMaxPoints> first_type{};  // and its type then (ID → XYZ starts anew)
     for (int i = 0; i < 20; ++i) {
       Descriptor d;
       d.feature_id = static_cast<std::uint32_t>(i + 1);
       const Eigen::Vector3d p = scene.points[static_cast<std::size_t>(i)] + Eigen::Vector3d(nd(rng), nd(rng), nd(rng)) * sigma_p;
-      ASSERT_TRUE(est->add_xyz_landmark(p, Eigen::Matrix3d::Identity() * sigma_p * sigma_p, d).ok());
+      EXPECT_TRUE(est->add_xyz_landmark(p, Eigen::Matrix3d::Identity() * sigma_p * sigma_p, d).ok());
+      first[static_cast<std::size_t>(i)].head<3>() = p;
+      first_type[static_cast<std::size_t>(i)] = LandmarkType::kXyz;
     }
     const ConstantVelocityModel model(ConstantVelocityConfig{sigma_v, sigma_w});
     for (int k = 1; k <= kFrames; ++k) {
       scene.step(dt, sigma_v, sigma_w);
-      ASSERT_EQ(est->predict(model, MotionInput{}, dt), Status::kOk);
+      EXPECT_EQ(est->predict(model, MotionInput{}, dt), Status::kOk);
       // The true state in the estimator's layout (its covariance is unused).
       const int n = est->state().dim();
       Eigen::VectorXd xt = Eigen::Map<const Eigen::VectorXd>(est->state().mean_data(), n);
@@ -162,9 +215,23 @@ TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansA
         const auto pi = static_cast<std::size_t>(e.descriptor.feature_id - 1);
         if (e.type == LandmarkType::kXyz) xt.segment<3>(e.offset) = scene.points[pi];
         if (e.type == LandmarkType::kInverseDepth) xt.segment<6>(e.offset) = id_truth[pi];
+        if (!where.landmarks_at_truth) {
+          if (first_type[pi] != e.type) {  // converted to XYZ: its first XYZ estimate is the conversion's
+            for (int j = 0; j < e.dim(); ++j) first[pi][j] = est->state().mean_data()[e.offset + j];
+            first_type[pi] = e.type;
+          }
+          xt.segment(e.offset, e.dim()) = first[pi].head(e.dim());
+          if (where.current_rho && e.type == LandmarkType::kInverseDepth) {
+            xt[e.offset + inverse_depth::kInverseDistance] = est->state().mean_data()[e.offset + inverse_depth::kInverseDistance];
+          }
+        }
+        if (where.landmarks_at_estimate) {
+          for (int j = 0; j < e.dim(); ++j) xt[e.offset + j] = est->state().mean_data()[e.offset + j];
+        }
       }
+      if (!where.robot_at_truth) xt.head<13>() = Eigen::Map<const Eigen::VectorXd>(est->state().mean_data(), 13);
       const Eigen::MatrixXd unit = Eigen::MatrixXd::Identity(n, n);
-      ASSERT_EQ(truth->reset(xt.data(), view(unit)), Status::kOk);
+      EXPECT_EQ(truth->reset(xt.data(), view(unit)), Status::kOk);
       std::array<bool, test::SimScene::kMaxPoints> in_map{};
       std::array<LandmarkId, test::SimScene::kMaxPoints> missed{};
       int nb = 0, nm = 0;
@@ -185,9 +252,9 @@ TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansA
         b.h = at_truth.h;
         ++nb;
       }
-      ASSERT_EQ(est->update({}, std::span<const MeasurementBlock>(blocks.data(), static_cast<std::size_t>(nb))), Status::kOk);
+      EXPECT_EQ(est->update({}, std::span<const MeasurementBlock>(blocks.data(), static_cast<std::size_t>(nb))), Status::kOk);
       est->mark_missed(std::span<const LandmarkId>(missed.data(), static_cast<std::size_t>(nm)));
-      ASSERT_EQ(est->end_frame(), Status::kOk);
+      EXPECT_EQ(est->end_frame(), Status::kOk);
       int created = 0;
       for (int i = 0; i < scene.count && created < kNewPerFrame; ++i) {
         if (in_map[static_cast<std::size_t>(i)]) continue;
@@ -195,8 +262,11 @@ TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansA
         if (!scene.observe(i, z)) continue;
         Descriptor d;
         d.feature_id = static_cast<std::uint32_t>(i + 1);
-        if (!est->add_inverse_depth_landmark(z, scene.pixel_r(), d).ok()) continue;
+        const auto made = est->add_inverse_depth_landmark(z, scene.pixel_r(), d);
+        if (!made.ok()) continue;
         ++created;
+        first[static_cast<std::size_t>(i)] = est->state().segment<6>(est->landmark(made.value())->offset);
+        first_type[static_cast<std::size_t>(i)] = LandmarkType::kInverseDepth;
         // Truth of the new ID landmark: anchored at the true camera centre, the true ray and inverse distance.
         const Eigen::Vector3d anchor = scene.x_true.segment<3>(robot::kPosition);
         const Eigen::Vector3d ray = scene.points[static_cast<std::size_t>(i)] - anchor;
@@ -216,18 +286,10 @@ TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansA
         nees_sum[k == 20 ? 0 : 1] += e.dot(p.ldlt().solve(e));
       }
     }
-    ASSERT_EQ(est->health().faults, 0u);
+    EXPECT_EQ(est->health().faults, 0u);
   }
-  EXPECT_GT(id_created, 10 * kRuns);  // the scene really is an inverse-depth scene
-  const double lo = chi2_quantile(kRuns * kDof, -1.959964) / kRuns;
-  const double hi = chi2_quantile(kRuns * kDof, 1.959964) / kRuns;
-  for (int c = 0; c < 2; ++c) {
-    const double anees = nees_sum[static_cast<std::size_t>(c)] / kRuns;
-    EXPECT_GT(anees, lo) << "frame " << (c == 0 ? 20 : 40);
-    EXPECT_LT(anees, hi) << "frame " << (c == 0 ? 20 : 40);
-    std::printf("[ NEES ] inverse depth, Jacobians at the truth, frame %d: average NEES %.3f, 95%% band [%.3f, %.3f]\n",
-                c == 0 ? 20 : 40, anees, lo, hi);
-  }
+  for (double& v : nees_sum) v /= kRuns;
+  return nees_sum;
 }
 
 }  // namespace

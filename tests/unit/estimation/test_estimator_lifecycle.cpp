@@ -152,6 +152,40 @@ TEST_F(EstimatorLifecycle, NisPeriodMaximumFollowsTheUpdatesAndRestartsWithTheHe
   EXPECT_GT(est->health().nis_count, 0u) << "the running mean and count are not reset";
 }
 
+// The mirrored branch: an inverse-depth landmark whose ρ + 3σ_ρ < 0 lies behind its anchor with confidence and
+// is removed at end_frame(), counted; one with ρ slightly below 0 but σ_ρ wide (a far point, at infinity within
+// its uncertainty) is kept, and so is one in front. With removal off it is only counted.
+TEST_F(EstimatorLifecycle, AnInverseDepthLandmarkConfidentlyBehindItsAnchorIsRemovedAndCounted) {
+  for (const bool remove : {true, false}) {
+    cfg.remove_mirrored = remove;
+    ASSERT_EQ(est->init(cfg, CameraRig{&scene.projection, {}}), Status::kOk);
+    Eigen::Vector2d z;
+    ASSERT_TRUE(scene.project(0, z));
+    std::array<LandmarkId, 3> ids{};
+    for (auto& id : ids) {
+      const auto r = est->add_inverse_depth_landmark(z, scene.pixel_r(), descriptor_for(0));
+      ASSERT_TRUE(r.ok());
+      id = r.value();
+    }
+    EkfState& s = est->mutable_state();
+    auto set_rho = [&](LandmarkId id, double rho, double sigma) {
+      const int i = est->landmark(id)->offset + inverse_depth::kInverseDistance;
+      s.mean_data()[i] = rho;
+      s.set_cov(i, i, sigma * sigma);
+    };
+    set_rho(ids[0], -0.2, 0.02);   // 10σ behind
+    set_rho(ids[1], -0.01, 0.05);  // at infinity within its σ
+    set_rho(ids[2], 0.1, 0.02);    // in front
+    ASSERT_EQ(est->end_frame(), Status::kOk);
+    EXPECT_EQ(est->health().mirrored_now, 1);
+    EXPECT_EQ(est->health().mirrored_removed, remove ? 1u : 0u);
+    EXPECT_EQ(est->landmark(ids[0]) == nullptr, remove);
+    EXPECT_NE(est->landmark(ids[1]), nullptr);
+    EXPECT_NE(est->landmark(ids[2]), nullptr);
+    EXPECT_EQ(est->health().mirrored_frames, 1u);
+  }
+}
+
 TEST_F(EstimatorLifecycle, LandmarkIsDeletedAfterTheConfiguredConsecutiveMisses) {
   const auto a = est->add_xyz_landmark(scene.points[1], Eigen::Matrix3d::Identity() * 0.01, descriptor_for(1));
   const auto b = est->add_xyz_landmark(scene.points[2], Eigen::Matrix3d::Identity() * 0.01, descriptor_for(2));

@@ -21,7 +21,8 @@ struct Bound {
   int measured_failures;
 };
 
-// Measured with the default PaperRunOptions at the commit of docs/paper-table.md (runs 1 and 2 of its rows).
+// Measured with the default PaperRunOptions at the commit of docs/paper-table.md (runs 1 and 2 of its rows); the
+// S-shaped rows 1, 4, 5 and 6 again after the estimator began removing mirrored inverse-depth landmarks.
 constexpr Bound kBounds[] = {
     {PaperPath::kUShaped, 1, 2.03, 0},  // seeds 1001, 1002: 2.59, 1.48
     {PaperPath::kUShaped, 2, 2.00, 0},  // seeds 2001, 2002: 2.41, 1.59
@@ -29,12 +30,13 @@ constexpr Bound kBounds[] = {
     {PaperPath::kUShaped, 4, 0.00, 2},  // seeds 4001, 4002: 55.52 (failed), 55.52 (failed)
     {PaperPath::kUShaped, 5, 1.96, 0},  // seeds 5001, 5002: 1.89, 2.02
     {PaperPath::kUShaped, 6, 1.60, 0},  // seeds 6001, 6002: 1.38, 1.83
-    {PaperPath::kSShaped, 1, 3.51, 0},  // seeds 1001, 1002: 3.10, 3.92
+    {PaperPath::kSShaped, 1, 3.29, 0},  // seeds 1001, 1002: 3.10, 3.48
     {PaperPath::kSShaped, 2, 2.71, 0},  // seeds 2001, 2002: 3.81, 1.60
     {PaperPath::kSShaped, 3, 2.59, 0},  // seeds 3001, 3002: 1.92, 3.26
-    {PaperPath::kSShaped, 4, 16.15, 1},  // seeds 4001, 4002: 16.15, 69.00 (failed)
-    {PaperPath::kSShaped, 5, 2.85, 1},  // seeds 5001, 5002: 2.85, 68.64 (failed)
-    {PaperPath::kSShaped, 6, 2.77, 1},  // seeds 6001, 6002: 2.77, 68.67 (failed)
+    // With mirrored landmarks removed: 4001 16.15 → 51.8 (worse), 4002 69.00 (failed) → 55.75 (fsw/estimation README).
+    {PaperPath::kSShaped, 4, 53.78, 0},  // seeds 4001, 4002: 51.80, 55.75
+    {PaperPath::kSShaped, 5, 29.18, 0},  // seeds 5001, 5002: 2.85, 55.51 (68.64, failed, before the removal)
+    {PaperPath::kSShaped, 6, 8.88, 0},  // seeds 6001, 6002: 2.77, 14.98 (68.67, failed, before the removal)
 };
 
 class PaperRegression : public ::testing::TestWithParam<Bound> {};
@@ -70,6 +72,29 @@ TEST_P(PaperRegression, MeanErrorOfTwoSeededRunsStaysWithinTheMeasuredBound) {
 INSTANTIATE_TEST_SUITE_P(TwoPaths, PaperRegression, ::testing::ValuesIn(kBounds), [](const auto& info) {
   return std::string(info.param.path == PaperPath::kUShaped ? "U" : "S") + "_test" + std::to_string(info.param.test);
 });
+
+// The mirrored branch (fsw/estimation README): the S-shaped Test 6 seeds docs/paper-table.md names as failures
+// (6002, 6005, 6011) failed because their inverse-depth landmarks slid through ρ = 0 behind their anchors (all 60
+// of them before frame 1,800). With the estimator removing such landmarks (the default) none fails; kept, the
+// first one fails again with its map behind its anchors, so the removal is what changed it.
+TEST(MirroredBranch, TheFailedSShapedTest6SeedsOfThePaperTableNoLongerFail) {
+  PaperRunOptions options;
+  ASSERT_TRUE(options.remove_mirrored) << "removal is the default";
+  for (const std::uint64_t seed : {6002ULL, 6005ULL, 6011ULL}) {
+    const PaperRunResult r = run_paper(PaperPath::kSShaped, 6, seed, options);
+    std::printf("[ MIRRORED ] S test 6 seed %llu: mean error %.2f%s, %llu mirrored landmarks removed, %d rigid bodies\n",
+                static_cast<unsigned long long>(seed), r.mean_error, r.failed ? " (failed)" : "",
+                static_cast<unsigned long long>(r.mirrored_removed), r.rigid_bodies_created);
+    EXPECT_FALSE(r.failed) << "seed " << seed;
+    EXPECT_GT(r.mirrored_removed, 0u) << "seed " << seed;
+    EXPECT_GT(r.rigid_bodies_created, 0) << "seed " << seed;
+  }
+  options.remove_mirrored = false;
+  const PaperRunResult kept = run_paper(PaperPath::kSShaped, 6, 6002, options);
+  EXPECT_TRUE(kept.failed);
+  EXPECT_GE(kept.mirrored_max, 50) << "the failure is the mirrored branch";
+  EXPECT_EQ(kept.mirrored_removed, 0u);
+}
 
 }  // namespace
 }  // namespace cairn::sim

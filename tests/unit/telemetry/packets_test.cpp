@@ -79,6 +79,8 @@ HealthTelemetry sample_health() {
   h.can_wrong_length = 26;
   h.can_refused = 27;
   h.can_time_jumps = 28;
+  h.covariance_repairs = 29;
+  h.mirrored_removed = 30;
   return h;
 }
 
@@ -119,9 +121,9 @@ TEST(PacketLayout, PoseFieldsSitAtTheirIcdOffsets) {
 TEST(PacketLayout, HealthAndEventFieldsSitAtTheirIcdOffsets) {
   PacketEncoder encoder;
   Buffer b{};
-  ASSERT_EQ(encoder.encode(sample_health(), b).value_or(0), 466u);
+  ASSERT_EQ(encoder.encode(sample_health(), b).value_or(0), 474u);
   EXPECT_EQ(be(b, 0, 2), 0x0800u | 0x102u);
-  EXPECT_EQ(be(b, 4, 2), 466u - 7u);
+  EXPECT_EQ(be(b, 4, 2), 474u - 7u);
   EXPECT_EQ(be(b, 14, 4), 4200u);     // frames
   EXPECT_EQ(be(b, 18, 4), 3u);        // cycle slips
   EXPECT_EQ(be(b, 26, 4), 11u);       // total overruns
@@ -135,7 +137,9 @@ TEST(PacketLayout, HealthAndEventFieldsSitAtTheirIcdOffsets) {
   EXPECT_EQ(be(b, 424, 4), 0x01020304u);  // heap allocations after init
   EXPECT_EQ(be(b, 428, 4), fault_flags::kCameraLost | fault_flags::kUdpFailing);
   for (std::uint32_t i = 0; i < 8; ++i) EXPECT_EQ(be(b, 432 + 4 * i, 4), 21u + i);  // inputs dropped, by reason
-  EXPECT_EQ(be(b, 464, 2), crc16_ccitt_false(std::span(b).first(464)));
+  EXPECT_EQ(be(b, 464, 4), 29u);       // covariance repairs
+  EXPECT_EQ(be(b, 468, 4), 30u);       // mirrored landmarks removed
+  EXPECT_EQ(be(b, 472, 2), crc16_ccitt_false(std::span(b).first(472)));
 
   ASSERT_EQ(encoder.encode(sample_event(), b).value_or(0), 52u);
   EXPECT_EQ(be(b, 0, 2), 0x0800u | 0x103u);
@@ -206,6 +210,8 @@ TEST(PacketRoundTrip, HealthAndEventDecodeToWhatWasEncoded) {
   EXPECT_EQ(d.health.can_wrong_length, h.can_wrong_length);
   EXPECT_EQ(d.health.can_refused, h.can_refused);
   EXPECT_EQ(d.health.can_time_jumps, h.can_time_jumps);
+  EXPECT_EQ(d.health.covariance_repairs, h.covariance_repairs);
+  EXPECT_EQ(d.health.mirrored_removed, h.mirrored_removed);
   EXPECT_EQ(d.health.udp_sent, h.udp_sent);
   EXPECT_EQ(d.health.udp_send_failures, h.udp_send_failures);
   EXPECT_EQ(d.health.can_bus_state, h.can_bus_state);
@@ -307,7 +313,7 @@ TEST(PacketEncoderHeap, EncodingAndDecodingDoNotTouchTheHeap) {
     total += encoder.encode(e, b).value_or(0);
     if (ok(decode_packet(std::span(b).first(kEventPacketSize), d, why))) ++total;
   });
-  EXPECT_EQ(total, 200u * (186 + 466 + 52 + 1));
+  EXPECT_EQ(total, 200u * (186 + 474 + 52 + 1));
 }
 
 }  // namespace

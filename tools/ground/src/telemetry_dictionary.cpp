@@ -171,6 +171,10 @@ std::vector<DictionaryPoint> build() {
   b.health("can_wrong_length", "CAN wrong length", "", [](const HealthTelemetry& h) { return h.can_wrong_length; });
   b.health("can_refused", "CAN refused", "", [](const HealthTelemetry& h) { return h.can_refused; });
   b.health("can_time_jumps", "CAN time jumps", "", [](const HealthTelemetry& h) { return h.can_time_jumps; });
+  b.health("covariance_repairs", "covariance repairs", "",
+           [](const HealthTelemetry& h) { return h.covariance_repairs; });
+  b.health("mirrored_removed", "mirrored landmarks removed", "",
+           [](const HealthTelemetry& h) { return h.mirrored_removed; });
 
   // ---- Events (ICD §6) ----
   auto& id = b.add(

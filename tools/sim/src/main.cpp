@@ -25,7 +25,8 @@ int usage(const char* why) {
   if (why != nullptr) std::fprintf(stderr, "cairn-sim: %s\n", why);
   std::fprintf(stderr,
                "usage: cairn-sim paper --path u|s|lost|s+r --test 1..6 [--runs N] [--seed S] [--frames F]\n"
-               "                       [--descriptors SIGMA] [--project-rho F] [--tum FILE] [--json]\n"
+               "                       [--descriptors SIGMA] [--project-rho F] [--keep-mirrored]\n"
+               "                       [--update-iterations K] [--tum FILE] [--json]\n"
                "       cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye]\n"
                "                       [--route FILE] [--width W] [--height H] [--fps F] [--lens pinhole|fisheye]\n"
                "                       [--threads N] [--no-camera] [--rock-max-radius M] [--rock-density D]\n");
@@ -48,6 +49,8 @@ int run_paper_command(int argc, char** argv) {
   const char* tum = nullptr;
   bool json = false;
   double project_rho = 0.0;
+  bool remove_mirrored = true;
+  long update_iterations = 1;
   bool have_path = false;
   for (int i = 0; i < argc; ++i) {
     const std::string_view a = argv[i];
@@ -66,6 +69,10 @@ int run_paper_command(int argc, char** argv) {
     } else if (a == "--project-rho" && has_value) {
       project_rho = std::strtod(argv[++i], nullptr);
       if (!(project_rho >= 0.0 && project_rho <= 1.0)) return usage("--project-rho: expected a fraction of rho0 in [0, 1]");
+    } else if (a == "--keep-mirrored") {
+      remove_mirrored = false;
+    } else if (a == "--update-iterations" && has_value) {
+      if (!parse_int(argv[++i], 1, 8, update_iterations)) return usage("--update-iterations: expected 1..8");
     } else if (a == "--descriptors" && has_value) {
       descriptor_sigma = std::atof(argv[++i]);
       if (!(descriptor_sigma >= 0.0)) return usage("--descriptors: expected a noise sigma >= 0");
@@ -81,6 +88,8 @@ int run_paper_command(int argc, char** argv) {
   PaperRunOptions options;
   options.scene.frames = static_cast<int>(frames);
   options.project_rho_fraction = project_rho;
+  options.remove_mirrored = remove_mirrored;
+  options.update_iterations = static_cast<int>(update_iterations);
   if (descriptor_sigma >= 0.0) {
     options.descriptor_matching = true;
     options.scene.descriptor_sigma = descriptor_sigma;
@@ -101,12 +110,15 @@ int run_paper_command(int argc, char** argv) {
                   "\"failed\": %s, \"scale\": %.6f, \"rigid_bodies\": %d, \"id_to_xyz\": %llu, "
                   "\"final_inverse_depth\": %d, \"final_negative_rho\": %d, \"mean_landmarks\": %.2f, "
                   "\"mean_matched\": %.2f, \"nis_mean\": %.4f, \"rho_projections\": %d, \"covariance_repairs\": %llu, "
+                  "\"mirrored_max\": %d, \"mirrored_frames\": %llu, \"mirrored_removed\": %llu, "
                   "\"covariance_min_pivot\": %.3g, \"seconds\": %.3f}\n",
                   std::string(name(path)).c_str(), test, seed + r, result.frames, result.mean_error,
                   result.failed ? "true" : "false", result.scale, result.rigid_bodies_created,
                   static_cast<unsigned long long>(result.id_to_xyz), result.final_inverse_depth,
                   result.final_negative_rho, result.mean_landmarks, result.mean_matched, result.nis_mean,
                   result.rho_projections, static_cast<unsigned long long>(result.covariance_repairs),
+                  result.mirrored_max, static_cast<unsigned long long>(result.mirrored_frames),
+                  static_cast<unsigned long long>(result.mirrored_removed),
                   result.covariance_min_pivot, result.seconds);
     } else {
       std::printf("%s test %ld seed %ld: mean error %.2f%s (scale %.3f, %d rigid bodies, %.1f s)\n",

@@ -115,6 +115,8 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
   }
   if (!options.descriptor_matching && !options.gate_oracle) config.update.chi2_gate.fill(1e30);
   config.max_landmarks = options.max_landmarks;
+  config.remove_mirrored = options.remove_mirrored;
+  config.update_iterations = options.update_iterations;
   config.rho0 = 1.0 / options.initial_depth;
   config.sigma_rho = options.sigma_rho_ratio / options.initial_depth;
   est::ConstantVelocityConfig cv;
@@ -336,6 +338,9 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
   }
   result.id_to_xyz = health.id_to_xyz;
   result.covariance_repairs = health.covariance_repairs;
+  result.mirrored_max = health.mirrored_max;
+  result.mirrored_frames = health.mirrored_frames;
+  result.mirrored_removed = health.mirrored_removed;
   result.covariance_min_pivot = health.covariance_min_pivot;
   result.deleted = health.deleted;
   result.nis_mean = health.nis_mean;

@@ -415,6 +415,8 @@ void apply_tool_defaults(Motion motion, slam::RoverSlamConfig& cfg) {
   }
   cfg.estimator.rho0 = env_or("CAIRN_SLAM_RHO0", cfg.estimator.rho0);
   cfg.estimator.sigma_rho = env_or("CAIRN_SLAM_SIGMA_RHO", cfg.estimator.sigma_rho);
+  cfg.estimator.remove_mirrored = env_or("CAIRN_SLAM_REMOVE_MIRRORED", cfg.estimator.remove_mirrored ? 1.0 : 0.0) != 0.0;
+  cfg.estimator.update_iterations = static_cast<int>(env_or("CAIRN_SLAM_UPDATE_ITERATIONS", cfg.estimator.update_iterations));
   cfg.pixel_sigma = env_or("CAIRN_SLAM_PIXEL_SIGMA", cfg.pixel_sigma);
   cfg.association.max_distance = static_cast<std::int32_t>(env_or("CAIRN_SLAM_MAX_HAMMING", cfg.association.max_distance));
   cfg.association.ratio = static_cast<float>(env_or("CAIRN_SLAM_RATIO", cfg.association.ratio));
@@ -691,7 +693,8 @@ int run(const Args& a) {
                 "\"last_relocalisation_matches\": %u, \"last_relocalisation_inliers\": %u, "
                 "\"black_frames\": %llu, \"skipped_frames\": %llu, \"predicted_in_view\": %llu, \"empty_gates\": %llu, "
                 "\"ambiguous\": %llu, \"conflicts\": %llu, \"candidates_started\": %llu, \"candidates_promoted\": %llu, "
-                "\"camera_drops\": 0, \"camera_bad_frames\": %llu, \"can_rejected\": %llu, \"rejected_inputs\": %llu}",
+                "\"camera_drops\": 0, \"camera_bad_frames\": %llu, \"can_rejected\": %llu, \"rejected_inputs\": %llu, "
+                "\"mirrored_removed\": %llu, \"mirrored_max\": %d, \"covariance_repairs\": %llu}",
                 poses.size(), a.frame_step, a.reverse ? "true" : "false", frames.front().file.c_str(), gt_out.c_str(),
                 (unsigned long long)tracked_frames, motion_name(motion), cfg.vision_enabled ? "true" : "false",
                 extract_ms / n, slam_ms / n, (extract_ms + slam_ms) / n, max_frame_ms, cpu_extract_ms / n,
@@ -710,7 +713,8 @@ int run(const Args& a) {
                 (unsigned long long)h.predicted_in_view, (unsigned long long)h.association.empty_gates,
                 (unsigned long long)h.association.ambiguous, (unsigned long long)h.association.conflicts,
                 (unsigned long long)h.candidates_started, (unsigned long long)h.candidates_promoted,
-                (unsigned long long)bad_frames, (unsigned long long)can_rejected, (unsigned long long)rejected_inputs);
+                (unsigned long long)bad_frames, (unsigned long long)can_rejected, (unsigned long long)rejected_inputs,
+                (unsigned long long)eh.mirrored_removed, eh.mirrored_max, (unsigned long long)eh.covariance_repairs);
   if (a.json) {
     std::printf("%s\n", buf);
   } else {
@@ -733,6 +737,8 @@ int run(const Args& a) {
     }
     std::printf("inputs dropped: camera_drops=0 camera_bad_frames=%llu can_rejected=%llu rejected_inputs=%llu\n",
                 (unsigned long long)bad_frames, (unsigned long long)can_rejected, (unsigned long long)rejected_inputs);
+    std::printf("covariance    : %llu mirrored landmarks removed (at most %d at once), %llu repairs\n",
+                (unsigned long long)eh.mirrored_removed, eh.mirrored_max, (unsigned long long)eh.covariance_repairs);
     std::printf("written       : %s\n", a.out.string().c_str());
     if (a.frame_step > 1 || a.reverse) {
       std::printf("played        : frame step %ld%s, first frame %s\n", a.frame_step, a.reverse ? ", reversed (mirrored times)" : "",

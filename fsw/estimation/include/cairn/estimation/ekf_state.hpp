@@ -101,6 +101,7 @@ class EkfState {
   [[nodiscard]] double* workspace_pack() noexcept { return pack_.get(); }
   [[nodiscard]] double* workspace_diag() noexcept { return diag_.get(); }  // capacity
   [[nodiscard]] double* workspace_s() noexcept { return s_.get(); }  // kMaxMeasurementRows²
+  [[nodiscard]] double* workspace_prior() noexcept { return prior_.get(); }  // capacity: the iterated update's x⁻
 
   // Repairs what the instability check flags (spec §6.6): a non-positive or non-finite variance becomes
   // `min_variance`, and a correlation beyond ±1 is clamped to ±(1 − 1e-9). Returns the entries changed. O(n²).
@@ -123,6 +124,7 @@ class EkfState {
   std::unique_ptr<double[]> pack_;
   std::unique_ptr<double[]> diag_;
   std::unique_ptr<double[]> s_;
+  std::unique_ptr<double[]> prior_;
   std::unique_ptr<double[]> qjac_;  // the 4x4 normalisation Jacobians, one per quaternion block
 };
 

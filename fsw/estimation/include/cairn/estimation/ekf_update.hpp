@@ -24,6 +24,11 @@ struct UpdateConfig {
   // χ² gate per degree of freedom (index = dof), 99% quantiles (spec §6.4 guess, §9.2 for 6 dof).
   std::array<double, 8> chi2_gate{0.0, 6.635, 9.210, 11.345, 13.277, 15.086, 16.812, 18.475};
   bool instability_check = true;
+  // The iterated update's inner steps (Estimator::update with update_iterations > 1): `gate` false accepts every
+  // valid block (the gate was applied at the prior); `update_covariance` false moves the mean only (steps 2–6)
+  // and normalises its quaternions without touching P.
+  bool gate = true;
+  bool update_covariance = true;
 };
 
 struct UpdateResult {

@@ -51,6 +51,23 @@ struct EstimatorConfig {
   bool delete_rigid_bodies = false;    // the paper keeps rigid bodies forever (spec §6.7)
   int max_landmarks = kMaxLandmarks;   // every landmark counts one, a rigid body too (spec §9.15)
   double min_variance = 1e-12;         // floor used by the covariance repair
+  // The mirrored branch: the inverse-depth projection is unchanged by (ρ, t − a) → (−ρ, −(t − a)), so nothing in
+  // a measurement stops ρ from sliding through 0. A landmark with ρ + mirrored_sigmas·σ_ρ < 0 lies behind its
+  // anchor at that confidence: end_frame() counts it (mirrored_now) and, with remove_mirrored, removes it, so that
+  // the feature is initialised afresh from its next ray. 0 turns the check off. Removal is the default: in the
+  // paper's simulation it turned every S/6 failure into a run (12 seeds) and changed no run that had no such
+  // landmark (fsw/estimation README "The mirrored branch").
+  double mirrored_sigmas = 3.0;
+  // The point update as an iterated EKF (Gauss–Newton on the stacked measurements): 1 is the plain EKF; k > 1
+  // relinearises the camera points k − 1 times at the updated mean, x_{i+1} = x⁻ + K_i (z − h(x_i) − H_i (x⁻ − x_i)),
+  // gated once at the prior, and updates P once with the last H. A fixed number of passes (at most
+  // kMaxUpdateIterations), so the cost is bounded and the same every frame. Blocks given as `extra` keep their
+  // linearisation.
+  int update_iterations = 1;
+  // Inverse-depth point blocks with the second-order moments of their bilinear term ρ(a − t)
+  // (make_point_block's `second_order`; docs/consistency.md).
+  bool second_order_inverse_depth = false;
+  bool remove_mirrored = true;
   // Positive-definiteness audit of the covariance at every end_frame() (covariance_audit.hpp).
   CovarianceAuditConfig audit{};
 };
@@ -77,6 +94,12 @@ struct EstimatorHealth {
   std::uint64_t covariance_slices_checked = 0;
   std::uint64_t covariance_repairs = 0;  // audit repairs + instability events that changed entries
   std::uint64_t covariance_sweeps = 0;
+  // The mirrored branch (EstimatorConfig::mirrored_sigmas): landmarks seen behind their anchor at the last
+  // end_frame(), the most seen at once, frames that had any, and those removed (remove_mirrored).
+  int mirrored_now = 0;
+  int mirrored_max = 0;
+  std::uint64_t mirrored_frames = 0;
+  std::uint64_t mirrored_removed = 0;
   double covariance_min_pivot = 1.0;
   std::uint64_t faults = 0;            // non-finite / non-PSD state → safe reset
   std::uint64_t id_to_xyz = 0;
@@ -133,6 +156,9 @@ class Estimator {
   [[nodiscard]] Status constrain_landmarks(int k, ConstrainPolicy policy) noexcept;
   void set_creation_enabled(bool enabled) noexcept { creation_enabled_ = enabled; }
   [[nodiscard]] bool creation_enabled() const noexcept { return creation_enabled_; }
+  // The mirrored branch: an inverse-depth landmark with ρ + mirrored_sigmas·σ_ρ < 0 (marginal σ_ρ); false for the
+  // other types and when the check is off.
+  [[nodiscard]] bool behind_anchor(const LandmarkEntry& e) const noexcept;
 
   // ---- rigid-body hooks (RB) ----
   [[nodiscard]] int confirmed_xyz_points(std::span<LandmarkId> out) const noexcept;
@@ -174,6 +200,9 @@ class Estimator {
   [[nodiscard]] bool state_finite() const noexcept;
   void enter_fault() noexcept;
   void refresh_counts() noexcept;
+  [[nodiscard]] Status iterated_update(std::span<const PointObservation> points, int nb, std::span<const int> quats,
+                                       UpdateResult& result) noexcept;
+  void record_outcomes(int nb) noexcept;
   [[nodiscard]] double position_trace(const LandmarkEntry& e) const noexcept;
 
   EstimatorConfig config_{};
@@ -186,6 +215,7 @@ class Estimator {
   bool creation_enabled_ = true;
   std::array<MeasurementBlock, kMaxMeasurementBlocks> blocks_{};
   std::array<BlockOutcome, kMaxMeasurementBlocks> outcomes_{};
+  std::array<int, kMaxMeasurementBlocks> block_source_{};  // index into update()'s points, or -1 (an extra block)
   MotionPrediction prediction_{};
   CovarianceAudit audit_{};
 };

@@ -47,14 +47,19 @@ struct CameraRig {
 
 // Inverse-depth point, evaluated as π(R_cᵀ(R_rᵀ(ρ(anchor − t) + m) − ρ t_rc)), which equals Eq. 56 with l from
 // Eq. 58 for ρ > 0 and stays finite at ρ → 0 (Civera). Jacobians ∂z/∂eta_map_robot (2×7) and ∂z/∂id (2×6).
+// `dz_du`, if given, receives ∂z/∂u for u = ρ(anchor − t) + m.
 [[nodiscard]] bool predict_inverse_depth_point(const CameraRig& rig, const PointQuaternion& eta_map_robot,
                                                const Vector6d& id, Eigen::Vector2d& z, Matrix27d* h_pose,
-                                               Matrix26d* h_id) noexcept;
+                                               Matrix26d* h_id, Matrix23d* dz_du = nullptr) noexcept;
 
 // A 2-row MeasurementBlock (residual z − h, R, H on the robot pose and the landmark) for an XYZ or ID landmark.
+// `second_order` (inverse depth only): the product δρ·(δa − δt) of the projection's bilinear term ρ(a − t), which
+// the first-order H leaves out, is taken into the block with its Gaussian moments from the state covariance
+// (mean c = cov(ρ, a − t) into the prediction, covariance σ_ρ² Σ_{a−t} + c cᵀ into R, both through ∂z/∂u): the
+// Gaussian second-order filter for that one term (docs/consistency.md).
 [[nodiscard]] Status make_point_block(const EkfState& state, const LandmarkEntry& landmark, const CameraRig& rig,
-                                      const Eigen::Vector2d& z, const Eigen::Matrix2d& r,
-                                      MeasurementBlock& out) noexcept;
+                                      const Eigen::Vector2d& z, const Eigen::Matrix2d& r, MeasurementBlock& out,
+                                      bool second_order = false) noexcept;
 
 // Undelayed inverse-depth initialisation (spec §6.3; Civera): from measurement z with noise R, the new block
 // (anchor = camera centre, θ, φ, ρ0) and its linearisation J_pose (6×7, on eta_map_robot) and the noise

@@ -39,6 +39,7 @@ static_assert(kMaxRigidBodies >= 40, "default must fit 40 rigid bodies");
 inline constexpr int kMaxRobotDim = 24;         // 13 camera states + room for biases, extrinsics, ...
 inline constexpr int kMaxMeasurementRows = 256;  // stacked rows of one batched update (m)
 inline constexpr int kMaxMeasurementBlocks = 160;
+inline constexpr int kMaxUpdateIterations = 8;  // passes of the iterated point update (EstimatorConfig)
 inline constexpr int kDescriptorDim = 64;  // SURF-64 floats (paper Sec. 4.2); shorter descriptors pad
 
 // Robot-block index table. Every robot model starts with the pose; the rest belongs to the model.

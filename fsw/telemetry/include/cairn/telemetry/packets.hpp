@@ -126,6 +126,10 @@ struct HealthTelemetry {
   std::uint32_t can_wrong_length = 0;       // a length its message does not have
   std::uint32_t can_refused = 0;            // checksum, rolling counter, a value no rover can produce, no room
   std::uint32_t can_time_jumps = 0;         // stamped ahead of the clock or behind its stream, late or duplicate
+  // Estimator consistency (totals since start): covariance repairs (fault bit 9 flags a period with one) and
+  // inverse-depth landmarks removed for lying confidently behind their anchor (the mirrored branch).
+  std::uint32_t covariance_repairs = 0;
+  std::uint32_t mirrored_removed = 0;
 };
 
 // ---- Events (APID 0x103): numeric only ----
@@ -175,7 +179,7 @@ struct MapTelemetry {
 // Total packet sizes (headers + user data + CRC), fixed per APID.
 inline constexpr std::size_t kPoseUserDataSize = 3 * 8 + 4 * 8 + 3 * 8 + kPoseCovarianceTerms * 4 + 1 + 1 + 4;
 inline constexpr std::size_t kHealthUserDataSize =
-    8 * 4 + 2 + kHealthTaskSlots * 5 * 4 + 7 * 4 + 1 + 1 + 3 * 2 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 8 * 4;
+    8 * 4 + 2 + kHealthTaskSlots * 5 * 4 + 7 * 4 + 1 + 1 + 3 * 2 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 8 * 4 + 2 * 4;
 inline constexpr std::size_t kEventUserDataSize = 2 + 1 + 1 + kMaxEventArgs * 8;
 inline constexpr std::size_t kPosePacketSize = 14 + kPoseUserDataSize + 2;
 inline constexpr std::size_t kHealthPacketSize = 14 + kHealthUserDataSize + 2;

@@ -28,6 +28,8 @@ struct PaperRunOptions {
   int constrain_frame = 1800;
   int max_new_per_frame = 4;        // inverse-depth initialisations per frame
   double delete_behind_sigma = 0.0; // delete ID landmarks with ρ + kσ_ρ < 0 (0: keep them)
+  bool remove_mirrored = true;      // the estimator's own removal of mirrored landmarks (EstimatorConfig)
+  int update_iterations = 1;        // EstimatorConfig::update_iterations (1: the plain EKF)
   // Experiment (off): after each frame, an ID landmark whose ρ fell below this fraction of ρ0 is projected back
   // onto ρ = fraction·ρ0 with the estimate projection of a constrained KF (x += P e (ρmin − ρ) / P_ρρ, P kept),
   // which moves the correlated camera and map with it, off the mirrored branch (ρ, t − a) → (−ρ, −(t − a)).
@@ -70,6 +72,9 @@ struct PaperRunResult {
   double mean_landmarks = 0.0;
   std::uint64_t id_to_xyz = 0;
   std::uint64_t covariance_repairs = 0;   // the estimator's covariance audit (and instability) repairs
+  int mirrored_max = 0;                   // the most inverse-depth landmarks confidently behind their anchor at once
+  std::uint64_t mirrored_frames = 0;      // frames that had any
+  std::uint64_t mirrored_removed = 0;     // removed by the estimator (remove_mirrored)
   double covariance_min_pivot = 1.0;      // the smallest LDLᵀ pivot the audit saw
   std::uint64_t deleted = 0;
   double nis_mean = 0.0;            // NIS per dof over accepted blocks (1 if consistent)
