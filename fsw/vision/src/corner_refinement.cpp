@@ -4,7 +4,8 @@
 
 namespace cairn::vision {
 
-bool refine_corner(const hal::ImageView& image, std::int32_t x, std::int32_t y, float& rx, float& ry) noexcept {
+bool refine_corner(const hal::ImageView& image, std::int32_t x, std::int32_t y, float& rx, float& ry,
+                   const simd::Kernels& kernels) noexcept {
   rx = static_cast<float>(x);
   ry = static_cast<float>(y);
   std::int32_t cx = x;
@@ -13,27 +14,14 @@ bool refine_corner(const hal::ImageView& image, std::int32_t x, std::int32_t y, 
   double qy = y;
   for (std::int32_t it = 0; it < kRefineIterations; ++it) {
     // Integer sums of g gᵀ and g gᵀ p (p relative to the window centre) keep the loop exact and cheap.
-    std::int64_t a = 0;
-    std::int64_t b = 0;
-    std::int64_t c = 0;
-    std::int64_t bx = 0;
-    std::int64_t by = 0;
-    const std::int32_t stride = image.stride;
-    for (std::int32_t dy = -kRefineRadius; dy <= kRefineRadius; ++dy) {
-      const std::uint8_t* row = image.data + static_cast<std::ptrdiff_t>(cy + dy) * stride + cx;
-      for (std::int32_t dx = -kRefineRadius; dx <= kRefineRadius; ++dx) {
-        const std::int64_t gx = row[dx + 1] - row[dx - 1];
-        const std::int64_t gy = row[dx + stride] - row[dx - stride];
-        const std::int64_t gxx = gx * gx;
-        const std::int64_t gxy = gx * gy;
-        const std::int64_t gyy = gy * gy;
-        a += gxx;
-        b += gxy;
-        c += gyy;
-        bx += gxx * dx + gxy * dy;
-        by += gxy * dx + gyy * dy;
-      }
-    }
+    static_assert(kRefineRadius == 4, "the kernels sum a 9x9 window");
+    const simd::RefineSums sums =
+        kernels.refine_sums(image.data + static_cast<std::ptrdiff_t>(cy) * image.stride + cx, image.stride);
+    const auto a = static_cast<std::int64_t>(sums.a);
+    const auto b = static_cast<std::int64_t>(sums.b);
+    const auto c = static_cast<std::int64_t>(sums.c);
+    const auto bx = static_cast<std::int64_t>(sums.bx);
+    const auto by = static_cast<std::int64_t>(sums.by);
     const double det = static_cast<double>(a) * static_cast<double>(c) - static_cast<double>(b) * static_cast<double>(b);
     const double trace = static_cast<double>(a + c);
     if (!(det > 1e-4 * trace * trace)) return false;  // one dominant direction: an edge, no point to lock onto

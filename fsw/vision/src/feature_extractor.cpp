@@ -8,7 +8,12 @@
 #include "cairn/vision/harris.hpp"
 
 namespace cairn::vision {
+
 Status FeatureExtractor::init(const ExtractorConfig& config) noexcept {
+  return init(config, simd::kernels(config.simd));
+}
+
+Status FeatureExtractor::init(const ExtractorConfig& config, const simd::Kernels& kernels) noexcept {
   initialised_ = false;
   if (config.max_features < 1 || config.max_features > kMaxFeatures || config.fast_threshold < 1 ||
       config.fast_threshold > 254 || config.max_corners_per_level < 1 || config.fast_threshold_low < 0 ||
@@ -20,7 +25,8 @@ Status FeatureExtractor::init(const ExtractorConfig& config) noexcept {
       (config.max_height >> (config.levels - 1)) <= 2 * kBorder) {
     return Status::kConfig;
   }
-  if (!ok(pyramid_.init(config.max_width, config.max_height, config.levels)) || !ok(fast_.init(config.max_width)) ||
+  if (!ok(pyramid_.init(config.max_width, config.max_height, config.levels, kernels)) ||
+      !ok(fast_.init(config.max_width, kernels)) ||
       !ok(bucketer_.init(config.max_width, config.max_height, config.grid_cols, config.grid_rows, config.cell_cap))) {
     return Status::kConfig;
   }
@@ -29,6 +35,7 @@ Status FeatureExtractor::init(const ExtractorConfig& config) noexcept {
   if (!corners_ || !selected_) return Status::kConfig;
   config_ = config;
   counters_ = {};
+  kernels_ = &kernels;
   initialised_ = true;
   return Status::kOk;
 }
@@ -55,7 +62,7 @@ Status FeatureExtractor::extract(const hal::ImageView& image, FeatureFrame& out)
     const auto scale = static_cast<float>(1 << l);
     for (std::int32_t i = 0; i < n; ++i) {
       const Corner& c = corners[static_cast<std::size_t>(i)];
-      const float r = harris_response(level, c.x, c.y, config_.harris_k);
+      const float r = harris_response(level, c.x, c.y, config_.harris_k, *kernels_);
       if (!(r >= config_.min_harris_response)) {
         ++counters_.harris_rejected;
         continue;
@@ -72,10 +79,10 @@ Status FeatureExtractor::extract(const hal::ImageView& image, FeatureFrame& out)
     const hal::ImageView level = pyramid_.level(c.level);
     float lx = c.level_x;
     float ly = c.level_y;
-    if (config_.subpixel) (void)refine_corner(level, c.level_x, c.level_y, lx, ly);  // false keeps the pixel
-    const CentroidMoments moments = intensity_centroid(level, c.level_x, c.level_y);
+    if (config_.subpixel) (void)refine_corner(level, c.level_x, c.level_y, lx, ly, *kernels_);  // false: the pixel
+    const CentroidMoments moments = intensity_centroid(level, c.level_x, c.level_y, *kernels_);
     describe(pyramid_.smoothed(c.level), c.level_x, c.level_y, orientation_bin(moments),
-             out.descriptors[static_cast<std::size_t>(i)]);
+             out.descriptors[static_cast<std::size_t>(i)], *kernels_);
     const float angle = std::atan2(static_cast<float>(moments.m01), static_cast<float>(moments.m10));
     const auto scale = static_cast<float>(1 << c.level);
     out.features[static_cast<std::size_t>(i)] =

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "cairn/hal/camera.hpp"
+#include "cairn/vision/simd.hpp"
 
 namespace cairn::vision {
 
@@ -16,7 +17,7 @@ inline constexpr std::int32_t kRefineIterations = 4;  // the window must settle 
 // Refines integer corner (x, y) of `image` into (rx, ry); returns false (and rx, ry = x, y) when the window's
 // structure tensor is singular, the answer moves farther than kRefineMaxShift, or the window does not settle. (x, y) must be at least
 // kRefineRadius + kRefineMaxShift + 1 pixels from the edges.
-[[nodiscard]] bool refine_corner(const hal::ImageView& image, std::int32_t x, std::int32_t y, float& rx,
-                                 float& ry) noexcept;
+[[nodiscard]] bool refine_corner(const hal::ImageView& image, std::int32_t x, std::int32_t y, float& rx, float& ry,
+                                 const simd::Kernels& kernels = simd::scalar_kernels()) noexcept;
 
 }  // namespace cairn::vision

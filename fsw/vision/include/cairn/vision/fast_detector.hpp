@@ -8,6 +8,7 @@
 
 #include "cairn/core/status.hpp"
 #include "cairn/hal/camera.hpp"
+#include "cairn/vision/simd.hpp"
 
 namespace cairn::vision {
 
@@ -19,8 +20,10 @@ struct Corner {
 
 class FastDetector {
  public:
-  // Allocates the row buffers of the non-maximum suppression for images up to max_width wide. Init-time only.
-  [[nodiscard]] Status init(std::int32_t max_width) noexcept;
+  // Allocates the row buffers of the non-maximum suppression for images up to max_width wide and chooses the
+  // kernels (simd.hpp). Init-time only.
+  [[nodiscard]] Status init(std::int32_t max_width,
+                            const simd::Kernels& kernels = simd::kernels(SimdMode::kAuto)) noexcept;
 
   // Writes the suppressed corners of `image` at least `border` (>= 3) pixels from its edges into `out`, in
   // raster order, and returns how many. Corners beyond out.size() are dropped and counted in `overflow`.
@@ -29,6 +32,7 @@ class FastDetector {
 
  private:
   std::int32_t max_width_ = 0;
+  const simd::Kernels* kernels_ = &simd::scalar_kernels();
   std::unique_ptr<std::uint8_t[]> scores_;     // 3 rows x max_width FAST scores (0 = no corner)
   std::unique_ptr<std::int16_t[]> positions_;  // 3 rows x max_width corner columns
 };

@@ -13,6 +13,7 @@
 #include "cairn/vision/grid_bucketer.hpp"
 #include "cairn/vision/image_pyramid.hpp"
 #include "cairn/vision/orb_descriptor.hpp"
+#include "cairn/vision/simd.hpp"
 
 namespace cairn::vision {
 
@@ -34,6 +35,9 @@ struct ExtractorConfig {
   std::int32_t max_features = 500;    // at most kMaxFeatures
   std::int32_t max_corners_per_level = 8192;  // suppressed FAST corners examined per level (excess counted)
   bool subpixel = true;               // refine positions by gradient orthogonality (corner_refinement.hpp)
+  // The per-pixel kernels (simd.hpp): the widest vector table this CPU runs, or the scalar reference. The
+  // output is the same byte for byte; only the time differs.
+  SimdMode simd = SimdMode::kAuto;
 };
 
 struct Feature {
@@ -64,7 +68,10 @@ struct ExtractorCounters {
 
 class FeatureExtractor {
  public:
+  // Allocates every buffer; the kernels are config.simd's table, or the one given (tests and benchmarks compare
+  // the tables of simd::available_kernels()).
   [[nodiscard]] Status init(const ExtractorConfig& config) noexcept;
+  [[nodiscard]] Status init(const ExtractorConfig& config, const simd::Kernels& kernels) noexcept;
 
   // Detects and describes the features of `image` into `out` (count 0 and a non-kOk status on a bad image,
   // which is also counted).
@@ -73,6 +80,8 @@ class FeatureExtractor {
   [[nodiscard]] const ExtractorConfig& config() const noexcept { return config_; }
   [[nodiscard]] const ExtractorCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] const ImagePyramid& pyramid() const noexcept { return pyramid_; }
+  // The kernel table init() chose (its `isa` names the instruction set).
+  [[nodiscard]] const simd::Kernels& kernels() const noexcept { return *kernels_; }
 
   // Border (level pixels) kept free of features: the descriptor's patch and the orientation disc.
   static constexpr std::int32_t kBorder = kPatchRadius + 1;
@@ -81,6 +90,7 @@ class FeatureExtractor {
  private:
   ExtractorConfig config_{};
   ExtractorCounters counters_{};
+  const simd::Kernels* kernels_ = &simd::scalar_kernels();
   ImagePyramid pyramid_;
   FastDetector fast_;
   GridBucketer bucketer_;

@@ -5,11 +5,13 @@
 #include <cstdint>
 
 #include "cairn/hal/camera.hpp"
+#include "cairn/vision/simd.hpp"
 
 namespace cairn::vision {
 
 inline constexpr std::int32_t kHarrisRadius = 3;  // 7x7 window; needs 4 pixels of border
 
-[[nodiscard]] float harris_response(const hal::ImageView& image, std::int32_t x, std::int32_t y, float k) noexcept;
+[[nodiscard]] float harris_response(const hal::ImageView& image, std::int32_t x, std::int32_t y, float k,
+                                    const simd::Kernels& kernels = simd::scalar_kernels()) noexcept;
 
 }  // namespace cairn::vision

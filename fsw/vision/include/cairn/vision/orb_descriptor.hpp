@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "cairn/hal/camera.hpp"
+#include "cairn/vision/simd.hpp"
 
 namespace cairn::vision {
 
@@ -25,13 +26,10 @@ struct Descriptor256 {
          std::popcount(a.words[2] ^ b.words[2]) + std::popcount(a.words[3] ^ b.words[3]);
 }
 
-// First-order moments (m10, m01) of the disc of radius kPatchRadius around (x, y): the intensity centroid
-// direction (Rosin 1999; ORB Eq. 2-3). (x, y) must be kPatchRadius from the edges.
-struct CentroidMoments {
-  std::int32_t m10 = 0;
-  std::int32_t m01 = 0;
-};
-[[nodiscard]] CentroidMoments intensity_centroid(const hal::ImageView& image, std::int32_t x, std::int32_t y) noexcept;
+// First-order moments (m10, m01, simd.hpp) of the disc of radius kPatchRadius around (x, y): the intensity
+// centroid direction (Rosin 1999; ORB Eq. 2-3). (x, y) must be kPatchRadius from the edges.
+[[nodiscard]] CentroidMoments intensity_centroid(const hal::ImageView& image, std::int32_t x, std::int32_t y,
+                                                 const simd::Kernels& kernels = simd::scalar_kernels()) noexcept;
 
 // Its angle (rad, atan2 convention in image axes: x right, y down).
 [[nodiscard]] float intensity_centroid_angle(const hal::ImageView& image, std::int32_t x, std::int32_t y) noexcept;
@@ -45,7 +43,7 @@ struct CentroidMoments {
 
 // The descriptor at (x, y) of a smoothed image with the test pattern rotated into `bin`. (x, y) must be
 // kPatchRadius from the edges.
-void describe(const hal::ImageView& smoothed, std::int32_t x, std::int32_t y, std::int32_t bin,
-              Descriptor256& out) noexcept;
+void describe(const hal::ImageView& smoothed, std::int32_t x, std::int32_t y, std::int32_t bin, Descriptor256& out,
+              const simd::Kernels& kernels = simd::scalar_kernels()) noexcept;
 
 }  // namespace cairn::vision
