@@ -151,6 +151,8 @@ void read_features(ConfigNode n, FswConfig& c) {
   f.cell_cap = static_cast<std::int32_t>(n.integer_or("cell_cap", f.cell_cap, 1, 1024));
   f.max_features = static_cast<std::int32_t>(n.integer_or("max_features", f.max_features, 1, vision::kMaxFeatures));
   f.subpixel = n.boolean_or("subpixel", f.subpixel);
+  // The kernels (fsw/vision simd.hpp): the same features either way; scalar keeps the reference loops.
+  f.simd = n.choice_or("simd", 0, {"auto", "scalar"}) == 1 ? vision::SimdMode::kScalar : vision::SimdMode::kAuto;
   n.finish();
 }
 

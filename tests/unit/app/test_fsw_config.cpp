@@ -2,6 +2,7 @@
 // shares, and every kind of mistake names its file, line and key.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -82,6 +83,19 @@ TEST(FswConfig, TheCameraExtrinsicIsThe4x4OfTheConfigurationAsAPointQuaternion) 
   EXPECT_NEAR(p.z(), 0.85 - 0.3420201, 1e-7);
 }
 
+TEST(FswConfig, TheFeaturesSimdKeyChoosesTheVectorOrTheScalarKernels) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(rover_yaml(), "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_EQ(c.features.simd, vision::SimdMode::kAuto);
+  const std::string line = "  simd: auto";
+  ASSERT_TRUE(parse_fsw_config(edited(line, "  simd: scalar"), "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_EQ(c.features.simd, vision::SimdMode::kScalar);
+  const std::string e = error_of(edited(line, "  simd: avx512"));
+  EXPECT_NE(e.find("simd"), std::string::npos) << e;
+  EXPECT_NE(e.find("scalar"), std::string::npos) << e;
+}
+
 TEST(FswConfig, AnOutOfRangeValueNamesItsLineKeyAndRange) {
   EXPECT_EQ(error_of(edited("wheel_radius_m: 0.15", "wheel_radius_m: 0")),
             "/cfg/rover.yaml:8: rover.wheel_radius_m: expected a number in [0.01, 5], got 0");
@@ -122,7 +136,12 @@ TEST(FswConfig, TheMavlinkSectionTurnsTheOutputOnWithItsDestinationAndIds) {
   EXPECT_EQ(c.telemetry.mavlink.system_id, 3);
   EXPECT_EQ(c.telemetry.mavlink.component_id, 197) << "default: MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY";
   const std::string zero = error_of(edited(line, line + "\n  mavlink: {destination: \"10.0.0.2:14550\", system_id: 0}"));
-  EXPECT_NE(zero.find(":144: telemetry.mavlink.system_id: expected an integer in [1, 255], got 0"), std::string::npos) << zero;
+  // The inserted mavlink line follows the pose_rate_hz line (1-based line numbers).
+  const std::string yaml = rover_yaml();
+  const auto mavlink_line = std::count(yaml.begin(), yaml.begin() + static_cast<std::ptrdiff_t>(yaml.find(line)), '\n') + 2;
+  std::string expected = std::to_string(mavlink_line);
+  expected.append(": telemetry.mavlink.system_id: expected an integer in [1, 255], got 0");
+  EXPECT_NE(zero.find(expected), std::string::npos) << zero;
   const std::string missing = error_of(edited(line, line + "\n  mavlink: {component_id: 1}"));
   EXPECT_NE(missing.find("telemetry.mavlink: missing key 'destination'"), std::string::npos) << missing;
   const std::string unknown = error_of(edited(line, line + "\n  mavlink: {destination: \"10.0.0.2:1\", sysid: 1}"));

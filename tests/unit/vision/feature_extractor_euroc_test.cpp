@@ -1,6 +1,8 @@
 // The front end on real images (EuRoC V1_01 cam0, 752x480): FAST against OpenCV's cv::FAST as oracle, an
-// even spread over the grid, frame-to-frame matching, and no heap over 100 real frames. OpenCV loads the PNGs.
+// even spread over the grid, frame-to-frame matching, no heap over 100 real frames, and the same FeatureFrame
+// byte for byte with every kernel table as with the scalar reference (EuRoC and KITTI 07). OpenCV loads the PNGs.
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <set>
@@ -15,6 +17,7 @@
 #include "cairn/test/shared_data.hpp"
 #include "cairn/vision/feature_extractor.hpp"
 #include "cairn/vision/matching.hpp"
+#include "feature_frame_bytes.hpp"
 
 namespace cairn::vision {
 namespace {
@@ -156,6 +159,50 @@ TEST(FeatureExtractorEuroc, NoHeapOver100RealFramesAfterInit) {
   });
   EXPECT_EQ(fx.counters().frames, 100u);
   EXPECT_GT(total, 100 * 400);
+}
+
+// Every frame through the scalar reference and through each vector table (simd.hpp): identical bytes.
+void expect_every_table_gives_the_scalar_frames(const std::vector<cv::Mat>& frames) {
+  const auto tables = simd::available_kernels();
+  if (tables.size() < 2) GTEST_SKIP() << "this build has no vector kernel table (only the scalar reference)";
+  ExtractorConfig cfg;
+  cfg.max_width = frames.front().cols;
+  cfg.max_height = frames.front().rows;
+  FeatureExtractor reference;
+  ASSERT_EQ(reference.init(cfg, simd::scalar_kernels()), Status::kOk);
+  auto expected = std::make_unique<FeatureFrame>();
+  auto got = std::make_unique<FeatureFrame>();
+  for (const simd::Kernels* k : tables.subspan(1)) {
+    FeatureExtractor fx;
+    ASSERT_EQ(fx.init(cfg, *k), Status::kOk);
+    int identical = 0;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      ASSERT_EQ(reference.extract(view_of(frames[i]), *expected), Status::kOk);
+      ASSERT_EQ(fx.extract(view_of(frames[i]), *got), Status::kOk);
+      const bool same = test::frame_bytes(*got) == test::frame_bytes(*expected);
+      EXPECT_TRUE(same) << simd_isa_name(k->isa) << ", frame " << i << ": first difference at feature "
+                        << test::first_difference(*got, *expected) << " (counts " << got->count << ", "
+                        << expected->count << ")";
+      identical += same ? 1 : 0;
+      EXPECT_GE(expected->count, 400) << "frame " << i;
+    }
+    std::printf("[ measure  ] %s: %d of %zu real frames byte-identical to the scalar reference\n",
+                simd_isa_name(k->isa), identical, frames.size());
+  }
+}
+
+TEST(FeatureExtractorEuroc, EveryKernelTableGivesTheScalarFeatureFramesByteForByte) {
+  CAIRN_REQUIRE_SHARED_DATA(dir, kCam0);
+  const std::vector<cv::Mat> frames = load_frames(dir, 95);
+  ASSERT_GE(frames.size(), 10u);
+  expect_every_table_gives_the_scalar_frames(frames);
+}
+
+TEST(FeatureExtractorKitti, EveryKernelTableGivesTheScalarFeatureFramesByteForByte) {
+  CAIRN_REQUIRE_SHARED_DATA(dir, "kitti-07-first160/image_0");
+  const std::vector<cv::Mat> frames = load_frames(dir, 40);
+  ASSERT_GE(frames.size(), 10u);
+  expect_every_table_gives_the_scalar_frames(frames);
 }
 
 }  // namespace
