@@ -1,5 +1,5 @@
-// The AVX2 kernel table (simd.hpp): 32-byte lanes for the whole-image kernels (pyramid rows, FAST), SSE2's for
-// the small windows. Only this file is compiled for AVX2, after every header it shares with other files (the
+// The AVX2 kernel table (simd.hpp): 32-byte lanes for the whole-image kernels (pyramid rows, FAST) and the
+// descriptor distance, SSE2's for the small windows. Only this file is compiled for AVX2, after every header it shares with other files (the
 // pragma below), and simd_dispatch.cpp offers the table only to CPUs that report AVX2.
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -61,6 +61,20 @@ struct Avx2 {
     const __m256i packed = _mm256_permute4x64_epi64(_mm256_packus_epi16(v, v), 0x08);
     _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_castsi256_si128(packed));
   }
+
+  // Bit counts of the two nibbles of every byte from a 16-entry table (vpshufb), bytes summed by vpsadbw.
+  static std::int32_t hamming256(const std::uint64_t* a, const std::uint64_t* b) noexcept {
+    const __m256i nibble_bits = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4,  //
+                                                 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
+    const __m256i low = _mm256_set1_epi8(0x0F);
+    const __m256i v = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a)),
+                                       _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b)));
+    const __m256i counts = _mm256_add_epi8(_mm256_shuffle_epi8(nibble_bits, _mm256_and_si256(v, low)),
+                                           _mm256_shuffle_epi8(nibble_bits, _mm256_and_si256(_mm256_srli_epi16(v, 4), low)));
+    const __m256i sums = _mm256_sad_epu8(counts, _mm256_setzero_si256());  // four 64-bit sums
+    const __m128i half = _mm_add_epi64(_mm256_castsi256_si128(sums), _mm256_extracti128_si256(sums, 1));
+    return _mm_cvtsi128_si32(half) + _mm_extract_epi16(half, 4);
+  }
 };
 
 }  // namespace
@@ -73,7 +87,8 @@ constinit const Kernels kAvx2Kernels{SimdIsa::kAvx2,
                                      sse2::harris_sums,
                                      sse2::refine_sums,
                                      sse2::centroid,
-                                     sse2::describe};
+                                     sse2::describe,
+                                     generic::hamming<Avx2>};
 
 }  // namespace cairn::vision::simd
 

@@ -11,7 +11,8 @@
 //     splatw(i), narrow_store(p, v) (kWords bytes of lanes ≤ 255);
 //   window sums, 8 lanes of int16 and 4 of int32: I16 widen8(p), sub8, add8, mul8 (low 16 bits), and8, load8(p),
 //     splat8(i), down1(v) (lane j takes lane j + 1, the last 0); I32 zero32(), madd(acc, a, b) (acc + the
-//     products a·b summed in some grouping), hsum(acc).
+//     products a·b summed in some grouping), hsum(acc);
+//   hamming256(a, b): the number of bits in which two 256-bit descriptors (4 words each) differ.
 // Before including this header, a source includes its intrinsics and every standard header (the AVX2 source
 // switches its target on after them, so that nothing shared is compiled for AVX2).
 #include <array>
@@ -100,7 +101,7 @@ typename V::U8 best_arc_minimum(const typename V::U8 (&v)[16]) noexcept {
 
 // Per lane: the score is the best arc minimum of (p - c) or (c - p), saturated at 0, less one (the test is
 // strict), which is the scalar fast9_score exactly because saturation commutes with min and max. A compass test
-// (two neighbouring pixels of 0/4/8/12 beyond t, which every 9-arc has) skips most blocks first.
+// (two neighbouring pixels of 0/4/8/12 beyond t, which every 9-arc has) skips most blocks, or one polarity, first.
 template <class V>
 std::int32_t fast_row(const std::uint8_t* row, std::int32_t stride, std::int32_t x0, std::int32_t x1,
                       std::int32_t threshold, std::uint8_t* scores, std::int16_t* xs) noexcept {
@@ -122,17 +123,23 @@ std::int32_t fast_row(const std::uint8_t* row, std::int32_t stride, std::int32_t
     const auto pair_max = [](auto a, auto b, auto cc, auto d) {
       return V::max(V::max(V::min(a, b), V::min(b, cc)), V::max(V::min(cc, d), V::min(d, a)));
     };
-    const auto compass = V::max(pair_max(V::subs(q0, c), V::subs(q4, c), V::subs(q8, c), V::subs(q12, c)),
-                                pair_max(V::subs(c, q0), V::subs(c, q4), V::subs(c, q8), V::subs(c, q12)));
-    if ((~V::zero_mask(V::subs(compass, t)) & keep) == 0) return;
-    typename V::U8 bright[16];
-    typename V::U8 dark[16];
-    for (std::size_t k = 0; k < 16; ++k) {
-      const auto q = V::load(p + o[k]);
-      bright[k] = V::subs(q, c);
-      dark[k] = V::subs(c, q);
+    const auto compass_bright = pair_max(V::subs(q0, c), V::subs(q4, c), V::subs(q8, c), V::subs(q12, c));
+    const auto compass_dark = pair_max(V::subs(c, q0), V::subs(c, q4), V::subs(c, q8), V::subs(c, q12));
+    const bool any_bright = (~V::zero_mask(V::subs(compass_bright, t)) & keep) != 0;
+    const bool any_dark = (~V::zero_mask(V::subs(compass_dark, t)) & keep) != 0;
+    if (!any_bright && !any_dark) return;
+    // A polarity no lane's compass passes has arc minima <= t: it cannot make a corner nor raise a corner's score.
+    typename V::U8 diff[16];
+    auto best = V::splat(0);
+    if (any_bright) {
+      for (std::size_t k = 0; k < 16; ++k) diff[k] = V::subs(V::load(p + o[k]), c);
+      best = best_arc_minimum<V>(diff);
     }
-    const auto score = V::subs(V::max(best_arc_minimum<V>(bright), best_arc_minimum<V>(dark)), one);
+    if (any_dark) {
+      for (std::size_t k = 0; k < 16; ++k) diff[k] = V::subs(c, V::load(p + o[k]));
+      best = V::max(best, best_arc_minimum<V>(diff));
+    }
+    const auto score = V::subs(best, one);
     std::uint32_t corners = V::zero_mask(V::subs(t, score)) & keep;  // score >= t
     if (corners == 0) return;
     alignas(32) std::array<std::uint8_t, kL> lanes{};
@@ -264,6 +271,13 @@ void describe(const std::uint8_t* centre, std::int32_t stride, std::int32_t bin,
     }
     words4[w] = word;
   }
+}
+
+// ---- Descriptor distance ------------------------------------------------------------------------------------------
+
+template <class V>
+void hamming(const std::uint64_t* query4, const std::uint64_t* train, std::int32_t count, std::int32_t* out) noexcept {
+  for (std::int32_t i = 0; i < count; ++i) out[i] = V::hamming256(query4, train + static_cast<std::ptrdiff_t>(4) * i);
 }
 
 }  // namespace cairn::vision::simd::generic

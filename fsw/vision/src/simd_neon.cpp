@@ -63,6 +63,13 @@ struct Neon {
     return vmlal_high_s16(vmlal_s16(acc, vget_low_s16(a), vget_low_s16(b)), a, b);
   }
   static std::int32_t hsum(I32 v) noexcept { return vaddvq_s32(v); }
+
+  static std::int32_t hamming256(const std::uint64_t* a, const std::uint64_t* b) noexcept {
+    const auto bytes = [](const std::uint64_t* p) { return vreinterpretq_u8_u64(vld1q_u64(p)); };
+    const uint8x16_t counts = vaddq_u8(vcntq_u8(veorq_u8(bytes(a), bytes(b))),
+                                       vcntq_u8(veorq_u8(bytes(a + 2), bytes(b + 2))));
+    return static_cast<std::int32_t>(vaddlvq_u8(counts));  // up to 256: the widening sum
+  }
 };
 
 }  // namespace
@@ -75,7 +82,8 @@ constinit const Kernels kNeonKernels{SimdIsa::kNeon,
                                      generic::harris_sums<Neon>,
                                      generic::refine_sums<Neon>,
                                      generic::centroid<Neon>,
-                                     generic::describe<Neon>};
+                                     generic::describe<Neon>,
+                                     generic::hamming<Neon>};
 
 }  // namespace cairn::vision::simd
 #endif

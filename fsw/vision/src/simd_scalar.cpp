@@ -2,6 +2,7 @@
 // tables must reproduce bit for bit.
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstddef>
 
 #include "cairn/vision/fast_detector.hpp"
@@ -156,9 +157,17 @@ void describe(const std::uint8_t* centre, std::int32_t stride, std::int32_t bin,
   }
 }
 
+void hamming(const std::uint64_t* query4, const std::uint64_t* train, std::int32_t count, std::int32_t* out) noexcept {
+  for (std::int32_t i = 0; i < count; ++i) {
+    const std::uint64_t* t = train + static_cast<std::ptrdiff_t>(4) * i;
+    out[i] = std::popcount(query4[0] ^ t[0]) + std::popcount(query4[1] ^ t[1]) + std::popcount(query4[2] ^ t[2]) +
+             std::popcount(query4[3] ^ t[3]);
+  }
+}
+
 }  // namespace
 
 constinit const Kernels kScalarKernels{SimdIsa::kScalar, binomial_row, binomial_column, decimate_row, fast_row,
-                             harris_sums,      refine_sums,  centroid,        describe};
+                                       harris_sums,      refine_sums,  centroid,        describe,     hamming};
 
 }  // namespace cairn::vision::simd

@@ -68,6 +68,20 @@ struct Sse2 {
     v = _mm_add_epi32(v, _mm_shuffle_epi32(v, 0xB1));
     return _mm_cvtsi128_si32(v);
   }
+
+  // Bit counts per byte by the SWAR steps (SSE2 has no byte shuffle), then the bytes summed by psadbw.
+  static __m128i byte_popcount(__m128i v) noexcept {
+    v = _mm_sub_epi8(v, _mm_and_si128(_mm_srli_epi16(v, 1), _mm_set1_epi8(0x55)));
+    v = _mm_add_epi8(_mm_and_si128(v, _mm_set1_epi8(0x33)), _mm_and_si128(_mm_srli_epi16(v, 2), _mm_set1_epi8(0x33)));
+    return _mm_and_si128(_mm_add_epi8(v, _mm_srli_epi16(v, 4)), _mm_set1_epi8(0x0F));
+  }
+  static std::int32_t hamming256(const std::uint64_t* a, const std::uint64_t* b) noexcept {
+    const auto at = [](const std::uint64_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); };
+    const __m128i counts = _mm_add_epi8(byte_popcount(_mm_xor_si128(at(a), at(b))),
+                                        byte_popcount(_mm_xor_si128(at(a + 2), at(b + 2))));
+    const __m128i sums = _mm_sad_epu8(counts, _mm_setzero_si128());  // two 64-bit sums
+    return _mm_cvtsi128_si32(sums) + _mm_extract_epi16(sums, 4);
+  }
 };
 
 }  // namespace
@@ -95,7 +109,8 @@ constinit const Kernels kSse2Kernels{SimdIsa::kSse2,
                                      sse2::harris_sums,
                                      sse2::refine_sums,
                                      sse2::centroid,
-                                     sse2::describe};
+                                     sse2::describe,
+                                     generic::hamming<Sse2>};
 
 }  // namespace cairn::vision::simd
 #endif

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <cstdlib>
 #include <memory>
 #include <regex>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -17,8 +17,11 @@
 #include <opencv2/core/ocl.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "cairn/bench/bench_report.hpp"
+#include "cairn/bench/cpu_time.hpp"
+#include "cairn/bench/latency.hpp"
 #include "cairn/test/run_command.hpp"
 #include "cairn/vision/feature_extractor.hpp"
 
@@ -28,14 +31,10 @@ namespace fs = std::filesystem;
 
 // This machine is shared: wall time includes other processes' slices, so the figure of merit is the CPU time
 // of this thread (CLOCK_THREAD_CPUTIME_ID), which is what one core spends on the work. Wall time is reported too.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 double wall_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
+using cairn::bench::thread_cpu_ms;
 
 constexpr int kBudget = 500;
 constexpr int kRepetitions = 7;
@@ -70,86 +69,179 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-struct Comparison {
-  double ours_ms = 0.0;  // thread CPU time per frame
-  double opencv_ms = 0.0;
-  double ours_wall_ms = 0.0;
-  double opencv_wall_ms = 0.0;
-  double ours_features = 0.0;
-  double opencv_features = 0.0;
+// One contestant's times: the median over passes of the mean per frame (the headline figure), every frame's
+// own time (for p50 / p99 / max), wall time and features per frame.
+struct Timing {
+  std::string name;
+  std::vector<double> pass_ms;
+  std::vector<double> frame_ms;
+  std::vector<double> pass_wall_ms;
+  double features = 0.0;
+  [[nodiscard]] double ms() const { return median(pass_ms); }
+  [[nodiscard]] double wall() const { return median(pass_wall_ms); }
+  [[nodiscard]] cairn::bench::Latency latency() const { return cairn::bench::latency_of(frame_ms); }
 };
 
-Comparison compare(const std::vector<cv::Mat>& images) {
-  cairn::vision::ExtractorConfig cfg;
+// Every kernel table of this build and CPU (the scalar reference first, the one `simd: auto` takes last) and
+// OpenCV's ORB, interleaved pass by pass over the same frames, after one warm-up pass each.
+struct Comparison {
+  std::vector<Timing> ours;  // in simd::available_kernels() order
+  Timing opencv;
+  [[nodiscard]] const Timing& scalar() const { return ours.front(); }
+  [[nodiscard]] const Timing& best() const { return ours.back(); }
+};
+
+Comparison compare(const std::vector<cv::Mat>& images, int repetitions) {
+  namespace vision = cairn::vision;
+  vision::ExtractorConfig cfg;
   cfg.max_width = images.front().cols;
   cfg.max_height = images.front().rows;
   cfg.max_features = kBudget;
-  cairn::vision::FeatureExtractor ours;
-  if (!cairn::ok(ours.init(cfg))) {
-    std::fprintf(stderr, "frontend bench: extractor init failed for %dx%d\n", cfg.max_width, cfg.max_height);
-    std::exit(1);
+  const auto tables = vision::simd::available_kernels();
+  std::vector<std::unique_ptr<vision::FeatureExtractor>> extractors;
+  Comparison c;
+  for (const vision::simd::Kernels* k : tables) {
+    extractors.push_back(std::make_unique<vision::FeatureExtractor>());
+    if (!cairn::ok(extractors.back()->init(cfg, *k))) {
+      std::fprintf(stderr, "frontend bench: extractor init failed for %dx%d\n", cfg.max_width, cfg.max_height);
+      std::exit(1);
+    }
+    c.ours.push_back(Timing{vision::simd_isa_name(k->isa), {}, {}, {}, 0.0});
   }
-  auto frame = std::make_unique<cairn::vision::FeatureFrame>();
+  c.opencv.name = "opencv-orb";
+  auto frame = std::make_unique<vision::FeatureFrame>();
   cv::Ptr<cv::ORB> orb = cv::ORB::create(kBudget);
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
-
-  std::vector<double> ours_ms;
-  std::vector<double> opencv_ms;
-  std::vector<double> ours_wall;
-  std::vector<double> opencv_wall;
-  double ours_features = 0.0;
-  double opencv_features = 0.0;
-  // Warm-up pass for both (page faults, caches, OpenCV's lazy initialisation).
-  for (const auto& img : images) {
-    (void)ours.extract(view_of(img), *frame);
+  for (const auto& img : images) {  // warm-up: page faults, caches, OpenCV's lazy initialisation
+    for (auto& fx : extractors) (void)fx->extract(view_of(img), *frame);
     orb->detectAndCompute(img, cv::noArray(), keypoints, descriptors);
   }
-  for (int rep = 0; rep < kRepetitions; ++rep) {
-    long ours_count = 0;
-    const double w0 = wall_ms();
-    const double c0 = thread_cpu_ms();
-    for (const auto& img : images) {
-      if (cairn::ok(ours.extract(view_of(img), *frame))) ours_count += frame->count;
+  const double n = static_cast<double>(images.size());
+  for (int rep = 0; rep < repetitions; ++rep) {
+    for (std::size_t t = 0; t < extractors.size(); ++t) {
+      Timing& timing = c.ours[t];
+      long count = 0;
+      double total = 0.0;
+      const double w0 = wall_ms();
+      for (const auto& img : images) {
+        const double c0 = thread_cpu_ms();
+        const bool extracted = cairn::ok(extractors[t]->extract(view_of(img), *frame));
+        const double dt = thread_cpu_ms() - c0;
+        if (extracted) count += frame->count;
+        timing.frame_ms.push_back(dt);
+        total += dt;
+      }
+      timing.pass_wall_ms.push_back((wall_ms() - w0) / n);
+      timing.pass_ms.push_back(total / n);
+      timing.features = static_cast<double>(count) / n;
     }
-    const double c1 = thread_cpu_ms();
-    const double w1 = wall_ms();
     long cv_count = 0;
+    double total = 0.0;
+    const double w0 = wall_ms();
     for (const auto& img : images) {
+      const double c0 = thread_cpu_ms();
       orb->detectAndCompute(img, cv::noArray(), keypoints, descriptors);
+      const double dt = thread_cpu_ms() - c0;
       cv_count += static_cast<long>(keypoints.size());
+      c.opencv.frame_ms.push_back(dt);
+      total += dt;
     }
-    const double c2 = thread_cpu_ms();
-    const double w2 = wall_ms();
-    const double n = static_cast<double>(images.size());
-    ours_ms.push_back((c1 - c0) / n);
-    opencv_ms.push_back((c2 - c1) / n);
-    ours_wall.push_back((w1 - w0) / n);
-    opencv_wall.push_back((w2 - w1) / n);
-    ours_features = static_cast<double>(ours_count) / n;
-    opencv_features = static_cast<double>(cv_count) / n;
+    c.opencv.pass_wall_ms.push_back((wall_ms() - w0) / n);
+    c.opencv.pass_ms.push_back(total / n);
+    c.opencv.features = static_cast<double>(cv_count) / n;
   }
-  return {median(ours_ms), median(opencv_ms), median(ours_wall), median(opencv_wall), ours_features, opencv_features};
+  return c;
 }
 
-// ---- Stage timings (Google Benchmark), on the first EuRoC frame ----
+// Prints one line per contestant and writes the metrics under `prefix` ("" for the 752x480 EuRoC headline):
+// <prefix>ms_per_frame and <prefix>p50/p99/max_ms for the table `simd: auto` takes, <prefix><isa>_... for every
+// table, <prefix>opencv_orb_..., <prefix>ratio_vs_opencv and <prefix>simd_speedup (scalar / auto).
+void report_comparison(cairn::bench::BenchReport& report, const std::string& prefix, const std::string& dataset,
+                       std::size_t frames, const Comparison& c) {
+  const auto line = [&](const Timing& t) {
+    const cairn::bench::Latency l = t.latency();
+    std::printf("    %-11s %7.3f ms/frame (wall %7.3f)  p50 %7.3f  p99 %7.3f  max %7.3f  | %4.0f features\n",
+                t.name.c_str(), t.ms(), t.wall(), l.p50, l.p99, l.max, t.features);
+  };
+  std::printf("  %s, %zu frames, thread CPU time per frame:\n", dataset.c_str(), frames);
+  for (const Timing& t : c.ours) line(t);
+  line(c.opencv);
+  const Timing& best = c.best();
+  std::printf("    %s / OpenCV ORB %.3f, scalar / %s %.2fx\n", best.name.c_str(), best.ms() / c.opencv.ms(),
+              best.name.c_str(), c.scalar().ms() / best.ms());
+  report.metric(prefix + "ms_per_frame", best.ms());
+  report.metric(prefix + "wall_ms_per_frame", best.wall());
+  cairn::bench::report_latency(report, prefix, best.latency());
+  report.metric(prefix + "features_per_frame", best.features);
+  for (const Timing& t : c.ours) {
+    report.metric(prefix + t.name + "_ms_per_frame", t.ms());
+    cairn::bench::report_latency(report, prefix + t.name + "_", t.latency());
+  }
+  report.metric(prefix + "opencv_orb_ms_per_frame", c.opencv.ms());
+  report.metric(prefix + "opencv_orb_wall_ms_per_frame", c.opencv.wall());
+  cairn::bench::report_latency(report, prefix + "opencv_orb_", c.opencv.latency());
+  report.metric(prefix + "opencv_orb_features_per_frame", c.opencv.features);
+  report.metric(prefix + "ratio_vs_opencv", best.ms() / c.opencv.ms());
+  report.metric(prefix + "simd_speedup", c.scalar().ms() / best.ms());
+  nlohmann::json row = {{"dataset", dataset}, {"frames", frames}, {"simd", best.name}};
+  for (const Timing& t : c.ours) {
+    row[t.name] = cairn::bench::latency_json(t.latency());
+    row[t.name]["ms_per_frame"] = t.ms();
+  }
+  row["opencv_orb"] = cairn::bench::latency_json(c.opencv.latency());
+  row["opencv_orb"]["ms_per_frame"] = c.opencv.ms();
+  report.row(row);
+}
+
+// The EuRoC frames scaled to 1280x720 (bilinear): the texture of a real scene at that size (no 1280x720
+// recording is in the shared data).
+std::vector<cv::Mat> scaled(const std::vector<cv::Mat>& images, int width, int height, std::size_t count) {
+  std::vector<cv::Mat> out;
+  for (std::size_t i = 0; i < images.size() && i < count; ++i) {
+    cv::Mat m;
+    cv::resize(images[i], m, cv::Size(width, height), 0, 0, cv::INTER_LINEAR);
+    out.push_back(m);
+  }
+  return out;
+}
+
+// The front end's worst input: uniform noise, a FAST corner almost everywhere, so every level's corner budget
+// (max_corners_per_level) and every cell's cap fill. Its time bounds what any image of that size costs.
+std::vector<cv::Mat> noise_frames(int width, int height, int count) {
+  std::vector<cv::Mat> out;
+  cv::RNG rng(12345);
+  for (int i = 0; i < count; ++i) {
+    cv::Mat m(height, width, CV_8UC1);
+    rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+    out.push_back(m);
+  }
+  return out;
+}
+
+// ---- Stage timings (Google Benchmark), on the first EuRoC frame, FAST at the extractor's low threshold ----
 std::vector<cv::Mat> g_euroc;
 
+// Each stage with the table `simd: auto` takes (argument 0) and with the scalar reference (argument 1).
+const cairn::vision::simd::Kernels& stage_kernels(const benchmark::State& state) {
+  return state.range(0) == 0 ? cairn::vision::simd::kernels(cairn::vision::SimdMode::kAuto)
+                             : cairn::vision::simd::scalar_kernels();
+}
 void BM_Pyramid(benchmark::State& state) {
   cairn::vision::ImagePyramid pyramid;
-  if (!cairn::ok(pyramid.init(752, 480, 4))) state.SkipWithError("init");
+  if (!cairn::ok(pyramid.init(752, 480, 4, stage_kernels(state)))) state.SkipWithError("init");
   for (auto _ : state) benchmark::DoNotOptimize(pyramid.build(view_of(g_euroc.front())));
 }
 void BM_FastLevel0(benchmark::State& state) {
   cairn::vision::FastDetector fast;
-  if (!cairn::ok(fast.init(752))) state.SkipWithError("init");
+  if (!cairn::ok(fast.init(752, stage_kernels(state)))) state.SkipWithError("init");
   std::vector<cairn::vision::Corner> corners(8192);
   std::uint64_t overflow = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(fast.detect(view_of(g_euroc.front()), 20, 16, corners, overflow));
+  for (auto _ : state) benchmark::DoNotOptimize(fast.detect(view_of(g_euroc.front()), 12, 16, corners, overflow));
 }
 void BM_Extract(benchmark::State& state) {
   cairn::vision::FeatureExtractor fx;
-  if (!cairn::ok(fx.init(cairn::vision::ExtractorConfig{}))) state.SkipWithError("init");
+  if (!cairn::ok(fx.init(cairn::vision::ExtractorConfig{}, stage_kernels(state)))) state.SkipWithError("init");
   auto frame = std::make_unique<cairn::vision::FeatureFrame>();
   for (auto _ : state) benchmark::DoNotOptimize(fx.extract(view_of(g_euroc.front()), *frame));
 }
@@ -159,9 +251,9 @@ void BM_OpenCvOrb(benchmark::State& state) {
   cv::Mat descriptors;
   for (auto _ : state) orb->detectAndCompute(g_euroc.front(), cv::noArray(), keypoints, descriptors);
 }
-BENCHMARK(BM_Pyramid)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_FastLevel0)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Extract)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Pyramid)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FastLevel0)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Extract)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OpenCvOrb)->Unit(benchmark::kMicrosecond);
 
 #ifdef CAIRN_SLAM
@@ -224,39 +316,29 @@ int main(int argc, char** argv) {
     report.metric_null("ratio_vs_opencv");
     return report.write() ? 0 : 1;
   }
-  std::printf("frontend bench: one thread, budget %d features, median of %d passes, thread CPU time (wall)\n",
+  std::printf("frontend bench: one thread, budget %d features, median of %d passes, thread CPU time (wall); "
+              "every kernel table of this CPU (simd: auto takes the last) beside OpenCV's ORB, same frames\n",
               kBudget, kRepetitions);
-  const Comparison euroc = compare(g_euroc);
-  std::printf("  EuRoC cam0 752x480, %zu frames: ours %.3f ms/frame (wall %.3f, %.0f features)  |  OpenCV ORB %.3f "
-              "ms/frame (wall %.3f, %.0f features)  |  ratio ours/OpenCV %.3f  |  target <= 5 ms and ratio < 1\n",
-              g_euroc.size(), euroc.ours_ms, euroc.ours_wall_ms, euroc.ours_features, euroc.opencv_ms,
-              euroc.opencv_wall_ms, euroc.opencv_features, euroc.ours_ms / euroc.opencv_ms);
-  report.metric("ms_per_frame", euroc.ours_ms);
-  report.metric("opencv_orb_ms_per_frame", euroc.opencv_ms);
-  report.metric("ratio_vs_opencv", euroc.ours_ms / euroc.opencv_ms);
-  report.metric("wall_ms_per_frame", euroc.ours_wall_ms);
-  report.metric("opencv_orb_wall_ms_per_frame", euroc.opencv_wall_ms);
-  report.metric("features_per_frame", euroc.ours_features);
-  report.metric("opencv_orb_features_per_frame", euroc.opencv_features);
-  report.row({{"dataset", "euroc-v1_01-cam0"}, {"frames", g_euroc.size()}, {"ours_ms", euroc.ours_ms},
-              {"opencv_orb_ms", euroc.opencv_ms}, {"ours_features", euroc.ours_features},
-              {"opencv_orb_features", euroc.opencv_features}});
+  const Comparison euroc = compare(g_euroc, kRepetitions);
+  report_comparison(report, "", "euroc-v1_01-cam0 752x480", g_euroc.size(), euroc);
+  std::printf("    target: <= 1.3 ms per frame and <= 0.4x OpenCV ORB; measured %.3f ms, %.3fx\n", euroc.best().ms(),
+              euroc.best().ms() / euroc.opencv.ms());
+
+  const std::vector<cv::Mat> hd = scaled(g_euroc, 1280, 720, 30);
+  report_comparison(report, "hd_", "euroc-v1_01-cam0 scaled to 1280x720", hd.size(), compare(hd, kRepetitions));
+
+  for (const auto& [w, h, prefix] : {std::tuple{752, 480, "noise_"}, std::tuple{1280, 720, "hd_noise_"}}) {
+    const std::vector<cv::Mat> noise = noise_frames(w, h, 5);
+    report_comparison(report, prefix, "uniform noise " + std::to_string(w) + "x" + std::to_string(h) +
+                                          " (every corner budget full)",
+                      noise.size(), compare(noise, kRepetitions));
+  }
 
   const std::vector<cv::Mat> kitti = load_pngs(data / "kitti-07-first160" / "image_0", 160);
   if (kitti.empty()) {
     std::printf("  KITTI 07 frames absent: skipped\n");
   } else {
-    const Comparison k = compare(kitti);
-    std::printf("  KITTI 07 1226x370, %zu frames: ours %.3f ms/frame (wall %.3f, %.0f features)  |  OpenCV ORB %.3f "
-                "ms/frame (wall %.3f, %.0f features)  |  ratio ours/OpenCV %.3f\n",
-                kitti.size(), k.ours_ms, k.ours_wall_ms, k.ours_features, k.opencv_ms, k.opencv_wall_ms,
-                k.opencv_features, k.ours_ms / k.opencv_ms);
-    report.metric("kitti07_ms_per_frame", k.ours_ms);
-    report.metric("kitti07_opencv_orb_ms_per_frame", k.opencv_ms);
-    report.metric("kitti07_ratio_vs_opencv", k.ours_ms / k.opencv_ms);
-    report.row({{"dataset", "kitti-07-image_0"}, {"frames", kitti.size()}, {"ours_ms", k.ours_ms},
-                {"opencv_orb_ms", k.opencv_ms}, {"ours_features", k.ours_features},
-                {"opencv_orb_features", k.opencv_features}});
+    report_comparison(report, "kitti07_", "kitti-07-image_0 1226x370", kitti.size(), compare(kitti, 3));
 #ifdef CAIRN_SLAM
     const KittiTrack t = track_kitti(data / "kitti-07-first160");
     if (t.ok) {

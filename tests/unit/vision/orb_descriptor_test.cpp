@@ -1,5 +1,6 @@
 // Orientation and steered BRIEF: rotation follows the patch, descriptors survive small in-plane rotations,
 // unrelated patches differ in about half their bits, and Hamming distance counts differing bits.
+#include <bit>
 #include <numbers>
 #include <random>
 
@@ -94,6 +95,15 @@ TEST(OrbDescriptor, HammingCountsDifferingBits) {
   EXPECT_EQ(hamming(a, b), 9);
   a.words = {~0ULL, ~0ULL, ~0ULL, ~0ULL};
   EXPECT_EQ(hamming(a, Descriptor256{}), 256);
+  // Whatever popcount the build uses (SWAR on x86-64 without POPCNT): the count of std::popcount.
+  std::mt19937_64 rng(11);
+  for (int i = 0; i < 10000; ++i) {
+    for (auto& w : a.words) w = rng() & rng();  // sparse and dense words
+    for (auto& w : b.words) w = i % 2 == 0 ? rng() : rng() | rng();
+    int expected = 0;
+    for (std::size_t k = 0; k < 4; ++k) expected += std::popcount(a.words[k] ^ b.words[k]);
+    ASSERT_EQ(hamming(a, b), expected);
+  }
 }
 
 TEST(OrbDescriptor, OrientationBinRoundsAndWraps) {

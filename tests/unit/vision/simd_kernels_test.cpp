@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "cairn/vision/matching.hpp"
 #include "cairn/vision/orb_descriptor.hpp"
 #include "cairn/vision/simd.hpp"
 
@@ -270,6 +271,73 @@ TEST(SimdKernels, DescriptorsMatchTheScalarReferenceInEveryOrientationBin) {
           }
         }
       }
+    }
+  }
+}
+
+TEST(SimdKernels, HammingDistancesMatchTheScalarReferenceFromZeroTo256) {
+  REQUIRE_VECTOR_TABLES(tables);
+  const Kernels& ref = simd::scalar_kernels();
+  std::mt19937_64 rng(21);
+  constexpr std::int32_t kTrain = 70;  // not a multiple of any block or vector width
+  std::vector<std::uint64_t> train(4 * kTrain);
+  for (std::size_t i = 0; i < train.size(); ++i) {
+    // Zero, all ones, single bits, sparse, dense and random words: distances over the whole 0..256 range.
+    const std::size_t d = i / 4;
+    train[i] = d == 0 ? 0 : (d == 1 ? ~0ULL : (d < 10 ? 1ULL << (rng() % 64) : (d % 3 == 0 ? rng() & rng() : rng())));
+  }
+  for (const Kernels* k : tables) {
+    for (int q = 0; q < 40; ++q) {
+      std::uint64_t query[4];
+      for (auto& w : query) w = q == 0 ? 0 : (q == 1 ? ~0ULL : (q % 2 == 0 ? rng() | rng() : rng()));
+      for (std::int32_t count : {0, 1, 7, 31, kTrain}) {
+        std::vector<std::int32_t> expected(static_cast<std::size_t>(count) + 1, -1);
+        std::vector<std::int32_t> got(static_cast<std::size_t>(count) + 1, -1);
+        ref.hamming(query, train.data(), count, expected.data());
+        k->hamming(query, train.data(), count, got.data());
+        ASSERT_EQ(got, expected) << simd_isa_name(k->isa) << " query " << q << " count " << count;
+      }
+    }
+    std::int32_t extremes[2] = {-1, -1};
+    const std::uint64_t zero[4] = {0, 0, 0, 0};
+    k->hamming(zero, train.data(), 2, extremes);
+    EXPECT_EQ(extremes[0], 0);
+    EXPECT_EQ(extremes[1], 256) << simd_isa_name(k->isa) << ": the largest distance must not wrap";
+  }
+}
+
+TEST(SimdKernels, BestTwoAndBruteForceMatchingGiveTheScalarResultsWithEveryTable) {
+  REQUIRE_VECTOR_TABLES(tables);
+  std::mt19937_64 rng(5);
+  std::vector<Descriptor256> query(90);
+  std::vector<Descriptor256> train(130);
+  for (auto& d : train) {
+    for (auto& w : d.words) w = rng();
+  }
+  for (std::size_t i = 0; i < query.size(); ++i) {
+    query[i] = train[(i * 7) % train.size()];
+    query[i].words[i % 4] ^= rng() & rng() & rng();  // a few bits off its match
+  }
+  const std::span<const Descriptor256> q(query);
+  const std::span<const Descriptor256> t(train);
+  std::vector<Match> expected(query.size());
+  std::vector<Match> got(query.size());
+  const std::int32_t n_ref = match_brute_force(q, t, MatchConfig{64, 0.8F, true}, expected);
+  EXPECT_GT(n_ref, 40);
+  for (const Kernels* k : tables) {
+    for (const Descriptor256& d : query) {
+      const BestTwo e = best_two(d, t);
+      const BestTwo g = best_two(d, t, *k);
+      ASSERT_EQ(g.best_index, e.best_index);
+      ASSERT_EQ(g.best, e.best);
+      ASSERT_EQ(g.second, e.second);
+    }
+    const std::int32_t n = match_brute_force(q, t, MatchConfig{64, 0.8F, true}, got, *k);
+    ASSERT_EQ(n, n_ref) << simd_isa_name(k->isa);
+    for (std::int32_t i = 0; i < n; ++i) {
+      EXPECT_EQ(got[static_cast<std::size_t>(i)].query, expected[static_cast<std::size_t>(i)].query);
+      EXPECT_EQ(got[static_cast<std::size_t>(i)].train, expected[static_cast<std::size_t>(i)].train);
+      EXPECT_EQ(got[static_cast<std::size_t>(i)].distance, expected[static_cast<std::size_t>(i)].distance);
     }
   }
 }

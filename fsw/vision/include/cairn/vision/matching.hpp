@@ -21,8 +21,10 @@ struct MatchConfig {
 };
 
 // Writes the accepted matches, in query order, and returns how many (at most out.size()).
+// The distances come from `kernels` (simd.hpp; the same numbers from every table).
 [[nodiscard]] std::int32_t match_brute_force(std::span<const Descriptor256> query, std::span<const Descriptor256> train,
-                                             const MatchConfig& config, std::span<Match> out) noexcept;
+                                             const MatchConfig& config, std::span<Match> out,
+                                             const simd::Kernels& kernels = simd::scalar_kernels()) noexcept;
 
 // The best and second-best Hamming distances of `d` against `train`, with the best index (-1 when train is
 // empty). The building block of gated association.
@@ -31,6 +33,7 @@ struct BestTwo {
   std::int32_t best = 257;
   std::int32_t second = 257;
 };
-[[nodiscard]] BestTwo best_two(const Descriptor256& d, std::span<const Descriptor256> train) noexcept;
+[[nodiscard]] BestTwo best_two(const Descriptor256& d, std::span<const Descriptor256> train,
+                               const simd::Kernels& kernels = simd::scalar_kernels()) noexcept;
 
 }  // namespace cairn::vision

@@ -69,6 +69,11 @@ struct Kernels {
   // image, kPatchRadius pixels of image on every side (orb_descriptor.hpp).
   void (*describe)(const std::uint8_t* centre, std::int32_t stride, std::int32_t bin,
                    std::uint64_t* words4) noexcept = nullptr;
+
+  // Hamming distances of the 256-bit descriptor `query4` (4 words) to `count` descriptors stored one after the
+  // other (4 words each) into out[0..count) (matching.hpp).
+  void (*hamming)(const std::uint64_t* query4, const std::uint64_t* train, std::int32_t count,
+                  std::int32_t* out) noexcept = nullptr;
 };
 
 // The scalar reference: plain loops, the definition of every kernel.
