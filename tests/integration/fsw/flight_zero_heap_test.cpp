@@ -111,6 +111,8 @@ TEST(FlightSoftware, ALongFastReplayTouchesNoHeapAfterInit) {
   ASSERT_EQ(flight->start(error), Status::kOk) << error;
 
   ASSERT_TRUE(test::alloc_guard_active());
+  // features.simd: auto, so the widest vector kernels of this CPU run under the guard (fsw/vision simd.hpp).
+  EXPECT_EQ(&flight->extractor().kernels(), vision::simd::available_kernels().back());
   std::uint64_t frames = 0;
   EXPECT_NO_HEAP({
     while (!(can.finished() && camera.finished()) && frames < 100'000) {

@@ -149,6 +149,7 @@ class FlightSoftware {
   [[nodiscard]] InputDrops input_drops() const noexcept;
   [[nodiscard]] const exec::Executive& executive() const noexcept { return *executive_; }
   [[nodiscard]] const slam::RoverSlam& slam() const noexcept { return *slam_; }
+  [[nodiscard]] const vision::FeatureExtractor& extractor() const noexcept { return extractor_; }
   [[nodiscard]] const odometry::OdometryTracker& tracker() const noexcept { return tracker_; }
   [[nodiscard]] const odometry::RoverFrameDecoder& decoder() const noexcept { return decoder_; }
   [[nodiscard]] const telemetry::HealthTelemetry& last_health() const noexcept { return health_packet_; }
