@@ -58,7 +58,8 @@ Status ImagePyramid::build(const hal::ImageView& image) noexcept {
     if (!ok(next.reshape(src.width / 2, src.height / 2))) return Status::kOutOfRange;
     const hal::ImageView smooth = smoothed_[li].view();
     for (std::int32_t y = 0; y < next.height(); ++y) {
-      kernels_->decimate_row(smooth.data + static_cast<std::ptrdiff_t>(2 * y) * smooth.stride, next.width(), next.row(y));
+      const std::uint8_t* even_row = smooth.data + static_cast<std::ptrdiff_t>(2 * y) * smooth.stride;
+      kernels_->decimate_row(even_row, next.width(), next.row(y));
     }
   }
   return Status::kOk;

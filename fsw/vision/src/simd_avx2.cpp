@@ -1,6 +1,6 @@
 // The AVX2 kernel table (simd.hpp): 32-byte lanes for the whole-image kernels (pyramid rows, FAST) and the
-// descriptor distance, SSE2's for the small windows. Only this file is compiled for AVX2, after every header it shares with other files (the
-// pragma below), and simd_dispatch.cpp offers the table only to CPUs that report AVX2.
+// descriptor distance, SSE2's for the small windows. Only this file is compiled for AVX2, after every header it
+// shares with other files (the pragma below), and simd_dispatch.cpp offers the table only to CPUs that report AVX2.
 #if defined(__x86_64__)
 #include <immintrin.h>
 
@@ -12,8 +12,12 @@
 #include "orb_pattern.hpp"
 #include "simd_tables.hpp"
 
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2")
+#endif
 
 #include "simd_kernels.hpp"
 
@@ -69,8 +73,9 @@ struct Avx2 {
     const __m256i low = _mm256_set1_epi8(0x0F);
     const __m256i v = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a)),
                                        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b)));
+    const __m256i high = _mm256_and_si256(_mm256_srli_epi16(v, 4), low);
     const __m256i counts = _mm256_add_epi8(_mm256_shuffle_epi8(nibble_bits, _mm256_and_si256(v, low)),
-                                           _mm256_shuffle_epi8(nibble_bits, _mm256_and_si256(_mm256_srli_epi16(v, 4), low)));
+                                           _mm256_shuffle_epi8(nibble_bits, high));
     const __m256i sums = _mm256_sad_epu8(counts, _mm256_setzero_si256());  // four 64-bit sums
     const __m128i half = _mm_add_epi64(_mm256_castsi256_si128(sums), _mm256_extracti128_si256(sums, 1));
     return _mm_cvtsi128_si32(half) + _mm_extract_epi16(half, 4);
@@ -92,5 +97,9 @@ constinit const Kernels kAvx2Kernels{SimdIsa::kAvx2,
 
 }  // namespace cairn::vision::simd
 
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif

@@ -266,7 +266,8 @@ void describe(const std::uint8_t* centre, std::int32_t stride, std::int32_t bin,
     for (std::size_t q = 0; q < 4; ++q) {
       const std::size_t i = w * 64 + q * 16;
       // first < second exactly when second - first does not saturate to 0.
-      const std::uint32_t less = ~V::zero_mask(V::subs(V::load(second.data() + i), V::load(first.data() + i))) & 0xFFFFU;
+      const auto gap = V::subs(V::load(second.data() + i), V::load(first.data() + i));
+      const std::uint32_t less = ~V::zero_mask(gap) & 0xFFFFU;
       word |= static_cast<std::uint64_t>(less) << (16 * q);
     }
     words4[w] = word;

@@ -60,8 +60,10 @@ constexpr CentroidWeights make_centroid_weights() noexcept {
       for (std::int32_t j = 0; j < 8; ++j) {
         const std::int32_t u = kChunkFirstU[chunk] + j;
         const bool inside = u >= -hw && u <= hw && !(chunk == 2 && u == 0);
-        w.x[static_cast<std::size_t>(dy)][chunk][static_cast<std::size_t>(j)] = static_cast<std::int16_t>(inside ? u : 0);
-        w.y[static_cast<std::size_t>(dy)][chunk][static_cast<std::size_t>(j)] = static_cast<std::int16_t>(inside ? dy : 0);
+        const auto row = static_cast<std::size_t>(dy);
+        const auto lane = static_cast<std::size_t>(j);
+        w.x[row][chunk][lane] = static_cast<std::int16_t>(inside ? u : 0);
+        w.y[row][chunk][lane] = static_cast<std::int16_t>(inside ? dy : 0);
       }
     }
   }

@@ -139,7 +139,9 @@ RelocalisationFigures time_relocalisation(const slam::RelocalisationConfig& conf
       for (const vision::Descriptor256& d : map_descriptors) best_sum += vision::best_two(d, frame_descriptors).best;
       const double t2 = thread_cpu_ms();
       int simd_sum = 0;
-      for (const vision::Descriptor256& d : map_descriptors) simd_sum += vision::best_two(d, frame_descriptors, simd).best;
+      for (const vision::Descriptor256& d : map_descriptors) {
+        simd_sum += vision::best_two(d, frame_descriptors, simd).best;
+      }
       const double t3 = thread_cpu_ms();
       matcher.knnMatch(query, train, knn, 2);
       const double t4 = thread_cpu_ms();
@@ -203,7 +205,8 @@ EkfFigures time_ekf_update(const slam::RoverSlamConfig& rover, int observed, int
     (void)camera.unproject(uv, ray, nullptr);
     Descriptor d;
     d.feature_id = static_cast<std::uint32_t>(ids.size() + 1);
-    const Result<LandmarkId> id = est->add_xyz_landmark(ray * (4.0 + 16.0 * unit(rng)), Eigen::Matrix3d::Identity() * 0.01, d);
+    const Eigen::Vector3d p = ray * (4.0 + 16.0 * unit(rng));
+    const Result<LandmarkId> id = est->add_xyz_landmark(p, Eigen::Matrix3d::Identity() * 0.01, d);
     if (!id.ok()) break;
     ids.push_back(id.value());
   }
