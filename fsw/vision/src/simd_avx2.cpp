@@ -39,6 +39,7 @@ struct Avx2 {
   static std::uint32_t zero_mask(U8 v) noexcept {
     return static_cast<std::uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi8(v, _mm256_setzero_si256())));
   }
+  static bool any(U8 v) noexcept { return _mm256_testz_si256(v, v) == 0; }
   static U8 even_bytes(const std::uint8_t* p) noexcept {
     const __m256i low = _mm256_set1_epi16(0x00FF);
     // packus works within 128-bit halves: the quarters come out 0 2 1 3.

@@ -6,7 +6,8 @@
 //
 // The operations a V provides (not all for every kernel: the AVX2 table reuses SSE2's window kernels):
 //   bytes, kBytes lanes of uint8: U8 load(p), store(p, v), splat(i), subs(a, b) (saturating a - b), min, max,
-//     zero_mask(v) (bit j set when lane j is 0), even_bytes(p) (p[0], p[2], ... of 2·kBytes bytes);
+//     zero_mask(v) (bit j set when lane j is 0), any(v) (some lane is not 0), even_bytes(p) (p[0], p[2], ... of
+//     2·kBytes bytes);
 //   words, kWords lanes of uint16: W widen(p) (kWords bytes), loadw(p), storew(p, v), addw, shlw<n>, shrw<n>,
 //     splatw(i), narrow_store(p, v) (kWords bytes of lanes ≤ 255);
 //   window sums, 8 lanes of int16 and 4 of int32: I16 widen8(p), sub8, add8, mul8 (low 16 bits), and8, load8(p),
@@ -125,8 +126,10 @@ std::int32_t fast_row(const std::uint8_t* row, std::int32_t stride, std::int32_t
     };
     const auto compass_bright = pair_max(V::subs(q0, c), V::subs(q4, c), V::subs(q8, c), V::subs(q12, c));
     const auto compass_dark = pair_max(V::subs(c, q0), V::subs(c, q4), V::subs(c, q8), V::subs(c, q12));
-    const bool any_bright = (~V::zero_mask(V::subs(compass_bright, t)) & keep) != 0;
-    const bool any_dark = (~V::zero_mask(V::subs(compass_dark, t)) & keep) != 0;
+    // A whole block asks only whether some lane passes (one reduction); the last, partial one which of them.
+    const auto passes = [&](auto v) { return keep == kAll ? V::any(v) : (~V::zero_mask(v) & keep) != 0; };
+    const bool any_bright = passes(V::subs(compass_bright, t));
+    const bool any_dark = passes(V::subs(compass_dark, t));
     if (!any_bright && !any_dark) return;
     // A polarity no lane's compass passes has arc minima <= t: it cannot make a corner nor raise a corner's score.
     typename V::U8 diff[16];

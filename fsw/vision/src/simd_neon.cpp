@@ -33,6 +33,7 @@ struct Neon {
     return static_cast<std::uint32_t>(vaddv_u8(vget_low_u8(bits))) |
            (static_cast<std::uint32_t>(vaddv_u8(vget_high_u8(bits))) << 8);
   }
+  static bool any(U8 v) noexcept { return vmaxvq_u8(v) != 0; }
   static U8 even_bytes(const std::uint8_t* p) noexcept { return vld2q_u8(p).val[0]; }
 
   static W widen(const std::uint8_t* p) noexcept { return vmovl_u8(vld1_u8(p)); }

@@ -29,6 +29,7 @@ struct Sse2 {
   static std::uint32_t zero_mask(U8 v) noexcept {
     return static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128())));
   }
+  static bool any(U8 v) noexcept { return zero_mask(v) != 0xFFFFU; }
   static U8 even_bytes(const std::uint8_t* p) noexcept {
     const __m128i low = _mm_set1_epi16(0x00FF);
     return _mm_packus_epi16(_mm_and_si128(load(p), low), _mm_and_si128(load(p + 16), low));
