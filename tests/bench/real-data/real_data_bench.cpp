@@ -1,6 +1,7 @@
 // cairn-bench-real-data (docs/real-data.md): MRCLAM Dataset 6 robots 1-5 and Victoria Park, converted to recordings and
 // replayed through the decoder, the planar motion models and the range-bearing EKF-SLAM. See README.md and
 // docs/real-data.md. Needs ../shared/data; without it, it says so and exits 0 with null metrics.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -26,89 +27,37 @@ std::filesystem::path shared_dir() {
 void arm() { cairn::test::alloc_guard_arm(); }
 void disarm() { cairn::test::alloc_guard_disarm(); }
 
-struct LoroRun {
-  double ate = -1.0, landmark_rms = -1.0, nees = 0.0;
-  std::size_t landmarks = 0;
+struct RobotRun {
+  cairn::mrclam::Slam2dResult slam;
+  cairn::mrclam::RecordingCalibration calibration;
+  std::uint64_t heap = 0;
 };
 
-LoroRun run_with(const std::filesystem::path& rec, double offset, double scale, double yaw_scale, double per_m) {
-  cairn::mrclam::Slam2dOptions o = cairn::mrclam::mrclam_slam_options();
-  o.range_offset = offset;
-  o.range_scale = scale;
-  o.yaw_rate_scale = yaw_scale;
-  o.range_sigma_per_m = per_m;
-  o.record_timing = false;
-  const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, o);
-  return {r.aligned.ok() ? r.aligned.ate_rmse_m : -1.0, r.landmark_rms_m, r.nees_mean, r.landmarks_compared};
+// One robot's recording, with its calibration fitted on `calibration_robots` (empty: the other four robots), run
+// with config/range-bearing.yaml under the allocation guard.
+RobotRun run_robot(const std::filesystem::path& src, int robot, const std::filesystem::path& rec,
+                   const std::vector<int>& calibration_robots) {
+  cairn::mrclam::EncodeOptions e;
+  e.calibration_robots = calibration_robots;
+  (void)cairn::mrclam::encode_robot(src, robot, rec, e);
+  RobotRun out;
+  cairn::mrclam::Slam2dOptions o = cairn::mrclam::load_slam_options(rec);
+  out.calibration = o.calibration;
+  o.heap_arm = arm;
+  o.heap_disarm = disarm;
+  out.slam = cairn::mrclam::run_slam2d(rec, o);
+  out.heap = cairn::test::alloc_guard_counts().total();
+  return out;
 }
 
-// Leave one robot out (docs/real-data.md): for each robot k, on the four others only, fit the range model and
-// the yaw-rate scale (fit_calibration), then choose the yaw-rate scale among {1, the midpoint, the fitted value}
-// and σ_r per metre among {0.03, 0.05, 0.08} by (a) the most robots at ATE ≤ 0.2 m, ties by the RMS of their ATE
-// (how 0.95 and 0.05 were chosen on all five) and (b) the RMS of their ATE alone; robot k then runs with the
-// fitted values ("fit") and with each choice. The recordings tmp/robotN are those of the in-sample runs.
-void leave_one_robot_out(cairn::bench::BenchReport& report, const std::filesystem::path& src,
-                         const std::filesystem::path& tmp) {
-  auto rec = [&](int robot) { return tmp / ("robot" + std::to_string(robot)); };
-  std::printf("MRCLAM leave-one-robot-out: calibrations fitted and settings chosen on the other four robots\n");
-  std::printf("robot  fit: offset  scale  yaw_scale | chosen (pass): yaw_scale  sigma_r/m | chosen (rms): yaw_scale  "
-              "sigma_r/m | ATE fit / pass / rms [m] | landmark RMS fit / pass / rms [m]\n");
-  double lm_sum = 0.0;
-  std::size_t lm_n = 0;
-  for (int k = 1; k <= 5; ++k) {
-    std::vector<int> train;
-    for (int r = 1; r <= 5; ++r) {
-      if (r != k) train.push_back(r);
-    }
-    const cairn::mrclam::CalibrationFit f = cairn::mrclam::fit_calibration(src, train);
-    const double yaw[3] = {1.0, 0.5 * (1.0 + f.yaw_rate_scale), f.yaw_rate_scale};
-    const double per_m[3] = {0.03, 0.05, 0.08};
-    double best_pass = 1e300, best_rms = 1e300;
-    int pass_choice = 0, rms_choice = 0;
-    for (int c = 0; c < 9; ++c) {
-      double sum = 0.0;
-      int passes = 0;
-      for (const int r : train) {
-        const double ate = run_with(rec(r), f.range_offset, f.range_scale, yaw[c / 3], per_m[c % 3]).ate;
-        sum += ate * ate;
-        passes += ate <= 0.20 ? 1 : 0;
-      }
-      const double rms = std::sqrt(sum / static_cast<double>(train.size()));
-      if (rms - passes < best_pass) {  // a pass outweighs any RMS (all below 1 m)
-        best_pass = rms - passes;
-        pass_choice = c;
-      }
-      if (rms < best_rms) {
-        best_rms = rms;
-        rms_choice = c;
-      }
-    }
-    const LoroRun fit = run_with(rec(k), f.range_offset, f.range_scale, f.yaw_rate_scale, 0.05);
-    const LoroRun pass = run_with(rec(k), f.range_offset, f.range_scale, yaw[pass_choice / 3], per_m[pass_choice % 3]);
-    const LoroRun rms = run_with(rec(k), f.range_offset, f.range_scale, yaw[rms_choice / 3], per_m[rms_choice % 3]);
-    std::printf("%5d  %11.4f  %5.4f  %9.4f | %24.4f  %9.2f | %23.4f  %9.2f | %.3f / %.3f / %.3f | %.3f / %.3f / %.3f\n", k,
-                f.range_offset, f.range_scale, f.yaw_rate_scale, yaw[pass_choice / 3], per_m[pass_choice % 3],
-                yaw[rms_choice / 3], per_m[rms_choice % 3], fit.ate, pass.ate, rms.ate, fit.landmark_rms,
-                pass.landmark_rms, rms.landmark_rms);
-    const std::string key = "mrclam_robot" + std::to_string(k);
-    report.metric(key + "_ate_loro_m", pass.ate);
-    report.metric(key + "_landmark_rms_loro_m", pass.landmark_rms);
-    report.metric(key + "_nees_loro", pass.nees);
-    report.metric(key + "_ate_loro_rms_m", rms.ate);
-    report.metric(key + "_landmark_rms_loro_rms_m", rms.landmark_rms);
-    report.metric(key + "_ate_loro_fit_m", fit.ate);
-    report.metric(key + "_landmark_rms_loro_fit_m", fit.landmark_rms);
-    report.metric(key + "_loro_range_offset_m", f.range_offset);
-    report.metric(key + "_loro_range_scale", f.range_scale);
-    report.metric(key + "_loro_yaw_rate_scale_fit", f.yaw_rate_scale);
-    report.metric(key + "_loro_yaw_rate_scale", yaw[pass_choice / 3]);
-    report.metric(key + "_loro_range_sigma_per_m", per_m[pass_choice % 3]);
-    lm_sum += pass.landmark_rms * pass.landmark_rms * static_cast<double>(pass.landmarks);
-    lm_n += pass.landmarks;
+double pooled_rms(const double* rms, const std::size_t* n, int count) {
+  double sum = 0.0;
+  std::size_t total = 0;
+  for (int k = 0; k < count; ++k) {
+    sum += rms[k] * rms[k] * static_cast<double>(n[k]);
+    total += n[k];
   }
-  const double pooled = lm_n > 0 ? std::sqrt(lm_sum / static_cast<double>(lm_n)) : -1.0;
-  report.metric("mrclam_landmark_rms_loro_m", pooled);
-  std::printf("landmark map RMS over all five maps, leave-one-robot-out (pass choice): %.3f m\n\n", pooled);
+  return total > 0 ? std::sqrt(sum / static_cast<double>(total)) : -1.0;
 }
 
 }  // namespace
@@ -126,42 +75,68 @@ int main(int argc, char** argv) {
   if (!std::filesystem::exists(mrclam)) {
     std::printf("MRCLAM: %s absent, skipped\n", mrclam.c_str());
   } else {
-    std::printf("MRCLAM Dataset 6: planar EKF-SLAM, known association (barcodes), same settings for all robots\n");
-    std::printf("robot  ATE_se2[m]  ATE_unaligned[m]  DR_ATE_se2[m]  DR_ATE_unaligned[m]  SLAM/DR  landmark_RMS[m]  "
-                "NEES(3)  accepted  gated  heap_calls\n");
-    double lm_sum = 0.0;
-    std::size_t lm_n = 0;
+    std::printf("MRCLAM Dataset 6: planar EKF-SLAM, known association (barcodes), config/range-bearing.yaml (the same\n"
+                "file as Victoria Park); each recording's calibration fitted on the other four robots (leave one robot\n"
+                "out, the default) and, for comparison, on all five (in-sample)\n");
+    std::printf("robot  ATE_loro[m]  ATE_insample[m]  DR_ATE[m]  loro/DR  ATE_unaligned_loro[m]  DR_unaligned[m]  "
+                "landmark_RMS loro/in[m]  NEES loro  heap_calls  | loro fit: offset  scale  yaw_scale  speed_scale\n");
+    double lm_rms[2][5] = {}, worst[2] = {0.0, 0.0};
+    std::size_t lm_n[2][5] = {};
+    int loro_above_target = 0, loro_worse_than_dr = 0;
     for (int robot = 1; robot <= 5; ++robot) {
-      const std::filesystem::path rec = tmp / ("robot" + std::to_string(robot));
-      (void)cairn::mrclam::encode_robot(mrclam, robot, rec);
-      const cairn::mrclam::DeadReckonResult dr = cairn::mrclam::dead_reckon(rec);
-      cairn::mrclam::Slam2dOptions o = cairn::mrclam::mrclam_slam_options();
-      o.heap_arm = arm;
-      o.heap_disarm = disarm;
-      const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, o);
-      const std::uint64_t heap = cairn::test::alloc_guard_counts().total();
-      const std::string k = "mrclam_robot" + std::to_string(robot);
-      report.metric(k + "_ate_m", r.aligned.ate_rmse_m);
-      report.metric(k + "_ate_unaligned_m", r.unaligned.ate_rmse_m);
+      const std::string n = std::to_string(robot);
+      const RobotRun loro = run_robot(mrclam, robot, tmp / ("loro" + n), {});
+      const RobotRun in = run_robot(mrclam, robot, tmp / ("insample" + n), {1, 2, 3, 4, 5});
+      const cairn::mrclam::DeadReckonResult dr = cairn::mrclam::dead_reckon(tmp / ("loro" + n));
+      const cairn::mrclam::Slam2dResult& r = loro.slam;
+      const std::string k = "mrclam_robot" + n;
+      report.metric(k + "_ate_m", in.slam.aligned.ate_rmse_m);
+      report.metric(k + "_ate_loro_m", r.aligned.ate_rmse_m);
       report.metric(k + "_dr_ate_m", dr.aligned.ate_rmse_m);
+      report.metric(k + "_ate_unaligned_m", in.slam.unaligned.ate_rmse_m);
+      report.metric(k + "_ate_unaligned_loro_m", r.unaligned.ate_rmse_m);
       report.metric(k + "_dr_ate_unaligned_m", dr.unaligned.ate_rmse_m);
-      report.metric(k + "_landmark_rms_m", r.landmark_rms_m);
-      report.metric(k + "_nees", r.nees_mean);
-      report.metric(k + "_heap_calls", static_cast<double>(heap));
+      report.metric(k + "_landmark_rms_m", in.slam.landmark_rms_m);
+      report.metric(k + "_landmark_rms_loro_m", r.landmark_rms_m);
+      report.metric(k + "_nees", in.slam.nees_mean);
+      report.metric(k + "_nees_loro", r.nees_mean);
+      report.metric(k + "_heap_calls", static_cast<double>(loro.heap + in.heap));
       report.metric(k + "_executive_frames", static_cast<double>(r.ticks));
-      lm_sum += r.landmark_rms_m * r.landmark_rms_m * static_cast<double>(r.landmarks_compared);
-      lm_n += r.landmarks_compared;
-      std::printf("%5d  %10.3f  %16.3f  %13.3f  %19.3f  %7.2f  %15.3f  %7.2f  %8zu  %5zu  %10llu\n", robot,
-                  r.aligned.ate_rmse_m, r.unaligned.ate_rmse_m, dr.aligned.ate_rmse_m, dr.unaligned.ate_rmse_m,
-                  r.aligned.ate_rmse_m / dr.aligned.ate_rmse_m, r.landmark_rms_m, r.nees_mean, r.accepted, r.gated,
-                  static_cast<unsigned long long>(heap));
+      report.metric(k + "_loro_range_offset_m", loro.calibration.range_sensor.offset_m);
+      report.metric(k + "_loro_range_scale", loro.calibration.range_sensor.scale);
+      report.metric(k + "_loro_yaw_rate_scale", loro.calibration.odometry.yaw_rate_scale);
+      report.metric(k + "_loro_speed_scale", loro.calibration.odometry.speed_scale);
+      lm_rms[0][robot - 1] = in.slam.landmark_rms_m;
+      lm_n[0][robot - 1] = in.slam.landmarks_compared;
+      lm_rms[1][robot - 1] = r.landmark_rms_m;
+      lm_n[1][robot - 1] = r.landmarks_compared;
+      worst[0] = std::max(worst[0], in.slam.aligned.ate_rmse_m);
+      worst[1] = std::max(worst[1], r.aligned.ate_rmse_m);
+      loro_above_target += r.aligned.ate_rmse_m > 0.20 ? 1 : 0;
+      loro_worse_than_dr += r.aligned.ate_rmse_m > dr.aligned.ate_rmse_m ? 1 : 0;
+      std::printf("%5d  %11.3f  %15.3f  %9.3f  %7.2f  %21.3f  %15.3f  %11.3f / %.3f  %9.2f  %10llu  | %16.4f  %5.4f  "
+                  "%9.4f  %11.4f\n",
+                  robot, r.aligned.ate_rmse_m, in.slam.aligned.ate_rmse_m, dr.aligned.ate_rmse_m,
+                  r.aligned.ate_rmse_m / dr.aligned.ate_rmse_m, r.unaligned.ate_rmse_m, dr.unaligned.ate_rmse_m,
+                  r.landmark_rms_m, in.slam.landmark_rms_m, r.nees_mean,
+                  static_cast<unsigned long long>(loro.heap + in.heap), loro.calibration.range_sensor.offset_m,
+                  loro.calibration.range_sensor.scale, loro.calibration.odometry.yaw_rate_scale,
+                  loro.calibration.odometry.speed_scale);
     }
-    const double pooled = lm_n > 0 ? std::sqrt(lm_sum / static_cast<double>(lm_n)) : -1.0;
-    report.metric("mrclam_landmark_rms_m", pooled);
-    std::printf("landmark map RMS over all robots' maps (%zu landmarks): %.3f m\n", lm_n, pooled);
-    std::printf("targets: ATE <= 0.20 m and <= 50 %% of DR (SLAM/DR <= 0.5); landmark RMS <= 0.20 m; "
+    const double pooled_in = pooled_rms(lm_rms[0], lm_n[0], 5), pooled_loro = pooled_rms(lm_rms[1], lm_n[1], 5);
+    report.metric("mrclam_landmark_rms_m", pooled_in);
+    report.metric("mrclam_landmark_rms_loro_m", pooled_loro);
+    report.metric("mrclam_ds6_worst_ate_m", worst[0]);
+    report.metric("mrclam_ds6_worst_ate_loro_m", worst[1]);
+    report.metric("mrclam_ds6_robots_above_target_loro", loro_above_target);
+    report.metric("mrclam_ds6_robots_worse_than_dr_loro", loro_worse_than_dr);
+    std::printf("landmark map RMS over all robots' maps: %.3f m leave one robot out, %.3f m in-sample\n", pooled_loro,
+                pooled_in);
+    std::printf("worst ATE: %.3f m leave one robot out, %.3f m in-sample; robots above the 0.20 m target (loro): %d, "
+                "worse than their dead reckoning: %d\n",
+                worst[1], worst[0], loro_above_target, loro_worse_than_dr);
+    std::printf("targets: every robot ATE <= 0.20 m and never worse than its DR; landmark RMS <= 0.20 m; "
                 "textbook EKF-SLAM 0.26-0.6 m\n\n");
-    leave_one_robot_out(report, mrclam, tmp);
   }
 
   // ---- Victoria Park ----
@@ -171,7 +146,7 @@ int main(int argc, char** argv) {
   } else {
     const std::filesystem::path rec = tmp / "victoria-park";
     const cairn::mrclam::VictoriaConvertResult c = cairn::mrclam::convert_victoria_park(vp, rec);
-    cairn::mrclam::Slam2dOptions o = cairn::mrclam::victoria_slam_options();
+    cairn::mrclam::Slam2dOptions o = cairn::mrclam::load_slam_options(rec);
     o.heap_arm = arm;
     o.heap_disarm = disarm;
     const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, o);

@@ -148,7 +148,7 @@ TEST_F(GoldenOutputs, MrclamRobot1RangeBearingSlamMatchesItsCommittedOutput) {
   CAIRN_REQUIRE_SHARED_DATA(src, "mrclam-ds6");
   const fs::path rec = dir_ / "robot1";
   (void)mrclam::encode_robot(src, 1, rec);
-  const mrclam::Slam2dResult r = mrclam::run_slam2d(rec, mrclam::mrclam_slam_options());
+  const mrclam::Slam2dResult r = mrclam::run_slam2d(rec, mrclam::load_slam_options(rec));
   ASSERT_GT(r.estimate.size(), 1000u);
   // Every 100th pose (1 s of the 100 Hz estimate) and the last: a change anywhere carries on into them, and the
   // file stays small enough to review.

@@ -1,10 +1,11 @@
 // MRCLAM Dataset 6 (EST-44), all five robots, through cairn's real path — WHEEL_ENCODERS CAN frames through the
 // rover decoder into the unicycle model, barcode sightings as range-bearing updates with known association, run
-// by fsw/exec's executive on logical time — scored against Vicon and the surveyed landmarks. One setting
-// (mrclam_slam_options()) for every robot. The targets are asserted per robot; the one target this build
-// misses (Robot 4's ATE, docs/real-data.md says why) is a separate, disabled test so that it stays visible. The
-// replay loop must not touch the heap. These are in-sample figures (the calibrations were fitted and the settings
-// chosen on these five robots); cairn-bench-real-data measures them leave-one-robot-out (docs/real-data.md).
+// by fsw/exec's executive on logical time — scored against Vicon and the surveyed landmarks. The settings are
+// config/range-bearing.yaml, the same file Victoria Park runs with; each recording carries its calibration, fitted
+// by `encode` on the other four robots (leave one robot out), so these are out-of-sample figures. The targets are
+// asserted per robot; the one target this build misses (Robot 4's ATE, docs/real-data.md says why) is a
+// separate, disabled test so that it stays visible. The replay loop must not touch the heap.
+// cairn-bench-real-data also measures the in-sample calibration (fitted on all five robots).
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -36,11 +37,11 @@ struct RobotRun {
 RobotRun run_robot(const std::filesystem::path& src, int robot) {
   const std::string name = "cairn-mrclam-slam-it-" + std::to_string(::getpid()) + "-" + std::to_string(robot);
   const std::filesystem::path rec = std::filesystem::temp_directory_path() / name;
-  const cairn::mrclam::EncodeResult enc = cairn::mrclam::encode_robot(src, robot, rec);
+  const cairn::mrclam::EncodeResult enc = cairn::mrclam::encode_robot(src, robot, rec);  // leave-one-out calibration
   EXPECT_GT(enc.detections, 1500u);  // 1534 (Robot 1) to 4339 landmark sightings
   RobotRun out;
   out.dr = cairn::mrclam::dead_reckon(rec);
-  cairn::mrclam::Slam2dOptions o = cairn::mrclam::mrclam_slam_options();
+  cairn::mrclam::Slam2dOptions o = cairn::mrclam::load_slam_options(rec);
   o.heap_arm = arm;
   o.heap_disarm = disarm;
   out.slam = cairn::mrclam::run_slam2d(rec, o);
@@ -49,7 +50,7 @@ RobotRun run_robot(const std::filesystem::path& src, int robot) {
   return out;
 }
 
-TEST(MrclamSlam, EveryRobotMeetsTheIssueTargetsWithOneSettingAndWithoutHeap) {
+TEST(MrclamSlam, EveryRobotMeetsTheTargetsWithTheOneConfigAndLeaveOneOutCalibrationWithoutHeap) {
   CAIRN_REQUIRE_SHARED_DATA(src, "mrclam-ds6");
   std::printf("robot  ATE_se2[m]  DR_ATE_se2[m]  SLAM/DR  landmark_RMS[m]  NEES(3dof)  accepted  gated  "
               "exec_frames  heap_calls\n");
@@ -86,11 +87,11 @@ TEST(MrclamSlam, EveryRobotMeetsTheIssueTargetsWithOneSettingAndWithoutHeap) {
     if (robot != 4) {
       EXPECT_LE(r.aligned.ate_rmse_m, 0.20);
     } else {
-      EXPECT_LE(r.aligned.ate_rmse_m, 0.36);  // measured 0.339: a regression guard, not the target
+      EXPECT_LE(r.aligned.ate_rmse_m, 0.33);  // measured 0.314: a regression guard, not the target
       std::printf("       Robot 4 misses the ATE target (<= 0.20 m): %.3f m (docs/real-data.md)\n",
                   r.aligned.ate_rmse_m);
     }
-    EXPECT_LE(r.aligned.ate_rmse_m, 0.5 * run.dr.aligned.ate_rmse_m);
+    EXPECT_LE(r.aligned.ate_rmse_m, 0.5 * run.dr.aligned.ate_rmse_m);  // far better than dead reckoning, not just better
     EXPECT_LE(r.landmark_rms_m, 0.20);
     // NEES is reported; a loose band only catches a filter that is wildly off (Robot 4's is 30: docs/real-data.md).
     EXPECT_GT(r.nees_mean, 1.0);
@@ -105,26 +106,30 @@ TEST(MrclamSlam, EveryRobotMeetsTheIssueTargetsWithOneSettingAndWithoutHeap) {
   EXPECT_LE(pooled, 0.20);
 }
 
-// The calibration fit behind mrclam_slam_options() (docs/real-data.md, "Leave one robot out"): on all five robots
-// it reproduces the range model in use, and fitted on any four robots it stays in the band measured for the
-// leave-one-robot-out check. The yaw-rate scale in use (0.95) is a choice, not this fit (0.897): the test keeps
-// that visible. No SLAM run: the check is cheap enough for the ASan build.
-TEST(MrclamCalibration, PooledFitReproducesTheRangeModelInUseAndLeaveOneOutFitsStayInBand) {
+// The calibration fit (docs/real-data.md, "Calibration, leave one robot out") and where it goes: on all five
+// robots it gives the measured pooled values, fitted on any four it stays in the band measured for the folds, and
+// `encode` writes the fit on the other four robots into a recording by default, the pooled one when asked. No SLAM
+// run: the check is cheap enough for the ASan build.
+TEST(MrclamCalibration, PooledAndLeaveOneOutFitsStayInTheirBandsAndEncodeWritesTheLeaveOneOutOne) {
   CAIRN_REQUIRE_SHARED_DATA(src, "mrclam-ds6");
-  const cairn::mrclam::Slam2dOptions o = cairn::mrclam::mrclam_slam_options();
   const cairn::mrclam::CalibrationFit all = cairn::mrclam::fit_calibration(src, {1, 2, 3, 4, 5});
-  std::printf("all five: r_meas = %.4f + %.4f r cos b (%zu sightings, MAD %.3f m), yaw_rate_scale %.4f\n",
-              all.range_offset, all.range_scale, all.range_samples, all.range_residual_mad_m, all.yaw_rate_scale);
-  EXPECT_GT(all.range_samples, 15000u);  // 15314
-  EXPECT_NEAR(all.range_offset, o.range_offset, 0.002);  // 0.1185 (in use: 0.118)
-  EXPECT_NEAR(all.range_scale, o.range_scale, 0.001);    // 1.0048 (in use: 1.005)
-  EXPECT_LT(all.range_residual_mad_m, 0.05);             // 0.046
-  EXPECT_NEAR(all.yaw_rate_scale, 0.897, 0.005);         // fitted 0.8973; 0.95 in use is a choice (docs)
+  std::printf("all five: r_meas = %.4f + %.4f r cos b (%zu sightings, MAD %.3f m), yaw_rate_scale %.4f, "
+              "speed_scale %.4f\n",
+              all.range_offset, all.range_scale, all.range_samples, all.range_residual_mad_m, all.yaw_rate_scale,
+              all.speed_scale);
+  EXPECT_GT(all.range_samples, 15000u);          // 15314
+  EXPECT_NEAR(all.range_offset, 0.1185, 0.002);  // measured 0.1185
+  EXPECT_NEAR(all.range_scale, 1.0048, 0.001);   // 1.0048
+  EXPECT_LT(all.range_residual_mad_m, 0.05);     // 0.046
+  EXPECT_NEAR(all.yaw_rate_scale, 0.9495, 0.005);  // 5 s windows (1 s windows would give 0.897: docs)
+  EXPECT_NEAR(all.speed_scale, 0.936, 0.005);      // 0.9361
   ASSERT_EQ(all.per_robot.size(), 5u);
   for (const auto& r : all.per_robot) {
-    EXPECT_GT(r.yaw_rate_scale, 0.86) << r.robot;  // 0.872 (robot 4) to 0.933 (robot 1)
-    EXPECT_LT(r.yaw_rate_scale, 0.945) << r.robot;
-    EXPECT_GT(r.windows, 700u) << r.robot;
+    EXPECT_GT(r.yaw_rate_scale, 0.92) << r.robot;  // 0.928 (robot 4) to 0.967 (robot 1)
+    EXPECT_LT(r.yaw_rate_scale, 0.975) << r.robot;
+    EXPECT_GT(r.speed_scale, 0.90) << r.robot;     // 0.907 (robot 4) to 0.955 (robot 1)
+    EXPECT_LT(r.speed_scale, 0.96) << r.robot;
+    EXPECT_GT(r.windows, 140u) << r.robot;         // 151-177 windows of 5 s
   }
   for (int k = 1; k <= 5; ++k) {
     std::vector<int> train;
@@ -132,19 +137,43 @@ TEST(MrclamCalibration, PooledFitReproducesTheRangeModelInUseAndLeaveOneOutFitsS
       if (r != k) train.push_back(r);
     }
     const cairn::mrclam::CalibrationFit f = cairn::mrclam::fit_calibration(src, train);
-    std::printf("without robot %d: r_meas = %.4f + %.4f r cos b, yaw_rate_scale %.4f\n", k, f.range_offset,
-                f.range_scale, f.yaw_rate_scale);
-    // Measured: offset 0.084 (without robot 5) to 0.150 (without robot 2), scale 0.992-1.015, yaw 0.891-0.904.
+    std::printf("without robot %d: r_meas = %.4f + %.4f r cos b, yaw_rate_scale %.4f, speed_scale %.4f\n", k,
+                f.range_offset, f.range_scale, f.yaw_rate_scale, f.speed_scale);
+    // Measured: offset 0.084 (without robot 5) to 0.150 (without robot 2), scale 0.992-1.015, yaw 0.944-0.955,
+    // speed 0.931-0.942.
     EXPECT_GT(f.range_offset, 0.07) << k;
     EXPECT_LT(f.range_offset, 0.165) << k;
     EXPECT_GT(f.range_scale, 0.985) << k;
     EXPECT_LT(f.range_scale, 1.022) << k;
-    EXPECT_GT(f.yaw_rate_scale, 0.885) << k;
-    EXPECT_LT(f.yaw_rate_scale, 0.91) << k;
+    EXPECT_GT(f.yaw_rate_scale, 0.94) << k;
+    EXPECT_LT(f.yaw_rate_scale, 0.96) << k;
+    EXPECT_GT(f.speed_scale, 0.925) << k;
+    EXPECT_LT(f.speed_scale, 0.95) << k;
   }
+  // encode: robot 3's recording carries the fit on robots 1, 2, 4 and 5, unless the robots are given.
+  const std::filesystem::path rec =
+      std::filesystem::temp_directory_path() / ("cairn-mrclam-calibration-" + std::to_string(::getpid()));
+  (void)cairn::mrclam::encode_robot(src, 3, rec);
+  const cairn::mrclam::CalibrationFit loro = cairn::mrclam::fit_calibration(src, {1, 2, 4, 5});
+  const cairn::mrclam::RecordingCalibration c = cairn::mrclam::read_recording_calibration(rec);
+  EXPECT_NEAR(c.range_sensor.offset_m, loro.range_offset, 1e-12);
+  EXPECT_NEAR(c.range_sensor.scale, loro.range_scale, 1e-12);
+  EXPECT_NEAR(c.odometry.yaw_rate_scale, loro.yaw_rate_scale, 1e-12);
+  EXPECT_NEAR(c.odometry.speed_scale, loro.speed_scale, 1e-12);
+  EXPECT_NE(c.range_sensor.provenance.find("robots 1, 2, 4, 5 (this robot left out)"), std::string::npos)
+      << c.range_sensor.provenance;
+  cairn::mrclam::EncodeOptions pooled;
+  pooled.calibration_robots = {1, 2, 3, 4, 5};
+  (void)cairn::mrclam::encode_robot(src, 3, rec, pooled);
+  const cairn::mrclam::RecordingCalibration p = cairn::mrclam::read_recording_calibration(rec);
+  EXPECT_NEAR(p.range_sensor.offset_m, all.range_offset, 1e-12);
+  EXPECT_NEAR(p.odometry.yaw_rate_scale, all.yaw_rate_scale, 1e-12);
+  EXPECT_NEAR(p.odometry.speed_scale, all.speed_scale, 1e-12);
+  EXPECT_NE(p.odometry.provenance.find("in-sample"), std::string::npos) << p.odometry.provenance;
+  std::filesystem::remove_all(rec);
 }
 
-// The real-data ATE target for Robot 4, which this build misses (0.339 m): half of Robot 4's run lies in ten
+// The real-data ATE target for Robot 4, which this build misses (0.314 m): half of Robot 4's run lies in ten
 // stretches of 30-78 s without a single landmark sighting, where the filter can only dead-reckon
 // (docs/real-data.md). Run with --gtest_also_run_disabled_tests.
 TEST(MrclamSlam, DISABLED_Robot4MeetsTheIssueAteTarget) {
@@ -166,7 +195,8 @@ TEST(MrclamSlam, AMalformedDetectionAndCanLineAreCountedNamedAndLeftOut) {
   const std::filesystem::path rec =
       std::filesystem::temp_directory_path() / ("cairn-mrclam-corrupt-" + std::to_string(::getpid()));
   (void)cairn::mrclam::encode_robot(src, 1, rec);
-  const cairn::mrclam::Slam2dResult clean = cairn::mrclam::run_slam2d(rec, cairn::mrclam::mrclam_slam_options());
+  const cairn::mrclam::Slam2dOptions options = cairn::mrclam::load_slam_options(rec);
+  const cairn::mrclam::Slam2dResult clean = cairn::mrclam::run_slam2d(rec, options);
   const auto corrupt_line = [](const std::filesystem::path& file, std::size_t index,
                                const std::function<std::string(const std::string&)>& with) {
     std::ifstream in(file);
@@ -192,7 +222,7 @@ TEST(MrclamSlam, AMalformedDetectionAndCanLineAreCountedNamedAndLeftOut) {
     return l.substr(0, c3) + "x" + l.substr(c3);
   });
   const std::size_t can_line = corrupt_line(rec / "can.log", 5000, [](const std::string&) { return std::string("noise"); });
-  const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, cairn::mrclam::mrclam_slam_options());
+  const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, options);
   std::filesystem::remove_all(rec);
   EXPECT_EQ(clean.detections_malformed, 0u);
   EXPECT_EQ(clean.can_malformed, 0u);

@@ -1,5 +1,6 @@
 // Victoria Park (EST-44), the full run, through cairn-convert's recording (ACKERMANN frames + detections.csv)
-// and the planar EKF-SLAM with unknown association: the run completes, the path stays within 5 m RMS of GPS,
+// and the planar EKF-SLAM with unknown association (config/range-bearing.yaml, the settings MRCLAM runs with, and the
+// recording's calibration): the run completes, the path stays within 5 m RMS of GPS,
 // the map holds a few hundred trees, and the replay loop (fsw/exec's executive on logical time) touches no heap.
 #include <cstdio>
 #include <filesystem>
@@ -25,7 +26,7 @@ TEST(VictoriaParkSlam, FullRunStaysWithinFiveMetresOfGpsWithoutHeap) {
   EXPECT_EQ(c.frames, 61945u);
   EXPECT_EQ(c.detections, 52974u);
   EXPECT_EQ(c.gps_glitches, 1u);
-  cairn::mrclam::Slam2dOptions o = cairn::mrclam::victoria_slam_options();
+  cairn::mrclam::Slam2dOptions o = cairn::mrclam::load_slam_options(rec);  // the same file as MRCLAM's
   o.heap_arm = arm;
   o.heap_disarm = disarm;
   const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_slam2d(rec, o);

@@ -83,7 +83,12 @@ struct Windows {
   std::vector<double> turn, travel, error;  // ∫ω dt, ∫v dt (odometry), Vicon change − ∫ω dt
 };
 
-// 1 s windows stepped by 1 s over the span both records cover; the odometry a zero-order hold.
+// Windows of kTurnWindowS stepped by their length over the span both records cover; the odometry a zero-order
+// hold. The length matters: the odometry leads Vicon by about 0.2 s and has gaps of up to 1 s, and over short
+// windows both pull the fitted slope towards 0 (1 s windows give a pooled 0.897, 2 s 0.938, 3-20 s 0.945-0.955
+// on all five robots: docs/real-data.md). 5 s is well past that and short enough to give ~170 windows a robot.
+constexpr double kTurnWindowS = 5.0;
+
 Windows heading_windows(const std::filesystem::path& src, int robot, const Table& gt) {
   const std::string n = std::to_string(robot);
   const auto od = read_table(src / ("Robot" + n + "_Odometry.dat"), 3);
@@ -113,15 +118,57 @@ Windows heading_windows(const std::filesystem::path& src, int robot, const Table
   Windows out;
   const double t0 = std::max(gt.front()[0], od.front()[0]);
   const double t1 = std::min(gt.back()[0], od.back()[0]);
-  for (int k = 0; t0 + (k + 1) * 1.0 < t1; ++k) {
-    const double a = t0 + k * 1.0, b = a + 1.0;
+  const double glitch = 0.5 * std::sqrt(kTurnWindowS);  // rad: 0.5 rad over 1 s, growing as a random walk
+  for (int k = 0; t0 + (k + 1) * kTurnWindowS < t1; ++k) {
+    const double a = t0 + k * kTurnWindowS, b = a + kTurnWindowS;
     const double iw = integral(cw, 2, b) - integral(cw, 2, a);
     const double iv = integral(cv, 1, b) - integral(cv, 1, a);
     const double e = (heading(b) - heading(a)) - iw;
-    if (std::abs(e) >= 0.5) continue;  // a Vicon glitch, not odometry
+    if (std::abs(e) >= glitch) continue;  // a Vicon glitch, not odometry
     out.turn.push_back(iw);
     out.travel.push_back(iv);
     out.error.push_back(e);
+  }
+  return out;
+}
+
+struct PathLengths {
+  double vicon_m = 0.0, odometry_m = 0.0;
+};
+
+// The distance driven by Vicon and by the odometry (∫|v| dt, a zero-order hold) in 1 s steps over the span both
+// records cover; steps where Vicon jumps faster than 0.5 m/s (a glitch) are left out of both. A ratio of path
+// lengths, not a regression: the 0.2 s lead of the odometry and its gaps shift distance between neighbouring
+// steps but not out of the sum (0.25-2 s steps give the same ratio to ±0.004 on every robot).
+PathLengths path_lengths(const std::filesystem::path& src, int robot, const Table& gt) {
+  const std::string n = std::to_string(robot);
+  const auto od = read_table(src / ("Robot" + n + "_Odometry.dat"), 3);
+  if (gt.size() < 2 || od.size() < 2) throw std::runtime_error("Robot" + n + ": too few samples");
+  std::vector<double> cv(od.size(), 0.0);
+  for (std::size_t i = 1; i < od.size(); ++i) cv[i] = cv[i - 1] + std::abs(od[i - 1][1]) * (od[i][0] - od[i - 1][0]);
+  auto travelled = [&](double t) {
+    auto it = std::upper_bound(od.begin(), od.end(), t, [](double v, const std::vector<double>& o) { return v < o[0]; });
+    const std::size_t i = it == od.begin() ? 0 : static_cast<std::size_t>(it - od.begin()) - 1;
+    return cv[i] + std::abs(od[i][1]) * (t - od[i][0]);
+  };
+  auto position = [&](double t) {
+    auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const std::vector<double>& g, double v) { return g[0] < v; });
+    if (it == gt.begin()) return Eigen::Vector2d(gt.front()[1], gt.front()[2]);
+    if (it == gt.end()) return Eigen::Vector2d(gt.back()[1], gt.back()[2]);
+    const auto& a = *(it - 1);
+    const auto& b = *it;
+    const double w = (t - a[0]) / (b[0] - a[0]);
+    return Eigen::Vector2d(a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]));
+  };
+  PathLengths out;
+  const double t0 = std::max(gt.front()[0], od.front()[0]);
+  const double t1 = std::min(gt.back()[0], od.back()[0]);
+  for (int k = 0; t0 + (k + 1) * 1.0 < t1; ++k) {
+    const double a = t0 + k * 1.0, b = a + 1.0;
+    const double vicon = (position(b) - position(a)).norm();
+    if (vicon >= 0.5) continue;
+    out.vicon_m += vicon;
+    out.odometry_m += travelled(b) - travelled(a);
   }
   return out;
 }
@@ -168,6 +215,7 @@ CalibrationFit fit_calibration(const std::filesystem::path& src, const std::vect
   // Turn rate: e = a ∫ω dt + k_robot ∫v dt, one a for all the robots given and a k per robot (its wheels).
   const int n = static_cast<int>(robots.size());
   Eigen::MatrixXd ntn = Eigen::MatrixXd::Zero(1 + n, 1 + n);
+  double vicon_path = 0.0, odometry_path = 0.0;  // speed scale: the pooled ratio of the distances driven
   Eigen::VectorXd nty = Eigen::VectorXd::Zero(1 + n);
   for (int j = 0; j < n; ++j) {
     const Windows w = heading_windows(src, robots[static_cast<std::size_t>(j)], gt[static_cast<std::size_t>(j)]);
@@ -184,10 +232,38 @@ CalibrationFit fit_calibration(const std::filesystem::path& src, const std::vect
       v += r2 * w.error[i];
     }
     const Eigen::Vector2d ak = m.ldlt().solve(v);
-    fit.per_robot.push_back({robots[static_cast<std::size_t>(j)], 1.0 + ak[0], ak[1], w.error.size()});
+    const PathLengths p = path_lengths(src, robots[static_cast<std::size_t>(j)], gt[static_cast<std::size_t>(j)]);
+    vicon_path += p.vicon_m;
+    odometry_path += p.odometry_m;
+    fit.per_robot.push_back({robots[static_cast<std::size_t>(j)], 1.0 + ak[0], ak[1], w.error.size(),
+                             p.odometry_m > 0.0 ? p.vicon_m / p.odometry_m : 1.0});
   }
   fit.yaw_rate_scale = 1.0 + ntn.ldlt().solve(nty)[0];
+  if (!(odometry_path > 0.0)) throw std::runtime_error("fit_calibration: the odometry reports no travel");
+  fit.speed_scale = vicon_path / odometry_path;
   return fit;
+}
+
+std::vector<int> parse_robot_list(const std::string& text) {
+  std::vector<int> robots;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, comma - start);
+    std::size_t used = 0;
+    int robot = 0;
+    try {
+      robot = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || robot < 1) {
+      throw std::invalid_argument("expected a list of robot numbers such as 1,2,3,4,5, got '" + text + "'");
+    }
+    robots.push_back(robot);
+    start = comma + 1;
+  }
+  return robots;
 }
 
 }  // namespace cairn::mrclam

@@ -13,6 +13,7 @@
 
 #include "cairn/candump/candump.hpp"
 #include "cairn/mrclam/mrclam.hpp"
+#include "cairn/mrclam/range_bearing_config.hpp"
 #include "cairn/odometry/dbc.hpp"
 #include "cairn/odometry/frame_validator.hpp"
 
@@ -182,6 +183,51 @@ DetectionCounts write_detections(const std::filesystem::path& src, const std::st
   return counts;
 }
 
+std::string robot_list(const std::vector<int>& robots) {
+  std::string s;
+  for (const int r : robots) s += (s.empty() ? "" : ", ") + std::to_string(r);
+  return s;
+}
+
+// The calibration of robot `robot`'s recording: the barcode camera's range model and the odometry's yaw-rate
+// scale fitted on `fit_robots` (fit_calibration), the noise values as docs/real-data.md gives them.
+RecordingCalibration mrclam_calibration(const std::filesystem::path& src, int robot, const std::vector<int>& fit_robots) {
+  const CalibrationFit fit = fit_calibration(src, fit_robots);
+  const bool in_sample = std::find(fit_robots.begin(), fit_robots.end(), robot) != fit_robots.end();
+  const std::string on = "robots " + robot_list(fit_robots) +
+                         (in_sample ? " (this robot among them: an in-sample fit)" : " (this robot left out)");
+  char buf[160];
+  RecordingCalibration c;
+  RangeSensorCalibration& r = c.range_sensor;
+  r.model = RangeModel::kDepth;
+  r.offset_m = fit.range_offset;
+  r.scale = fit.range_scale;
+  r.sigma_m = 0.05;
+  r.sigma_per_m = 0.05;
+  r.bearing_sigma_rad = 0.02;
+  r.min_range_m = 0.0;
+  std::snprintf(buf, sizeof buf, "%zu sightings, residual MAD %.3f m", fit.range_samples, fit.range_residual_mad_m);
+  r.provenance = "barcode camera: the range is a depth; offset and scale fitted against Vicon and the surveyed "
+                 "landmarks on " + on + ", " + buf + " (cairn-mrclam calibrate); sigma_m, sigma_per_m, "
+                 "bearing_sigma_rad: chosen from the residuals of all five robots (docs/real-data.md)";
+  OdometryCalibration& o = c.odometry;
+  o.kind = OdometryKind::kDifferential;
+  o.yaw_rate_scale = fit.yaw_rate_scale;
+  o.speed_scale = fit.speed_scale;
+  o.noise.speed_sigma = 0.03;
+  o.noise.speed_sigma_per_mps = 0.0;
+  o.noise.yaw_rate_sigma = 0.02;
+  o.noise.yaw_rate_sigma_per_radps = 0.0;
+  o.noise.yaw_rate_sigma_per_mps = 0.0;
+  o.noise.lateral_sigma = 0.005;
+  o.turn_bias_sigma = 0.2;
+  o.noise.yaw_per_metre_random_walk = 0.01;
+  o.provenance = "iRobot Create wheel odometry: yaw_rate_scale fitted on the 5 s heading changes and speed_scale on "
+                 "the distance driven, against Vicon on " + on + " (cairn-mrclam calibrate); noise densities and the turn-bias prior: chosen from the odometry "
+                 "errors of all five robots against Vicon (docs/real-data.md)";
+  return c;
+}
+
 }  // namespace
 
 std::filesystem::path default_dbc() { return std::filesystem::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc"; }
@@ -296,6 +342,26 @@ EncodeResult encode_robot(const std::filesystem::path& src_dir, int robot, const
   const DetectionCounts det = sightings ? write_detections(src_dir, name, dst) : DetectionCounts{};
   result.detections = det.written;
   result.robot_sightings = det.robots;
+  // The calibration the SLAM runs with, fitted by default on the other robots of the folder (leave one out).
+  std::string calibration;
+  if (sightings) {
+    std::vector<int> fit_robots = options.calibration_robots;
+    if (fit_robots.empty()) {
+      for (int k = 1; k <= 9; ++k) {
+        const std::string n = "Robot" + std::to_string(k);
+        if (k != robot && std::filesystem::exists(src_dir / (n + "_Odometry.dat")) &&
+            std::filesystem::exists(src_dir / (n + "_Groundtruth.dat")) &&
+            std::filesystem::exists(src_dir / (n + "_Measurement.dat"))) {
+          fit_robots.push_back(k);
+        }
+      }
+      if (fit_robots.empty()) {
+        throw std::runtime_error(src_dir.string() + ": no other robot to fit " + name +
+                                 "'s calibration on (give the robots to fit on explicitly)");
+      }
+    }
+    calibration = calibration_yaml(mrclam_calibration(src_dir, robot, fit_robots));
+  }
 
   std::ofstream y(dst / "recording.yaml");
   if (!y) throw std::runtime_error((dst / "recording.yaml").string() + ": cannot write");
@@ -311,10 +377,11 @@ EncodeResult encode_robot(const std::filesystem::path& src_dir, int robot, const
     << "wheels:\n  wheel_radius_m: " << options.wheels.wheel_radius_m << "\n  track_m: " << options.wheels.track_m
     << "\n  ticks_per_rev: " << options.wheels.ticks_per_rev << "\n  rate_hz: " << options.rate_hz
     << "\n  initial_left: " << options.initial_left << "\n  initial_right: " << options.initial_right << "\n"
-    << (sightings ? "detections:\n  file: detections.csv\n  association: known\n  planar: true\n"
+    << (sightings ? "detections:\n  file: detections.csv\n  planar: true\n"
                     "  sensor: {x: 0.0, y: 0.0, z: 0.0, yaw: 0.0}\n"
                     "  landmarks_groundtruth: landmarks_groundtruth.csv\n"
                   : "")
+    << calibration
     << "notes: \"" << name << "_Odometry.dat (t, v, omega; zero-order hold) as left/right wheel ticks of a "
     << "differential drive with the wheels above, integrated exactly per frame and rounded to whole ticks "
     << "(remainder carried), modulo 2^24. No gyro. Ground truth: " << name << "_Groundtruth.dat (Vicon).\"\n";

@@ -1,5 +1,5 @@
 // cairn-mrclam: MRCLAM wheel odometry through cairn's CAN path (README.md).
-//   cairn-mrclam encode SRC_DIR ROBOT OUT_DIR [--rate HZ] [--dbc FILE]
+//   cairn-mrclam encode SRC_DIR ROBOT OUT_DIR [--rate HZ] [--dbc FILE] [--calibration-robots N,N,...]
 //   cairn-mrclam dead-reckon RECORDING_DIR [--tum OUT] [--json] [--dbc FILE]
 //   cairn-mrclam calibrate SRC_DIR ROBOT...
 #include <cstdio>
@@ -19,13 +19,15 @@ namespace {
 
 int usage() {
   std::cerr << "usage:\n"
-               "  cairn-mrclam encode SRC_DIR ROBOT OUT_DIR [--rate HZ] [--dbc FILE]\n"
-               "      RobotN_Odometry.dat -> OUT_DIR/can.log (WHEEL_ENCODERS), groundtruth.tum, recording.yaml\n"
+               "  cairn-mrclam encode SRC_DIR ROBOT OUT_DIR [--rate HZ] [--dbc FILE] [--calibration-robots N,N,...]\n"
+               "      RobotN_Odometry.dat -> OUT_DIR/can.log (WHEEL_ENCODERS), groundtruth.tum, recording.yaml with\n"
+               "      the calibration fitted on the other robots (or on the robots given: 1,2,3,4,5 is in-sample)\n"
                "  cairn-mrclam dead-reckon RECORDING_DIR [--tum OUT] [--json] [--dbc FILE]\n"
                "      replays can.log through the decoder and the rover motion model (no gyro), prints ATE\n"
-               "  cairn-mrclam slam RECORDING_DIR [--tum OUT] [--map OUT] [--timing OUT] [--json] [--set KEY=VALUE]...\n"
+               "  cairn-mrclam slam RECORDING_DIR [--tum OUT] [--map OUT] [--timing OUT] [--json] [--config FILE]\n"
+               "      [--set KEY=VALUE]...\n"
                "      planar EKF-SLAM: CAN motion frames + detections.csv range-bearing updates (MRCLAM, Victoria\n"
-               "      Park; the tuned defaults follow recording.yaml's source.dataset)\n"
+               "      Park) with config/range-bearing.yaml and the recording's calibration\n"
                "  cairn-mrclam calibrate SRC_DIR ROBOT...\n"
                "      fits the range model and the yaw-rate scale against Vicon on the robots given (pooled)\n"
                "  cairn-mrclam victoria-park SRC_DIR OUT_DIR [--dbc FILE]\n"
@@ -41,6 +43,8 @@ int encode(const std::vector<std::string>& a) {
       o.rate_hz = std::stod(a[++i]);
     } else if (a[i] == "--dbc" && i + 1 < a.size()) {
       o.dbc = a[++i];
+    } else if (a[i] == "--calibration-robots" && i + 1 < a.size()) {
+      o.calibration_robots = cairn::mrclam::parse_robot_list(a[++i]);
     } else {
       return usage();
     }
@@ -114,13 +118,14 @@ int calibrate(const std::vector<std::string>& a) {
   const cairn::mrclam::CalibrationFit f = cairn::mrclam::fit_calibration(a[0], robots);
   std::printf("range: r_meas = %.4f + %.4f r cos b over %zu sightings (residual MAD %.3f m)\n", f.range_offset,
               f.range_scale, f.range_samples, f.range_residual_mad_m);
-  std::printf("yaw_rate_scale (pooled least squares): %.4f\n", f.yaw_rate_scale);
+  std::printf("yaw_rate_scale (pooled least squares): %.4f, speed_scale (pooled distance ratio): %.4f\n",
+              f.yaw_rate_scale, f.speed_scale);
   for (const auto& r : f.per_robot) {
-    std::printf("  robot %d alone: yaw_rate_scale %.4f, k %+.4f rad/m, %zu windows\n", r.robot, r.yaw_rate_scale,
-                r.k_rad_per_m, r.windows);
+    std::printf("  robot %d alone: yaw_rate_scale %.4f, k %+.4f rad/m, %zu windows, speed_scale %.4f\n", r.robot,
+                r.yaw_rate_scale, r.k_rad_per_m, r.windows, r.speed_scale);
   }
-  std::printf("--set range_offset=%.4f --set range_scale=%.4f --set yaw_rate_scale=%.4f\n", f.range_offset,
-              f.range_scale, f.yaw_rate_scale);
+  std::printf("--set range_offset_m=%.4f --set range_scale=%.4f --set yaw_rate_scale=%.4f --set speed_scale=%.4f\n",
+              f.range_offset, f.range_scale, f.yaw_rate_scale, f.speed_scale);
   return 0;
 }
 

@@ -159,14 +159,13 @@ class FunctionTask final : public exec::Task {
 };
 
 // What a recording holds, read and decoded before the filter runs: its configuration (wheels or Ackermann
-// geometry, the range-bearing sensor, the association), the DBC decoder, every CAN frame and sighting, the
-// ground truth when there is one, and the start pose.
+// geometry, the range-bearing sensor's pose), the DBC decoder, every CAN frame and sighting, the ground truth
+// when there is one, and the start pose.
 struct Slam2dRecording {
   bool ackermann = false;
   WheelParameters wheels;
   est::AckermannGeometry geometry;
   est::RangeBearingSensor sensor;
-  Association association = Association::kKnown;
   std::unique_ptr<odometry::DbcTables> tables;
   std::unique_ptr<odometry::RoverFrameDecoder> decoder;
   std::vector<hal::CanFrame> frames;
@@ -223,18 +222,23 @@ Slam2dRecording load_recording(const std::filesystem::path& recording, const Sla
     if (!a) throw std::runtime_error(yaml_path.string() + ": ACKERMANN log without an 'ackermann' section");
     rec.geometry.wheelbase_m = a["wheelbase_m"].as<double>();
     rec.geometry.encoder_offset_m = a["encoder_offset_m"].as<double>();
-    if (options.steering_sigma > 0.0) rec.geometry.steering_sigma = options.steering_sigma;
+    rec.geometry.steering_sigma = options.calibration.odometry.steering_sigma;
+  }
+  const bool calibrated_ackermann = options.calibration.odometry.kind == OdometryKind::kAckermann;
+  if (calibrated_ackermann != rec.ackermann) {
+    throw std::runtime_error(yaml_path.string() + ": calibration.odometry.kind is " +
+                             (calibrated_ackermann ? "ackermann" : "differential") + " but can.messages carry " +
+                             (rec.ackermann ? "ACKERMANN" : "WHEEL_ENCODERS") + " frames");
   }
   const YAML::Node dn = root["detections"];
   if (!dn || !dn["file"]) throw std::runtime_error(yaml_path.string() + ": no 'detections' section");
   rec.sensor.planar = dn["planar"] ? dn["planar"].as<bool>() : true;
+  rec.sensor.height_sigma = options.settings.landmark_height_sigma_m;
   if (const YAML::Node s = dn["sensor"]) {
     rec.sensor.eta_body_sensor.t = Eigen::Vector3d(s["x"].as<double>(), s["y"].as<double>(), s["z"].as<double>());
     const double yaw = s["yaw"].as<double>();
     rec.sensor.eta_body_sensor.q = Eigen::Vector4d(std::cos(0.5 * yaw), 0.0, 0.0, std::sin(0.5 * yaw));
   }
-  const std::string assoc = dn["association"] ? dn["association"].as<std::string>() : "known";
-  rec.association = assoc == "known" ? Association::kKnown : Association::kNearestNeighbour;
 
   std::filesystem::path dbc = options.dbc;
   if (dbc.empty() && root["can"] && root["can"]["dbc"]) dbc = root["can"]["dbc"].as<std::string>();
@@ -254,13 +258,12 @@ Slam2dRecording load_recording(const std::filesystem::path& recording, const Sla
   rec.dets = std::move(detections.detections);
   rec.detections_malformed = detections.malformed;
   rec.first_malformed_detection = std::move(detections.first_malformed);
-  if (options.range_is_depth) {
-    // The barcode detector reports the distance along the camera axis (from the barcode's apparent size), not
-    // the Euclidean range: r_meas = offset + scale · r cos(b) (docs/real-data.md). Undone once, before the loop.
-    for (Detection& d : rec.dets) {
-      const double c = std::cos(d.bearing);
-      if (c > 0.1) d.range = (d.range - options.range_offset) / (options.range_scale * c);
-    }
+  // The sensor's range model (calibration.range_sensor), undone once before the loop: r_meas = offset + scale·r,
+  // or for a depth (MRCLAM's barcode ranges, from the barcode's apparent size) offset + scale·r·cos b.
+  const RangeSensorCalibration& rs = options.calibration.range_sensor;
+  for (Detection& d : rec.dets) {
+    const double c = rs.model == RangeModel::kDepth ? std::cos(d.bearing) : 1.0;
+    if (c > 0.1) d.range = (d.range - rs.offset_m) / (rs.scale * c);
   }
   if (std::filesystem::exists(recording / "groundtruth.tum")) {
     const eval::LoadResult g = eval::read_tum((recording / "groundtruth.tum").string());
@@ -297,7 +300,9 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
   const bool ackermann = rec.ackermann;
   const WheelParameters& wheels = rec.wheels;
   const est::RangeBearingSensor& sensor = rec.sensor;
-  const Association association = rec.association;
+  const RangeBearingSettings& settings = options.settings;
+  const RangeSensorCalibration& range_sensor = options.calibration.range_sensor;
+  const OdometryCalibration& odometry = options.calibration.odometry;
   odometry::RoverFrameDecoder* const decoder = rec.decoder.get();
   const std::vector<hal::CanFrame>& frames = rec.frames;
   const std::vector<Detection>& dets = rec.dets;
@@ -312,8 +317,8 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
   run.estimator = std::make_unique<est::Estimator>();
   est::Estimator* const estimator = run.estimator.get();
   est::EstimatorConfig config;
-  config.capacity = options.capacity;
-  const bool yaw_bias = options.estimate_yaw_bias && !ackermann;
+  config.capacity = settings.state_capacity;
+  const bool yaw_bias = settings.estimate_turn_bias && !ackermann;
   config.robot_dim = est::robot::kPoseDim + (yaw_bias ? 1 : 0);
   config.x0.fill(0.0);
   config.x0[0] = start.x();
@@ -321,15 +326,19 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
   config.x0[3] = std::cos(0.5 * start.z());
   config.x0[6] = std::sin(0.5 * start.z());
   config.p0_diag.fill(0.0);
-  for (int k = 0; k < est::robot::kPoseDim; ++k) config.p0_diag[static_cast<std::size_t>(k)] = 1e-8;
-  config.p0_diag[0] = config.p0_diag[1] = 1e-6;
-  if (yaw_bias) config.p0_diag[est::kYawPerMetre] = options.yaw_bias_sigma0 * options.yaw_bias_sigma0;
-  config.update.chi2_gate[2] = options.gate_chi2;
-  config.update.chi2_gate[3] = options.gate_chi2 * 1.23;  // 3 dof at the same tail probability (≈ 11.34/9.21)
+  const double sa = settings.initial_attitude_sigma, sp = settings.initial_position_sigma_m;
+  for (int k = 0; k < est::robot::kPoseDim; ++k) config.p0_diag[static_cast<std::size_t>(k)] = sa * sa;
+  config.p0_diag[0] = config.p0_diag[1] = sp * sp;
+  if (yaw_bias) config.p0_diag[est::kYawPerMetre] = odometry.turn_bias_sigma * odometry.turn_bias_sigma;
+  const double gate2 = settings.gate_chi2(2);
+  config.update.chi2_gate[2] = gate2;
+  config.update.chi2_gate[3] = settings.gate_chi2(3);
   config.delete_after_misses = 0xFFFFFFFFu;  // map management is this runner's (probation), not end_frame's
   if (!ok(estimator->init(config, rig))) throw std::runtime_error("estimator rejects its configuration");
-  const est::UnicycleMotionModel unicycle(options.motion, yaw_bias);
-  const est::AckermannMotionModel ackermann_model(rec.geometry, options.motion);
+  est::PlanarNoise motion_noise = odometry.noise;
+  motion_noise.hold_sigma = settings.planar_hold_sigma;
+  const est::UnicycleMotionModel unicycle(motion_noise, yaw_bias);
+  const est::AckermannMotionModel ackermann_model(rec.geometry, motion_noise);
   const est::MotionModel& model = ackermann ? static_cast<const est::MotionModel&>(ackermann_model)
                                             : static_cast<const est::MotionModel&>(unicycle);
 
@@ -351,9 +360,12 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
   std::array<Candidate, kMaxScan> cand{};
   std::array<int, kMaxScan> to_create{};
 
-  const double sigma_r0 = options.range_sigma, sigma_b = options.bearing_sigma;
+  const double sigma_b = range_sensor.bearing_sigma_rad;
+  const double huber_chi2 = settings.huber_k * settings.huber_k;
+  const double reject_chi2 = settings.reject_chi2();
+  const double new_landmark_chi2 = settings.new_landmark_chi2();
   auto noise_for = [&](double range) {
-    const double sr = sigma_r0 + options.range_sigma_per_m * range;
+    const double sr = range_sensor.sigma_m + range_sensor.sigma_per_m * range;
     Eigen::Matrix3d rr = Eigen::Matrix3d::Zero();
     rr(0, 0) = sr * sr;
     rr(1, 1) = sigma_b * sigma_b;
@@ -405,20 +417,41 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
     }
   };
 
-  // One scan (all detections sharing a time stamp): association, one batched update, then new landmarks.
+  // The block of one sighting of landmark `lid`, robustly weighted (Huber-like): beyond the Mahalanobis distance
+  // huber_k its R is scaled so that its NIS becomes huber_k² (its pull is bounded), beyond the reject quantile it
+  // is dropped; the update's χ² gate then sees only what is left. False when no block was added.
+  auto add_block = [&](est::LandmarkId lid, const est::RangeBearing& z, const Eigen::Matrix3d& rr, int& nb) {
+    const est::LandmarkEntry* e = estimator->landmark(lid);
+    est::MeasurementBlock& b = (*blocks)[static_cast<std::size_t>(nb)];
+    if (e == nullptr || !ok(est::make_range_bearing_block(estimator->state(), *e, sensor, z, rr, b))) return false;
+    Eigen::Matrix3d s3;
+    est::block_innovation(estimator->state(), b, s3);
+    const Eigen::Vector2d y = b.residual.head<2>();
+    const double nis = y.dot(s3.topLeftCorner<2, 2>().inverse() * y);
+    if (nis > reject_chi2) {
+      ++r.gated;
+      return false;
+    }
+    if (nis > huber_chi2) b.r.topLeftCorner<2, 2>() *= nis / huber_chi2 * 1.0001;
+    ++nb;
+    return true;
+  };
+
+  // One scan (all detections sharing a time stamp): association, one batched update, then new landmarks. A
+  // detection with an id is associated by it; one without by gated nearest neighbour.
   auto process_scan = [&](std::size_t first, std::size_t last) {
     const auto t0 = std::chrono::steady_clock::now();
     int nb = 0, nc = 0, ncreate = 0;
     const int landmarks_before = estimator->landmarks().size();
     for (std::size_t k = first; k < last && (k - first) < static_cast<std::size_t>(kMaxScan); ++k) {
       const Detection& d = dets[k];
-      if (!(d.range >= options.min_range && d.range <= options.max_range)) continue;
+      if (!(d.range >= range_sensor.min_range_m && d.range <= range_sensor.max_range_m)) continue;
       ++r.detections_used;
       est::RangeBearing z;
       z.range = d.range;
       z.bearing = d.bearing;
       const Eigen::Matrix3d rr = noise_for(d.range);
-      if (association == Association::kKnown) {
+      if (d.id != 0) {
         const est::LandmarkId lid = known[static_cast<std::size_t>(d.id)];
         if (lid == est::kInvalidLandmarkId) {
           // The first sighting initialises; a second one of the same landmark in this scan waits.
@@ -427,24 +460,7 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
           if (!pending) to_create[static_cast<std::size_t>(ncreate++)] = static_cast<int>(k - first);
           continue;
         }
-        const est::LandmarkEntry* e = estimator->landmark(lid);
-        est::MeasurementBlock& b = (*blocks)[static_cast<std::size_t>(nb)];
-        if (e != nullptr && ok(est::make_range_bearing_block(estimator->state(), *e, sensor, z, rr, b))) {
-          if (options.huber_chi2 > 0.0) {
-            // Huber-like down-weighting: a sighting beyond the inner gate gets its R scaled so that its NIS is
-            // the gate's; the χ² gate of the update then only sees the far outliers (NIS > huber_reject_chi2).
-            Eigen::Matrix3d s3;
-            est::block_innovation(estimator->state(), b, s3);
-            const Eigen::Vector2d y = b.residual.head<2>();
-            const double nis = y.dot(s3.topLeftCorner<2, 2>().inverse() * y);
-            if (nis > options.huber_reject_chi2) {
-              ++r.gated;
-              continue;
-            }
-            if (nis > options.huber_chi2) b.r.topLeftCorner<2, 2>() *= nis / options.huber_chi2 * 1.0001;
-          }
-          ++nb;
-        }
+        (void)add_block(lid, z, rr, nb);
         continue;
       }
       // Gated nearest neighbour over the map (Mahalanobis distance of the innovation).
@@ -468,39 +484,31 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
           best_id = e.id;
         }
       }
-      if (best <= options.gate_chi2) {
+      if (best <= gate2) {
         cand[static_cast<std::size_t>(nc++)] = Candidate{static_cast<int>(k - first), best_id, best};
-      } else if (best > options.new_landmark_chi2) {
+      } else if (best > new_landmark_chi2) {
         to_create[static_cast<std::size_t>(ncreate++)] = static_cast<int>(k - first);
       } else {
         ++r.ambiguous;
       }
     }
-    if (association == Association::kNearestNeighbour) {
-      // One detection per landmark per scan: the closest keeps it, the others are ambiguous.
-      for (int a = 0; a < nc; ++a) {
-        bool keep = true;
-        for (int b = 0; b < nc; ++b) {
-          if (a != b && cand[static_cast<std::size_t>(b)].id == cand[static_cast<std::size_t>(a)].id &&
-              (cand[static_cast<std::size_t>(b)].d2 < cand[static_cast<std::size_t>(a)].d2 ||
-               (cand[static_cast<std::size_t>(b)].d2 == cand[static_cast<std::size_t>(a)].d2 && b < a))) {
-            keep = false;
-          }
-        }
-        if (!keep) {
-          ++r.ambiguous;
-          continue;
-        }
-        const Detection& d = dets[first + static_cast<std::size_t>(cand[static_cast<std::size_t>(a)].det)];
-        est::RangeBearing z;
-        z.range = d.range;
-        z.bearing = d.bearing;
-        const est::LandmarkEntry* e = estimator->landmark(cand[static_cast<std::size_t>(a)].id);
-        if (e != nullptr && ok(est::make_range_bearing_block(estimator->state(), *e, sensor, z, noise_for(d.range),
-                                                             (*blocks)[static_cast<std::size_t>(nb)]))) {
-          ++nb;
-        }
+    // Nearest neighbour: one detection per landmark per scan; the closest keeps it, the others are ambiguous.
+    for (int a = 0; a < nc; ++a) {
+      const Candidate& ca = cand[static_cast<std::size_t>(a)];
+      bool keep = true;
+      for (int b = 0; b < nc; ++b) {
+        const Candidate& cb = cand[static_cast<std::size_t>(b)];
+        if (a != b && cb.id == ca.id && (cb.d2 < ca.d2 || (cb.d2 == ca.d2 && b < a))) keep = false;
       }
+      if (!keep) {
+        ++r.ambiguous;
+        continue;
+      }
+      const Detection& d = dets[first + static_cast<std::size_t>(ca.det)];
+      est::RangeBearing z;
+      z.range = d.range;
+      z.bearing = d.bearing;
+      (void)add_block(ca.id, z, noise_for(d.range), nb);
     }
     est::UpdateResult ur;
     if (ok(estimator->update({}, std::span<const est::MeasurementBlock>(blocks->data(), static_cast<std::size_t>(nb)),
@@ -520,14 +528,16 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
       const Result<est::LandmarkId> id = est::add_range_bearing_landmark(*estimator, sensor, z, noise_for(d.range), desc);
       if (!id.ok()) continue;
       ++r.created;
-      if (association == Association::kKnown) known[static_cast<std::size_t>(d.id)] = id.value();
+      if (d.id != 0) known[static_cast<std::size_t>(d.id)] = id.value();
     }
-    if (options.probation_scans > 0) {
+    if (settings.probation_scans > 0) {
+      // Probation of the landmarks started from detections without an id (feature_id 0): clutter goes.
       const std::uint32_t frame = estimator->frame();
       for (int i = estimator->landmarks().size() - 1; i >= 0; --i) {
         const est::LandmarkEntry& e = estimator->landmarks().at(i);
-        if (frame - e.created_frame >= static_cast<std::uint32_t>(options.probation_scans) &&
-            e.hits < static_cast<std::uint32_t>(options.probation_hits)) {
+        if (e.descriptor.feature_id == 0 &&
+            frame - e.created_frame >= static_cast<std::uint32_t>(settings.probation_scans) &&
+            e.hits < static_cast<std::uint32_t>(settings.probation_min_hits)) {
           if (ok(estimator->remove_landmark(e.id))) ++r.removed;
         }
       }
@@ -598,11 +608,14 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
         const double dt = (w.time - prev_wheel).seconds_f();
         prev_wheel = w.time;
         const BodyRates rates = body_rates_from_ticks(w.left_delta, w.right_delta, dt, wheels);
-        ev = MotionEvent{w.time, est::make_unicycle_input(rates.forward_speed, options.yaw_rate_scale * rates.yaw_rate),
+        ev = MotionEvent{w.time,
+                         est::make_unicycle_input(odometry.speed_scale * rates.forward_speed,
+                                                  odometry.yaw_rate_scale * rates.yaw_rate),
                          !(w.left_fault || w.right_fault), true};
       } else if (sample.kind == odometry::SampleKind::kAckermann && ackermann) {
         const odometry::AckermannSample& a = sample.ackermann;
-        ev = MotionEvent{a.time, est::make_ackermann_input(a.speed, a.steering_angle), a.valid, false};
+        ev = MotionEvent{a.time, est::make_ackermann_input(odometry.speed_scale * a.speed, a.steering_angle), a.valid,
+                         false};
       } else {
         continue;
       }
@@ -685,7 +698,6 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
 // trajectory, aligned and unaligned, and the landmark RMS after alignment.
 void score_run(const Slam2dRecording& rec, const Slam2dRun& run, const Slam2dOptions& options, Slam2dResult& r) {
   const est::Estimator& estimator = *run.estimator;
-  const Association association = rec.association;
   const eval::Trajectory& gt = rec.gt;
   const std::vector<GtLandmark>& gt_landmarks = rec.gt_landmarks;
   const double nees_sum = run.nees_sum;
@@ -695,8 +707,8 @@ void score_run(const Slam2dRecording& rec, const Slam2dRun& run, const Slam2dOpt
   r.nees_mean = r.nees_count > 0 ? nees_sum / static_cast<double>(r.nees_count) : 0.0;
   for (const est::LandmarkEntry& e : estimator.landmarks().entries()) {
     MapPoint m;
-    m.source_id = association == Association::kKnown ? static_cast<std::int64_t>(e.descriptor.feature_id)
-                                                      : static_cast<std::int64_t>(e.id);
+    m.identified = e.descriptor.feature_id != 0;
+    m.source_id = m.identified ? static_cast<std::int64_t>(e.descriptor.feature_id) : static_cast<std::int64_t>(e.id);
     m.x = estimator.state().mean()(e.offset);
     m.y = estimator.state().mean()(e.offset + 1);
     m.var_x = estimator.state().cov(e.offset, e.offset);
@@ -714,7 +726,7 @@ void score_run(const Slam2dRecording& rec, const Slam2dRun& run, const Slam2dOpt
       double sum = 0.0;
       for (const MapPoint& m : r.map) {
         for (const GtLandmark& g : gt_landmarks) {
-          if (g.id != m.source_id) continue;
+          if (!m.identified || g.id != m.source_id) continue;
           const Eigen::Vector3d p = r.aligned.alignment.apply(Eigen::Vector3d(m.x, m.y, 0.0));
           sum += (p.head<2>() - Eigen::Vector2d(g.x, g.y)).squaredNorm();
           ++r.landmarks_compared;
@@ -727,64 +739,10 @@ void score_run(const Slam2dRecording& rec, const Slam2dRun& run, const Slam2dOpt
 
 }  // namespace
 
-Slam2dOptions mrclam_slam_options() {
-  // Tuned on all five robots together (docs/real-data.md): densities from the odometry's 1 s heading and
-  // distance errors against Vicon, R from the barcode residuals against the surveyed landmarks (bearing MAD
-  // ≈ 0.011 rad, range MAD growing from 0.05 m near to 0.2 m at 5 m), the turn-per-metre bias state for the
-  // robots' systematic veer (0.15-0.3 rad per metre on three of them), and a Huber-like down-weighting of
-  // large innovations for the heavy-tailed ranges.
+Slam2dOptions load_slam_options(const std::filesystem::path& recording, const std::filesystem::path& config) {
   Slam2dOptions o;
-  o.motion.speed_sigma = 0.03;
-  o.motion.speed_sigma_per_mps = 0.0;
-  o.motion.yaw_rate_sigma = 0.02;
-  o.motion.yaw_rate_sigma_per_radps = 0.0;
-  o.motion.yaw_rate_sigma_per_mps = 0.0;
-  o.motion.lateral_sigma = 0.005;
-  o.motion.yaw_per_metre_random_walk = 0.01;
-  o.estimate_yaw_bias = true;
-  o.yaw_bias_sigma0 = 0.2;
-  // σ_r after the depth correction below: 0.05 + 0.05 r, 1.5-3x the robust spread of the corrected ranges
-  // (1.48 MAD 0.05-0.12 m at 1-7 m), so that their heavy tail does not pull (0.03-0.08 per metre measured).
-  o.range_sigma = 0.05;
-  o.range_sigma_per_m = 0.05;
-  o.bearing_sigma = 0.02;
-  // The barcode ranges are depths along the camera axis (r cos b, from the barcode's apparent size): against
-  // Vicon and the surveyed landmarks, all five robots pooled, r_meas = 0.118 + 1.005 r cos b (residual MAD
-  // 0.046 m, against 0.067-0.134 m for r_meas = r). One calibration for every robot.
-  o.range_is_depth = true;
-  o.range_offset = 0.118;
-  o.range_scale = 1.005;
-  // The odometry over-reports turns: a least-squares fit of the 1 s heading changes against Vicon gives
-  // ω_true ≈ (0.87-0.94) ω_odometry on all five robots (pooled 0.897); 0.95 is the common value used, chosen by
-  // running the SLAM on all five. Left out of that choice, robot 2 gets 1.0 and 0.26 m (docs/real-data.md).
-  o.yaw_rate_scale = 0.95;
-  o.gate_chi2 = 9.21;
-  // Heavy-tailed barcode ranges: down-weight beyond 1σ (Mahalanobis) rather than accept-or-reject, drop
-  // beyond NIS 60 (about 7.7σ).
-  o.huber_chi2 = 1.0;
-  o.huber_reject_chi2 = 60.0;
-  o.capacity = 8 + 3 * 20 + 8;
-  return o;
-}
-
-Slam2dOptions victoria_slam_options() {
-  Slam2dOptions o;
-  o.motion.speed_sigma = 0.05;
-  o.motion.speed_sigma_per_mps = 0.05;
-  o.motion.yaw_rate_sigma = 0.005;
-  o.motion.yaw_rate_sigma_per_radps = 0.0;
-  o.motion.yaw_rate_sigma_per_mps = 0.0;
-  o.motion.lateral_sigma = 0.1;
-  o.steering_sigma = 0.02;
-  o.range_sigma = 0.5;
-  o.bearing_sigma = 0.02;
-  o.gate_chi2 = 9.21;
-  o.new_landmark_chi2 = 40.0;
-  o.max_range = 30.0;
-  o.min_range = 1.0;
-  o.probation_scans = 20;
-  o.probation_hits = 3;
-  o.capacity = 7 + 3 * 512;
+  o.settings = read_range_bearing_settings(config.empty() ? default_range_bearing_config() : config);
+  o.calibration = read_recording_calibration(recording);
   return o;
 }
 
@@ -792,38 +750,57 @@ bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
   const std::size_t eq = kv.find('=');
   if (eq == std::string::npos) return false;
   const std::string k = kv.substr(0, eq);
+  const std::string text = kv.substr(eq + 1);
   double v = 0.0;
+  std::size_t used = 0;
   try {
-    v = std::stod(kv.substr(eq + 1));
+    v = std::stod(text, &used);
   } catch (const std::exception&) {
     return false;
   }
-  if (k == "speed_sigma") o.motion.speed_sigma = v;
-  else if (k == "speed_sigma_per_mps") o.motion.speed_sigma_per_mps = v;
-  else if (k == "yaw_rate_sigma") o.motion.yaw_rate_sigma = v;
-  else if (k == "yaw_rate_sigma_per_radps") o.motion.yaw_rate_sigma_per_radps = v;
-  else if (k == "yaw_rate_sigma_per_mps") o.motion.yaw_rate_sigma_per_mps = v;
-  else if (k == "lateral_sigma") o.motion.lateral_sigma = v;
-  else if (k == "steering_sigma") o.steering_sigma = v;
-  else if (k == "range_sigma") o.range_sigma = v;
-  else if (k == "range_sigma_per_m") o.range_sigma_per_m = v;
-  else if (k == "bearing_sigma") o.bearing_sigma = v;
-  else if (k == "gate_chi2") o.gate_chi2 = v;
-  else if (k == "new_landmark_chi2") o.new_landmark_chi2 = v;
-  else if (k == "min_range") o.min_range = v;
-  else if (k == "max_range") o.max_range = v;
-  else if (k == "probation_scans") o.probation_scans = static_cast<int>(v);
-  else if (k == "probation_hits") o.probation_hits = static_cast<int>(v);
-  else if (k == "capacity") o.capacity = static_cast<int>(v);
-  else if (k == "yaw_rate_scale") o.yaw_rate_scale = v;
-  else if (k == "range_is_depth") o.range_is_depth = v != 0.0;
-  else if (k == "range_offset") o.range_offset = v;
-  else if (k == "range_scale") o.range_scale = v;
-  else if (k == "huber_chi2") o.huber_chi2 = v;
-  else if (k == "huber_reject_chi2") o.huber_reject_chi2 = v;
-  else if (k == "estimate_yaw_bias") o.estimate_yaw_bias = v != 0.0;
-  else if (k == "yaw_bias_sigma0") o.yaw_bias_sigma0 = v;
-  else if (k == "yaw_per_metre_random_walk") o.motion.yaw_per_metre_random_walk = v;
+  if (used != text.size() || !std::isfinite(v)) return false;
+  RangeBearingSettings& s = o.settings;
+  RangeSensorCalibration& r = o.calibration.range_sensor;
+  OdometryCalibration& d = o.calibration.odometry;
+  auto probability = [&](double& out) {
+    if (!(v > 0.0 && v < 1.0)) return false;
+    out = v;
+    return true;
+  };
+  // Settings (config/range-bearing.yaml).
+  if (k == "gate_probability") return probability(s.gate_probability);
+  if (k == "new_landmark_probability") return probability(s.new_landmark_probability);
+  if (k == "reject_probability") return probability(s.reject_probability);
+  if (k == "huber_k") s.huber_k = v;
+  else if (k == "probation_scans") s.probation_scans = static_cast<int>(v);
+  else if (k == "probation_min_hits") s.probation_min_hits = static_cast<int>(v);
+  else if (k == "state_capacity") s.state_capacity = static_cast<int>(v);
+  else if (k == "initial_position_sigma_m") s.initial_position_sigma_m = v;
+  else if (k == "initial_attitude_sigma") s.initial_attitude_sigma = v;
+  else if (k == "height_sigma_m") s.landmark_height_sigma_m = v;
+  else if (k == "planar_hold_sigma") s.planar_hold_sigma = v;
+  else if (k == "estimate_turn_bias") s.estimate_turn_bias = v != 0.0;
+  // Calibration of the range sensor (recording.yaml calibration.range_sensor).
+  else if (k == "range_is_depth") r.model = v != 0.0 ? RangeModel::kDepth : RangeModel::kEuclidean;
+  else if (k == "range_offset_m") r.offset_m = v;
+  else if (k == "range_scale") r.scale = v;
+  else if (k == "range_sigma_m") r.sigma_m = v;
+  else if (k == "range_sigma_per_m") r.sigma_per_m = v;
+  else if (k == "bearing_sigma_rad") r.bearing_sigma_rad = v;
+  else if (k == "min_range_m") r.min_range_m = v;
+  else if (k == "max_range_m") r.max_range_m = v;
+  // Calibration of the odometry (calibration.odometry).
+  else if (k == "yaw_rate_scale") d.yaw_rate_scale = v;
+  else if (k == "speed_scale") d.speed_scale = v;
+  else if (k == "speed_sigma_mps") d.noise.speed_sigma = v;
+  else if (k == "speed_sigma_per_mps") d.noise.speed_sigma_per_mps = v;
+  else if (k == "yaw_rate_sigma_radps") d.noise.yaw_rate_sigma = v;
+  else if (k == "yaw_rate_sigma_per_radps") d.noise.yaw_rate_sigma_per_radps = v;
+  else if (k == "yaw_rate_sigma_per_mps") d.noise.yaw_rate_sigma_per_mps = v;
+  else if (k == "lateral_sigma_mps") d.noise.lateral_sigma = v;
+  else if (k == "turn_bias_sigma_rad_per_m") d.turn_bias_sigma = v;
+  else if (k == "turn_bias_random_walk") d.noise.yaw_per_metre_random_walk = v;
+  else if (k == "steering_sigma_rad") d.steering_sigma = v;
   else return false;
   return true;
 }

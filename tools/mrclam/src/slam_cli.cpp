@@ -27,17 +27,19 @@ void print_eval(const char* label, const eval::EvalResult& e) {
 
 int slam_usage(const char* prog) {
   std::cerr << "usage: " << prog
-            << " --recording DIR [--out TRAJ.tum] [--map OUT] [--timing OUT] [--json] [--set KEY=VALUE]...\n"
+            << " --recording DIR [--out TRAJ.tum] [--map OUT] [--timing OUT] [--json] [--config FILE]\n"
+               "    [--set KEY=VALUE]...\n"
                "  planar EKF-SLAM of a recording: its CAN motion frames (WHEEL_ENCODERS or ACKERMANN) and its\n"
-               "  detections.csv as range-bearing updates, run by fsw/exec's executive on logical time; the tuned\n"
-               "  defaults follow recording.yaml's source.dataset (keys for --set: docs/real-data.md)\n"
+               "  detections.csv as range-bearing updates, run by fsw/exec's executive on logical time; the settings\n"
+               "  of --config (default config/range-bearing.yaml) with the recording's own calibration\n"
+               "  (recording.yaml calibration:); --set overrides one value of either (keys: docs/real-data.md)\n"
                "  (DIR may also come first without --recording; --tum is the same as --out)\n";
   return 2;
 }
 
 int slam_command(const char* prog, const std::vector<std::string>& a) {
   if (a.empty()) return slam_usage(prog);
-  std::string tum, map, timing;
+  std::string tum, map, timing, config;
   std::vector<std::string> sets;
   bool json = false;
   for (std::size_t i = 1; i < a.size(); ++i) {
@@ -46,6 +48,8 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
       tum = a[++i];
     } else if (a[i] == "--map" && has_value) {
       map = a[++i];
+    } else if (a[i] == "--config" && has_value) {
+      config = a[++i];
     } else if (a[i] == "--set" && has_value) {
       sets.push_back(a[++i]);
     } else if (a[i] == "--timing" && has_value) {
@@ -62,11 +66,7 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
       return slam_usage(prog);
     }
   }
-  std::ifstream in(a[0] + "/recording.yaml");
-  const std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const bool victoria = yaml.find("dataset: victoria-park") != std::string::npos;
-  Slam2dOptions o =
-      victoria ? victoria_slam_options() : mrclam_slam_options();
+  Slam2dOptions o = load_slam_options(a[0], config);
   for (const std::string& kv : sets) {
     if (!set_slam_option(o, kv)) {
       std::cerr << prog << ": unknown option '" << kv << "'\n";

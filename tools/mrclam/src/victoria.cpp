@@ -12,6 +12,7 @@
 #include "cairn/candump/candump.hpp"
 #include "cairn/eval/trajectory.hpp"
 #include "cairn/mrclam/mrclam.hpp"
+#include "cairn/mrclam/range_bearing_config.hpp"
 #include "cairn/mrclam/slam2d.hpp"
 #include "cairn/odometry/dbc.hpp"
 #include "cairn/odometry/frame_validator.hpp"
@@ -49,6 +50,35 @@ std::vector<std::vector<double>> read_table(const std::filesystem::path& path, s
 }
 
 std::int64_t to_ns(double seconds) { return std::llround(seconds * 1e6) * 1000; }  // whole µs, as in can.log
+
+// The laser tree detector's and the car's calibration (docs/real-data.md, "Victoria Park"). The dataset has no
+// tree map and its GPS no heading, so none of these can be fitted against a reference; each says where it is from.
+RecordingCalibration victoria_calibration() {
+  RecordingCalibration c;
+  RangeSensorCalibration& r = c.range_sensor;
+  r.model = RangeModel::kEuclidean;
+  r.offset_m = 0.0;
+  r.scale = 1.0;
+  r.sigma_m = 0.5;
+  r.sigma_per_m = 0.0;
+  r.bearing_sigma_rad = 0.02;
+  r.min_range_m = 1.0;
+  r.max_range_m = 30.0;
+  r.provenance = "SICK laser, trees extracted from its scans (measurements.dat): no range model to correct "
+                 "(offset 0, scale 1); sigma_m, bearing_sigma_rad, min/max range: chosen for this recording "
+                 "(no tree map to fit them against; docs/real-data.md)";
+  OdometryCalibration& o = c.odometry;
+  o.kind = OdometryKind::kAckermann;
+  o.speed_scale = 1.0;
+  o.noise.speed_sigma = 0.05;
+  o.noise.speed_sigma_per_mps = 0.05;
+  o.noise.yaw_rate_sigma = 0.005;
+  o.noise.lateral_sigma = 0.1;
+  o.steering_sigma = 0.02;
+  o.provenance = "the car's rear-left wheel encoder and steering angle (inputs.dat): speed scale 1; noise "
+                 "densities chosen for this recording (GPS has no heading to fit them against; docs/real-data.md)";
+  return c;
+}
 
 }  // namespace
 
@@ -150,8 +180,9 @@ VictoriaConvertResult convert_victoria_park(const std::filesystem::path& src, co
     << "ackermann:\n  wheelbase_m: 2.83\n  encoder_offset_m: 0.76\n"
     << "initial_pose: {x: 0.0, y: 0.0, yaw: 0.0}\n"
     << "groundtruth:\n  file: groundtruth.tum\n  pose_of: gps\n  format: tum\n"
-    << "detections:\n  file: detections.csv\n  association: nearest\n  planar: true\n"
+    << "detections:\n  file: detections.csv\n  planar: true\n"
     << "  sensor: {x: 3.78, y: 0.50, z: 0.0, yaw: 0.0}\n"
+    << calibration_yaml(victoria_calibration())
     << "notes: \"inputs.dat (t, encoder speed, steering) as ACKERMANN frames (zero-order hold); "
     << "measurements.dat trees (range, bearing - pi/2, diameter) in detections.csv; gps.dat positions in "
     << "groundtruth.tum with identity rotations (GPS has no heading; unreliable, with gaps); fixes jumping "

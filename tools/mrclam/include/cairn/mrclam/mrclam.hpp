@@ -92,6 +92,10 @@ struct GroundTruthSample {
 
 struct EncodeOptions {
   WheelParameters wheels{};
+  // The robots whose data the fitted calibrations (fit_calibration) written into recording.yaml come from.
+  // Empty: every other robot of the source folder (leave one robot out), so that a recording never carries a
+  // number fitted on its own data; {1, 2, 3, 4, 5} gives the pooled, in-sample fit.
+  std::vector<int> calibration_robots;
   double rate_hz = 100.0;  // the ICD's WHEEL_ENCODERS period is 10 ms
   // Counts at the first frame. Real encoders start anywhere; starting close below 2^24 makes every robot's
   // counters roll over within its first metres, so the replay exercises the rollover path.
@@ -114,7 +118,9 @@ struct EncodeResult {
 // One frame per 1/rate_hz from the first to the last odometry time. The odometry is a zero-order hold (each
 // sample holds until the next), integrated exactly over each frame interval. Writes DST/can.log (candump -L,
 // 6 fraction digits), DST/groundtruth.tum (every Vicon pose, z = 0), DST/detections.csv (landmark sightings by
-// subject; the other robots left out), DST/landmarks_groundtruth.csv and DST/recording.yaml. Throws on errors.
+// subject; the other robots left out), DST/landmarks_groundtruth.csv and DST/recording.yaml, whose calibration
+// section (range model and noise of the barcode camera, the odometry's scales and noise) is written when the
+// source has sightings. Throws on errors.
 EncodeResult encode_robot(const std::filesystem::path& src_dir, int robot, const std::filesystem::path& dst,
                           const EncodeOptions& options = {});
 
@@ -156,25 +162,33 @@ DeadReckonResult dead_reckon(const std::filesystem::path& recording, const DeadR
 
 // ---- calibration (docs/real-data.md) ----
 
-// The two calibrations of mrclam_slam_options(), fitted against Vicon on the robots given (pooled), from the
-// source files (RobotN_Groundtruth/Measurement/Odometry.dat, Barcodes.dat, Landmark_Groundtruth.dat):
+// The fitted calibrations that `encode` writes into a recording (recording.yaml calibration:), fitted against
+// Vicon on the robots given (pooled), from the source files (RobotN_Groundtruth/Measurement/Odometry.dat,
+// Barcodes.dat, Landmark_Groundtruth.dat):
 //   range:     r_meas = offset + scale · r cos b, ordinary least squares over every landmark sighting with Vicon
 //              within 50 ms on both sides; r, b the surveyed landmark's range and bearing from the Vicon pose;
-//   turn rate: the 1 s heading changes against Vicon, e = a ∫ω dt + k ∫v dt (one a, a k per robot), windows
-//              with |e| ≥ 0.5 rad left out; yaw_rate_scale = 1 + a.
+//   turn rate: the 5 s heading changes against Vicon, e = a ∫ω dt + k ∫v dt (one a, a k per robot), windows
+//              with |e| ≥ 0.5·√5 rad left out; yaw_rate_scale = 1 + a;
+//   speed:     the distance Vicon drove over the distance the odometry reports (∫|v| dt), summed over 1 s steps
+//              of every robot given; speed_scale = their ratio.
 // tools/mrclam/fit_calibration.py is the same fit in numpy. Throws std::runtime_error on missing files.
 struct RobotTurnFit {
   int robot = 0;
   double yaw_rate_scale = 1.0;  // 1 + a of this robot alone
   double k_rad_per_m = 0.0;
   std::size_t windows = 0;
+  double speed_scale = 1.0;     // Vicon distance over odometry distance, this robot alone
 };
 struct CalibrationFit {
   double range_offset = 0.0, range_scale = 1.0, range_residual_mad_m = 0.0;
   std::size_t range_samples = 0;
   double yaw_rate_scale = 1.0;  // pooled
+  double speed_scale = 1.0;     // pooled
   std::vector<RobotTurnFit> per_robot;
 };
 [[nodiscard]] CalibrationFit fit_calibration(const std::filesystem::path& src_dir, const std::vector<int>& robots);
+
+// "1,2,3" → {1, 2, 3}; throws std::invalid_argument on anything else (an empty list, a robot below 1).
+[[nodiscard]] std::vector<int> parse_robot_list(const std::string& text);
 
 }  // namespace cairn::mrclam

@@ -2,7 +2,8 @@
 // Planar EKF-SLAM on real recordings (docs/real-data.md): a recording's CAN log (WHEEL_ENCODERS for MRCLAM, ACKERMANN
 // for Victoria Park) through the rover decoder and a planar motion model, and its detections.csv
 // (docs/recording-format.md) as range-bearing updates of XYZ landmarks in cairn's Estimator, with known
-// association (MRCLAM barcodes) or gated nearest neighbour (Victoria Park trees).
+// association (MRCLAM barcodes) or gated nearest neighbour (Victoria Park trees). The same settings for every
+// recording (config/range-bearing.yaml); what differs is the recording's calibration (range_bearing_config.hpp).
 //
 // Ground-side runner: it reads files and allocates while loading; the replay loop itself (decoder, motion
 // model, association, estimator) runs between `heap_arm` and `heap_disarm` and touches no heap — the
@@ -17,58 +18,38 @@
 #include "cairn/estimation/planar_motion_model.hpp"
 #include "cairn/eval/metrics.hpp"
 #include "cairn/eval/trajectory.hpp"
+#include "cairn/mrclam/range_bearing_config.hpp"
 
 namespace cairn::mrclam {
 
+// How each detection is associated follows the detection itself: one with a landmark id (MRCLAM's barcodes) by
+// that id, one without (id 0: Victoria Park's trees) by gated nearest neighbour over the map.
 enum class Association { kKnown, kNearestNeighbour };
 
 struct Slam2dOptions {
-  estimation::PlanarNoise motion{};             // unicycle / Ackermann process noise
-  double steering_sigma = 0.0;                  // rad; > 0 overrides the Ackermann geometry's default
-  double range_sigma = 0.05;                    // m
-  double range_sigma_per_m = 0.0;               // σ_r grows with range
-  double bearing_sigma = 0.03;                  // rad
-  // The detections' range is a depth along the sensor axis with an affine error: r_meas = offset + scale·r·cos b.
-  bool range_is_depth = false;
-  double range_offset = 0.0;                    // m
-  double range_scale = 1.0;
-  double gate_chi2 = 9.21;                      // per-block χ² gate (2 dof, 99 %)
-  // Known association: sightings with NIS above huber_chi2 get R scaled to bring their NIS down to it
-  // (0: off); above huber_reject_chi2 they are dropped.
-  double huber_chi2 = 0.0;
-  double huber_reject_chi2 = 1e9;
-  double min_range = 0.0;                       // detections outside [min, max] are skipped
-  double max_range = 1e9;
-  // Nearest neighbour: a detection farther than `new_landmark_chi2` (Mahalanobis², 2 dof) from every landmark
-  // starts a new one; between the gate and this it is ambiguous and dropped.
-  double new_landmark_chi2 = 30.0;
-  // Nearest neighbour: a landmark seen fewer than `probation_hits` times in the `probation_scans` scans after
-  // its creation is clutter and removed.
-  int probation_scans = 0;
-  int probation_hits = 0;
-  int capacity = 1536;                          // EKF state capacity
-  // Unicycle only: estimate the turn-per-metre bias of the odometry (UnicycleMotionModel, robot_dim 8).
-  bool estimate_yaw_bias = false;
-  double yaw_bias_sigma0 = 0.2;                 // rad/m, its prior σ
-  // Unicycle: the wheel odometry's yaw rate is scaled by this before use (a track width off by 1/scale).
-  double yaw_rate_scale = 1.0;
+  RangeBearingSettings settings{};         // config/range-bearing.yaml (read_range_bearing_settings)
+  RecordingCalibration calibration{};      // recording.yaml's calibration (read_recording_calibration)
   bool record_timing = true;
-  Duration max_dt = Duration::milliseconds(20); // ground-truth association window
+  Duration max_dt = Duration::milliseconds(20); // ground-truth association window (scoring, not the filter)
   std::filesystem::path dbc;                    // empty: recording.yaml's can.dbc, else config/rover.dbc
   std::size_t max_frames = 0;                   // 0: whole log (tests may cut it short)
   void (*heap_arm)() = nullptr;                 // called once the replay loop starts (after every allocation)
   void (*heap_disarm)() = nullptr;              // called when it ends
 };
 
-// The defaults tuned for each dataset (the same for all five MRCLAM robots); docs/real-data.md says how.
-[[nodiscard]] Slam2dOptions mrclam_slam_options();
-[[nodiscard]] Slam2dOptions victoria_slam_options();
+// The options of one recording: the settings of `config` (empty: config/range-bearing.yaml) and the recording's
+// own calibration. Throws std::runtime_error naming the file, line and key of a bad value, or saying that a
+// recording without a calibration section must be converted again.
+[[nodiscard]] Slam2dOptions load_slam_options(const std::filesystem::path& recording,
+                                              const std::filesystem::path& config = {});
 
-// Sets one option from "key=value" (keys: docs/real-data.md); false for an unknown key or a bad value.
+// Sets one setting or calibration value from "key=value", an explicit override of what the files say (keys:
+// docs/real-data.md); false for an unknown key or a bad value.
 [[nodiscard]] bool set_slam_option(Slam2dOptions& options, const std::string& key_value);
 
 struct MapPoint {
-  std::int64_t source_id = 0;  // the dataset's landmark id (known association), else the estimator's id
+  std::int64_t source_id = 0;  // the detections' landmark id when they carry one, else the estimator's id
+  bool identified = false;     // source_id is the detections' id
   double x = 0.0, y = 0.0;
   double var_x = 0.0, var_y = 0.0;
 };

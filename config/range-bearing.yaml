@@ -1,0 +1,54 @@
+# cairn range-bearing pipeline: the settings of the planar EKF-SLAM that `cairn-slam` / `cairn-mrclam slam` run on
+# recordings with point detections (MRCLAM's barcode camera, Victoria Park's laser trees, ...). One file for every
+# recording: nothing here describes a sensor or a vehicle. What differs between recordings is calibration (the
+# range sensor's model and noise, the odometry's scales and noise densities) and lives in the recording
+# (recording.yaml `calibration:`, docs/recording-format.md). Every key is documented in docs/configuration.md
+# ("Range-bearing settings"); unknown keys are errors. `--config FILE` gives another file, `--set KEY=VALUE` one value.
+format: cairn-range-bearing-config
+version: 1
+
+association:
+  # χ² gate of the update, and nearest neighbour's acceptance region (detections without an id): a sighting of
+  # its landmark falls inside with this probability. χ²(2) quantile 9.21, χ²(3) 11.34. The textbook 99 % gate.
+  gate_probability: 0.99
+  # Nearest neighbour: a detection outside this region of every landmark starts a new landmark; between the gate
+  # and it, it is ambiguous and dropped. χ²(2) quantile 27.6 (1 - 1e-6: a sighting of a mapped landmark lands
+  # beyond it once in a million). Chosen default; on Victoria Park 1 - 1e-6 ... 1 - 1e-9 give 4.49 m (measured).
+  new_landmark_probability: 0.999999
+
+robust:
+  # Every sighting's R is scaled up beyond this Mahalanobis distance, so that its NIS becomes huber_k² (Huber's
+  # weight: the pull of a large residual is bounded, not cut off). 1.345 is Huber's constant for 95 % efficiency
+  # at the normal distribution (Huber 1964; Hampel et al. 1986). The barcode ranges are heavy-tailed.
+  huber_k: 1.345
+  # A sighting beyond this quantile (χ²(2) 27.6, about 5σ) is dropped, not down-weighted: the same one-in-a-million
+  # line as new_landmark_probability. Chosen default.
+  reject_probability: 0.999999
+
+landmarks:
+  # A landmark started from a detection without an id (nearest neighbour) that is seen fewer than
+  # probation_min_hits times in the probation_scans scans after its creation is clutter and removed. Identified
+  # landmarks (the detector gave their id) are never on probation. Chosen default: a real landmark in range is
+  # seen in most scans; 3 of 20 removes one-off returns and keeps anything seen repeatedly.
+  probation_scans: 20
+  probation_min_hits: 3
+  # Planar mode: the landmark height is not observed; it is set to the sensor's and given this σ so that the
+  # covariance stays positive definite (any value ≫ the planar errors; it never enters the 2-row updates).
+  height_sigma_m: 1.0
+
+filter:
+  # EKF states: the robot block (7, +1 with the turn bias) and up to 512 landmarks of 3 states. A map larger than
+  # that gets no more landmarks (counted); Victoria Park's peaks at about 300. The cost is that of the states in
+  # use, not of the capacity.
+  state_capacity: 1544
+  # The start pose is given (ground truth at the first frame, or the recording's initial_pose): 1 mm, and 1e-4 on
+  # the other pose states. A prior, not a fitted value; any value much below the odometry's first-second error.
+  initial_position_sigma_m: 0.001
+  initial_attitude_sigma: 0.0001
+  # Planar mode: z, q_x and q_y get this random walk (per √s) so that P stays positive definite; their mean
+  # stays exactly 0 (docs/real-data.md, "Planar mode").
+  planar_hold_sigma: 1.0e-5
+  # Differential drive: estimate the odometry's turn per metre k (unequal wheel diameters: a veer that white
+  # rate noise cannot describe) as an 8th robot state; its prior σ and random walk are the vehicle's calibration.
+  # The Ackermann model has no such state.
+  estimate_turn_bias: true
