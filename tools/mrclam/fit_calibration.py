@@ -1,26 +1,32 @@
 #!/usr/bin/python3
-"""Fits the two MRCLAM calibrations of mrclam_slam_options() against Vicon, on a chosen set of robots.
+"""Fits the MRCLAM calibrations that `cairn-mrclam encode` writes into a recording, against Vicon, on a set of robots.
 
   range:     r_meas = offset + scale * r * cos(b)   (the barcode range is a depth along the optical axis)
-  turn rate: the 1 s heading change against Vicon, e = a * int(w dt) + k * int(v dt); yaw_rate_scale = 1 + a
+  turn rate: the 5 s heading change against Vicon, e = a * int(w dt) + k * int(v dt); yaw_rate_scale = 1 + a
+  speed:     speed_scale = the distance Vicon drove / the distance the odometry reports (1 s steps, pooled)
+  noise:     the RMS of what the turn and speed fits leave of the 5 s window errors, per sqrt(5 s)
 
-Usage:  /usr/bin/python3 tools/mrclam/fit_calibration.py SRC_DIR ROBOT... [--json] [--measured-bearing]
+Usage:  /usr/bin/python3 tools/mrclam/fit_calibration.py SRC_DIR ROBOT... [--json] [--measured-bearing] [--window S]
         SRC_DIR = ../shared/data/mrclam-ds6; ROBOT = 1..5 (the robots to fit on, pooled)
 
 Range: every landmark sighting (subjects 6-20) with Vicon on both sides within 50 ms; r and b are the range
 and bearing of the surveyed landmark from the interpolated Vicon pose (the camera at the robot centre); an
-ordinary least-squares line through (r cos b, r_meas), every sighting. This reproduces the pooled five-robot
-values in mrclam_slam_options() (0.118 + 1.005 r cos b, residual MAD 0.046 m). `--measured-bearing` uses the
-measured bearing for b instead (what the runner uses when it inverts the model).
+ordinary least-squares line through (r cos b, r_meas), every sighting (all five robots: 0.1185 + 1.0048 r cos b,
+residual MAD 0.046 m). `--measured-bearing` uses the measured bearing for b instead (what the runner uses when it
+inverts the model).
 
-Turn rate: 1 s windows stepped by 1 s over the Vicon record; int(w dt), int(v dt) from the odometry (zero-order
+Turn rate: 5 s windows stepped by 5 s over the Vicon record; int(w dt), int(v dt) from the odometry (zero-order
 hold); the Vicon heading change unwrapped; e = (Vicon change) - (odometry change). Per robot the two
 coefficients (a, k) are fitted (k differs per robot: its wheels), and pooled a is fitted with one a and a k per
-robot. Ordinary least squares. Windows with |e| > 0.5 rad are left out.
+robot. Ordinary least squares. Windows with |e| >= 0.5 sqrt(5) rad are left out. (1 s windows bias a towards
+-0.1: the odometry leads Vicon by ~0.2 s and has gaps; `--window 1` shows it.)
 
-This is the procedure of docs/real-data.md ("The barcode range is a depth", "The odometry over-reports turns")
-in numpy, an independent cross-check of `cairn-mrclam calibrate` (src/calibrate.cpp), which the leave-one-robot-out
-check of cairn-bench-real-data uses; both give the same values to 4 digits.
+Speed: 1 s steps over the span both records cover; the Vicon chord of each step and int(|v| dt); steps where
+Vicon moves 0.5 m or more are left out; speed_scale = sum(Vicon) / sum(odometry) over the robots given.
+
+This is the procedure of docs/real-data.md ("Calibration, leave one robot out") in numpy, an independent
+cross-check of `cairn-mrclam calibrate` (src/calibrate.cpp, fit_calibration(), which `encode` runs on the other
+robots of the folder); both give the same values to 4 digits.
 """
 import json
 import sys
@@ -69,7 +75,7 @@ def fit_range(samples):
             "residual_mad_m": float(np.median(np.abs(res))), "raw_mad_m": float(np.median(np.abs(r_meas - r)))}
 
 
-def heading_windows(src, robot, window=1.0):
+def heading_windows(src, robot, window=5.0):
     gt = load(f"{src}/Robot{robot}_Groundtruth.dat")
     od = load(f"{src}/Robot{robot}_Odometry.dat")
     t_gt, psi = gt[:, 0], np.unwrap(gt[:, 3])
@@ -91,15 +97,44 @@ def heading_windows(src, robot, window=1.0):
     iv = integral(cv, v, ends) - integral(cv, v, starts)
     dpsi = np.interp(ends, t_gt, psi) - np.interp(starts, t_gt, psi)
     e = dpsi - iw
-    keep = np.abs(e) < 0.5
+    keep = np.abs(e) < 0.5 * np.sqrt(window)
     return iw[keep], iv[keep], e[keep]
 
 
-def fit_turn(src, robots):
+def path_steps(src, robot, window=5.0):
+    """Vicon chord and odometry distance of every 1 s step, and their sums over whole windows of clean steps."""
+    gt = load(f"{src}/Robot{robot}_Groundtruth.dat")
+    od = load(f"{src}/Robot{robot}_Odometry.dat")
+    t_od, v = od[:, 0], np.abs(od[:, 1])
+    cv = np.concatenate([[0.0], np.cumsum(v[:-1] * np.diff(t_od))])
+
+    def travelled(t):
+        i = np.clip(np.searchsorted(t_od, t, side="right") - 1, 0, len(t_od) - 1)
+        return cv[i] + v[i] * (t - t_od[i])
+
+    t0 = max(gt[0, 0], t_od[0])
+    t1 = min(gt[-1, 0], t_od[-1])
+    n = int(np.floor(t1 - t0 - 1e-9))
+    starts = t0 + np.arange(n)
+    starts = starts[starts + 1.0 < t1]
+    ends = starts + 1.0
+    chord = np.hypot(np.interp(ends, gt[:, 0], gt[:, 1]) - np.interp(starts, gt[:, 0], gt[:, 1]),
+                     np.interp(ends, gt[:, 0], gt[:, 2]) - np.interp(starts, gt[:, 0], gt[:, 2]))
+    odo = travelled(ends) - travelled(starts)
+    clean = chord < 0.5
+    per = int(round(window))
+    m = len(chord) // per
+    wc = chord[:m * per].reshape(m, per).sum(axis=1)
+    wo = odo[:m * per].reshape(m, per).sum(axis=1)
+    wclean = clean[:m * per].reshape(m, per).all(axis=1)
+    return chord[clean].sum(), odo[clean].sum(), wc[wclean], wo[wclean]
+
+
+def fit_turn(src, robots, window=5.0):
     per_robot = {}
     cols, ys = [], []
     for j, robot in enumerate(robots):
-        iw, iv, e = heading_windows(src, robot)
+        iw, iv, e = heading_windows(src, robot, window)
         a, k = np.linalg.lstsq(np.column_stack([iw, iv]), e, rcond=None)[0]
         per_robot[robot] = {"a": float(a), "k_rad_per_m": float(k), "scale": float(1.0 + a), "windows": len(e)}
         block = np.zeros((len(e), 1 + len(robots)))
@@ -107,11 +142,26 @@ def fit_turn(src, robots):
         block[:, 1 + j] = iv
         cols.append(block)
         ys.append(e)
-    coef = np.linalg.lstsq(np.vstack(cols), np.concatenate(ys), rcond=None)[0]
-    return {"a": float(coef[0]), "yaw_rate_scale": float(1.0 + coef[0]), "per_robot": per_robot}
+    a_mat, y = np.vstack(cols), np.concatenate(ys)
+    coef = np.linalg.lstsq(a_mat, y, rcond=None)[0]
+    res = y - a_mat @ coef
+    return {"a": float(coef[0]), "yaw_rate_scale": float(1.0 + coef[0]), "per_robot": per_robot,
+            "yaw_rate_sigma": float(np.sqrt(np.mean(res ** 2) / window))}
+
+
+def fit_speed(src, robots, window=5.0):
+    steps = [path_steps(src, r, window) for r in robots]
+    scale = sum(s[0] for s in steps) / sum(s[1] for s in steps)
+    res = np.concatenate([s[2] - scale * s[3] for s in steps])
+    return {"speed_scale": float(scale), "speed_sigma": float(np.sqrt(np.mean(res ** 2) / window)),
+            "per_robot": {r: float(s[0] / s[1]) for r, s in zip(robots, steps)}}
 
 
 def main(argv):
+    window = 5.0
+    if "--window" in argv:
+        window = float(argv[argv.index("--window") + 1])
+        argv = argv[:argv.index("--window")] + argv[argv.index("--window") + 2:]
     args = [a for a in argv[1:] if not a.startswith("--")]
     if len(args) < 2:
         print(__doc__, file=sys.stderr)
@@ -123,14 +173,16 @@ def main(argv):
     landmarks = {int(row[0]): (row[1], row[2]) for row in lm}
     mb = "--measured-bearing" in argv
     samples = np.vstack([range_samples(src, r, b2s, landmarks, mb) for r in robots])
-    out = {"robots": robots, "range": fit_range(samples), "turn": fit_turn(src, robots)}
+    out = {"robots": robots, "range": fit_range(samples), "turn": fit_turn(src, robots, window),
+           "speed": fit_speed(src, robots)}
     if "--json" in argv:
         print(json.dumps(out))
     else:
         rg, tn = out["range"], out["turn"]
         print(f"robots {robots}: range r_meas = {rg['offset']:.4f} + {rg['scale']:.4f} r cos b over "
               f"{rg['samples']} sightings (residual MAD {rg['residual_mad_m']:.3f} m, raw {rg['raw_mad_m']:.3f} m); "
-              f"yaw_rate_scale {tn['yaw_rate_scale']:.4f}")
+              f"yaw_rate_scale {tn['yaw_rate_scale']:.4f} (noise {tn['yaw_rate_sigma']:.4f} rad/sqrt(s)); "
+              f"speed_scale {out['speed']['speed_scale']:.4f} (noise {out['speed']['speed_sigma']:.4f} m/sqrt(s))")
         for robot, p in tn["per_robot"].items():
             print(f"  robot {robot}: a {p['a']:+.3f} (scale {p['scale']:.3f}), k {p['k_rad_per_m']:+.3f} rad/m, "
                   f"{p['windows']} windows")

@@ -134,6 +134,7 @@ Windows heading_windows(const std::filesystem::path& src, int robot, const Table
 
 struct PathLengths {
   double vicon_m = 0.0, odometry_m = 0.0;
+  std::vector<double> vicon_window, odometry_window;  // the same over windows of kTurnWindowS (whole 1 s steps)
 };
 
 // The distance driven by Vicon and by the odometry (∫|v| dt, a zero-order hold) in 1 s steps over the span both
@@ -163,12 +164,28 @@ PathLengths path_lengths(const std::filesystem::path& src, int robot, const Tabl
   PathLengths out;
   const double t0 = std::max(gt.front()[0], od.front()[0]);
   const double t1 = std::min(gt.back()[0], od.back()[0]);
+  const int steps_per_window = static_cast<int>(std::lround(kTurnWindowS));
+  double window_vicon = 0.0, window_odometry = 0.0;
+  bool window_clean = true;
   for (int k = 0; t0 + (k + 1) * 1.0 < t1; ++k) {
     const double a = t0 + k * 1.0, b = a + 1.0;
     const double vicon = (position(b) - position(a)).norm();
-    if (vicon >= 0.5) continue;
-    out.vicon_m += vicon;
-    out.odometry_m += travelled(b) - travelled(a);
+    const double odometry = travelled(b) - travelled(a);
+    if (vicon < 0.5) {
+      out.vicon_m += vicon;
+      out.odometry_m += odometry;
+    }
+    window_clean = window_clean && vicon < 0.5;
+    window_vicon += vicon;
+    window_odometry += odometry;
+    if ((k + 1) % steps_per_window == 0) {
+      if (window_clean) {
+        out.vicon_window.push_back(window_vicon);
+        out.odometry_window.push_back(window_odometry);
+      }
+      window_vicon = window_odometry = 0.0;
+      window_clean = true;
+    }
   }
   return out;
 }
@@ -217,8 +234,11 @@ CalibrationFit fit_calibration(const std::filesystem::path& src, const std::vect
   Eigen::MatrixXd ntn = Eigen::MatrixXd::Zero(1 + n, 1 + n);
   double vicon_path = 0.0, odometry_path = 0.0;  // speed scale: the pooled ratio of the distances driven
   Eigen::VectorXd nty = Eigen::VectorXd::Zero(1 + n);
+  std::vector<Windows> windows;
+  std::vector<PathLengths> paths;
   for (int j = 0; j < n; ++j) {
-    const Windows w = heading_windows(src, robots[static_cast<std::size_t>(j)], gt[static_cast<std::size_t>(j)]);
+    windows.push_back(heading_windows(src, robots[static_cast<std::size_t>(j)], gt[static_cast<std::size_t>(j)]));
+    const Windows& w = windows.back();
     Eigen::Matrix2d m = Eigen::Matrix2d::Zero();
     Eigen::Vector2d v = Eigen::Vector2d::Zero();
     for (std::size_t i = 0; i < w.error.size(); ++i) {
@@ -232,15 +252,37 @@ CalibrationFit fit_calibration(const std::filesystem::path& src, const std::vect
       v += r2 * w.error[i];
     }
     const Eigen::Vector2d ak = m.ldlt().solve(v);
-    const PathLengths p = path_lengths(src, robots[static_cast<std::size_t>(j)], gt[static_cast<std::size_t>(j)]);
+    paths.push_back(path_lengths(src, robots[static_cast<std::size_t>(j)], gt[static_cast<std::size_t>(j)]));
+    const PathLengths& p = paths.back();
     vicon_path += p.vicon_m;
     odometry_path += p.odometry_m;
     fit.per_robot.push_back({robots[static_cast<std::size_t>(j)], 1.0 + ak[0], ak[1], w.error.size(),
                              p.odometry_m > 0.0 ? p.vicon_m / p.odometry_m : 1.0});
   }
-  fit.yaw_rate_scale = 1.0 + ntn.ldlt().solve(nty)[0];
+  const Eigen::VectorXd coef = ntn.ldlt().solve(nty);
+  fit.yaw_rate_scale = 1.0 + coef[0];
   if (!(odometry_path > 0.0)) throw std::runtime_error("fit_calibration: the odometry reports no travel");
   fit.speed_scale = vicon_path / odometry_path;
+  // Noise densities: the RMS of what the pooled fits leave of the window errors, per √s of window (the errors of
+  // a random walk grow with √T): the odometry's heading and distance errors as the filter sees them.
+  double turn_sum = 0.0, speed_sum = 0.0;
+  std::size_t turn_n = 0, speed_n = 0;
+  for (int j = 0; j < n; ++j) {
+    const Windows& w = windows[static_cast<std::size_t>(j)];
+    for (std::size_t i = 0; i < w.error.size(); ++i) {
+      const double e = w.error[i] - coef[0] * w.turn[i] - coef[1 + j] * w.travel[i];
+      turn_sum += e * e;
+      ++turn_n;
+    }
+    const PathLengths& p = paths[static_cast<std::size_t>(j)];
+    for (std::size_t i = 0; i < p.vicon_window.size(); ++i) {
+      const double e = p.vicon_window[i] - fit.speed_scale * p.odometry_window[i];
+      speed_sum += e * e;
+      ++speed_n;
+    }
+  }
+  fit.yaw_rate_sigma = turn_n > 0 ? std::sqrt(turn_sum / static_cast<double>(turn_n) / kTurnWindowS) : 0.0;
+  fit.speed_sigma = speed_n > 0 ? std::sqrt(speed_sum / static_cast<double>(speed_n) / kTurnWindowS) : 0.0;
   return fit;
 }
 

@@ -189,8 +189,8 @@ std::string robot_list(const std::vector<int>& robots) {
   return s;
 }
 
-// The calibration of robot `robot`'s recording: the barcode camera's range model and the odometry's yaw-rate
-// scale fitted on `fit_robots` (fit_calibration), the noise values as docs/real-data.md gives them.
+// The calibration of robot `robot`'s recording: the barcode camera's range model and the odometry's scales and
+// noise densities fitted on `fit_robots` (fit_calibration); the rest are chosen values (docs/real-data.md says why).
 RecordingCalibration mrclam_calibration(const std::filesystem::path& src, int robot, const std::vector<int>& fit_robots) {
   const CalibrationFit fit = fit_calibration(src, fit_robots);
   const bool in_sample = std::find(fit_robots.begin(), fit_robots.end(), robot) != fit_robots.end();
@@ -207,24 +207,30 @@ RecordingCalibration mrclam_calibration(const std::filesystem::path& src, int ro
   r.bearing_sigma_rad = 0.02;
   r.min_range_m = 0.0;
   std::snprintf(buf, sizeof buf, "%zu sightings, residual MAD %.3f m", fit.range_samples, fit.range_residual_mad_m);
+  // σ: 2-3 times the robust spread of the residuals against Vicon (bearing 1.48 MAD 0.008 rad, range about
+  // 0.02 r), because consecutive sightings of a landmark have correlated errors that an EKF counts as independent.
   r.provenance = "barcode camera: the range is a depth; offset and scale fitted against Vicon and the surveyed "
                  "landmarks on " + on + ", " + buf + " (cairn-mrclam calibrate); sigma_m, sigma_per_m, "
-                 "bearing_sigma_rad: chosen from the residuals of all five robots (docs/real-data.md)";
+                 "bearing_sigma_rad: chosen, 2-3x the robust spread of the residuals, whose consecutive errors are "
+                 "correlated (docs/real-data.md)";
   OdometryCalibration& o = c.odometry;
   o.kind = OdometryKind::kDifferential;
   o.yaw_rate_scale = fit.yaw_rate_scale;
   o.speed_scale = fit.speed_scale;
-  o.noise.speed_sigma = 0.03;
+  o.noise.speed_sigma = fit.speed_sigma;
   o.noise.speed_sigma_per_mps = 0.0;
-  o.noise.yaw_rate_sigma = 0.02;
+  o.noise.yaw_rate_sigma = fit.yaw_rate_sigma;
   o.noise.yaw_rate_sigma_per_radps = 0.0;
   o.noise.yaw_rate_sigma_per_mps = 0.0;
-  o.noise.lateral_sigma = 0.005;
+  o.noise.lateral_sigma = 0.005;  // m/√s: non-holonomic slack, no side slip on a differential drive
+  // A weak prior on the turn per metre k (a few times the largest fitted per-robot k, 0.07 rad/m), and a walk
+  // that lets k drift by about 0.3 rad/m over a 15 min run (floor, tyres).
   o.turn_bias_sigma = 0.2;
   o.noise.yaw_per_metre_random_walk = 0.01;
-  o.provenance = "iRobot Create wheel odometry: yaw_rate_scale fitted on the 5 s heading changes and speed_scale on "
-                 "the distance driven, against Vicon on " + on + " (cairn-mrclam calibrate); noise densities and the turn-bias prior: chosen from the odometry "
-                 "errors of all five robots against Vicon (docs/real-data.md)";
+  o.provenance = "iRobot Create wheel odometry: yaw_rate_scale and yaw_rate_sigma_radps fitted on the 5 s heading "
+                 "changes, speed_scale and speed_sigma_mps on the distance driven, against Vicon on " + on +
+                 " (cairn-mrclam calibrate); lateral_sigma_mps (no side slip on a differential drive) and the turn "
+                 "bias prior and walk: chosen (docs/real-data.md)";
   return c;
 }
 

@@ -120,6 +120,8 @@ int calibrate(const std::vector<std::string>& a) {
               f.range_scale, f.range_samples, f.range_residual_mad_m);
   std::printf("yaw_rate_scale (pooled least squares): %.4f, speed_scale (pooled distance ratio): %.4f\n",
               f.yaw_rate_scale, f.speed_scale);
+  std::printf("noise densities left by the fits: yaw rate %.4f rad/sqrt(s), speed %.4f m/sqrt(s)\n", f.yaw_rate_sigma,
+              f.speed_sigma);
   for (const auto& r : f.per_robot) {
     std::printf("  robot %d alone: yaw_rate_scale %.4f, k %+.4f rad/m, %zu windows, speed_scale %.4f\n", r.robot,
                 r.yaw_rate_scale, r.k_rad_per_m, r.windows, r.speed_scale);

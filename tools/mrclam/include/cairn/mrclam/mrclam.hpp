@@ -170,7 +170,8 @@ DeadReckonResult dead_reckon(const std::filesystem::path& recording, const DeadR
 //   turn rate: the 5 s heading changes against Vicon, e = a ∫ω dt + k ∫v dt (one a, a k per robot), windows
 //              with |e| ≥ 0.5·√5 rad left out; yaw_rate_scale = 1 + a;
 //   speed:     the distance Vicon drove over the distance the odometry reports (∫|v| dt), summed over 1 s steps
-//              of every robot given; speed_scale = their ratio.
+//              of every robot given; speed_scale = their ratio;
+//   noise:     the RMS of what the two fits leave of the 5 s heading and distance errors, divided by √5 s.
 // tools/mrclam/fit_calibration.py is the same fit in numpy. Throws std::runtime_error on missing files.
 struct RobotTurnFit {
   int robot = 0;
@@ -184,6 +185,8 @@ struct CalibrationFit {
   std::size_t range_samples = 0;
   double yaw_rate_scale = 1.0;  // pooled
   double speed_scale = 1.0;     // pooled
+  // Noise densities: the RMS of the 5 s window errors the fits leave (pooled), per √s: rad/√s and m/√s.
+  double yaw_rate_sigma = 0.0, speed_sigma = 0.0;
   std::vector<RobotTurnFit> per_robot;
 };
 [[nodiscard]] CalibrationFit fit_calibration(const std::filesystem::path& src_dir, const std::vector<int>& robots);
