@@ -13,7 +13,8 @@ association:
   gate_probability: 0.99
   # Nearest neighbour: a detection outside this region of every landmark starts a new landmark; between the gate
   # and it, it is ambiguous and dropped. χ²(2) quantile 27.6 (1 - 1e-6: a sighting of a mapped landmark lands
-  # beyond it once in a million). Chosen default; on Victoria Park 1 - 1e-6 ... 1 - 1e-9 give 4.49 m (measured).
+  # beyond it once in a million). Chosen default; on Victoria Park 1 - 1e-6 ... 1 - 1e-9 give the same path to
+  # 2 mm (measured, docs/real-data.md).
   new_landmark_probability: 0.999999
 
 robust:
@@ -38,8 +39,8 @@ landmarks:
 
 filter:
   # EKF states: the robot block (7, +1 with the turn bias) and up to 512 landmarks of 3 states. A map larger than
-  # that gets no more landmarks (counted); Victoria Park's peaks at about 300. The cost is that of the states in
-  # use, not of the capacity.
+  # that gets no more landmarks; Victoria Park's stays below 275 (measured), MRCLAM's has 15. Chosen default: the
+  # cost of an update is that of the states in use, the capacity only sizes the covariance (19 MB).
   state_capacity: 1544
   # The start pose is given (ground truth at the first frame, or the recording's initial_pose): 1 mm, and 1e-4 on
   # the other pose states. A prior, not a fitted value; any value much below the odometry's first-second error.
