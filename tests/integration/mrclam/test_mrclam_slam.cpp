@@ -3,7 +3,7 @@
 // by fsw/exec's executive on logical time — scored against Vicon and the surveyed landmarks. The settings are
 // config/range-bearing.yaml, the same file Victoria Park runs with; each recording carries its calibration, fitted
 // by `encode` on the other four robots (leave one robot out), so these are out-of-sample figures. The targets are
-// asserted per robot; the one target this build misses (Robot 4's ATE, docs/real-data.md says why) is a
+// asserted per robot; the one target this build misses (Robot 2's ATE, docs/real-data.md says why) is a
 // separate, disabled test so that it stays visible. The replay loop must not touch the heap.
 // cairn-bench-real-data also measures the in-sample calibration (fitted on all five robots).
 #include <cctype>
@@ -82,21 +82,21 @@ TEST(MrclamSlam, EveryRobotMeetsTheTargetsWithTheOneConfigAndLeaveOneOutCalibrat
     EXPECT_EQ(r.executive_failures, 0u);
     EXPECT_EQ(r.queue_overflows, 0u);
     EXPECT_EQ(r.motion_samples + 1, r.frames);
-    // The real-data targets: ATE ≤ 0.2 m (Robot 4: DISABLED_Robot4MeetsTheIssueAteTarget below), ≤ 50 % of dead
+    // The real-data targets: ATE ≤ 0.2 m (Robot 2: DISABLED_Robot2MeetsTheIssueAteTarget below), ≤ 50 % of dead
     // reckoning, landmark RMS ≤ 0.2 m, after the same SE(2) alignment.
-    if (robot != 4) {
+    if (robot != 2) {
       EXPECT_LE(r.aligned.ate_rmse_m, 0.20);
     } else {
-      EXPECT_LE(r.aligned.ate_rmse_m, 0.34);  // measured 0.317: a regression guard, not the target
-      std::printf("       Robot 4 misses the ATE target (<= 0.20 m): %.3f m (docs/real-data.md)\n",
+      EXPECT_LE(r.aligned.ate_rmse_m, 0.24);  // measured 0.222: a regression guard, not the target
+      std::printf("       Robot 2 misses the ATE target (<= 0.20 m): %.3f m (docs/real-data.md)\n",
                   r.aligned.ate_rmse_m);
     }
     EXPECT_LE(r.aligned.ate_rmse_m, 0.5 * run.dr.aligned.ate_rmse_m);  // far better than dead reckoning, not just better
     EXPECT_LE(r.landmark_rms_m, 0.20);
-    // NEES is reported; a loose band only catches a filter that is wildly off (measured 1.2-8, and Robot 4's 79:
-    // overconfident in its stretches without a landmark, docs/real-data.md).
-    EXPECT_GT(r.nees_mean, 1.0);
-    EXPECT_LT(r.nees_mean, 100.0);
+    // NEES is reported; a loose band only catches a filter that is wildly off (measured 1.1-25; Robot 2's 25 is
+    // overconfident, docs/real-data.md).
+    EXPECT_GT(r.nees_mean, 0.5);
+    EXPECT_LT(r.nees_mean, 40.0);
     // Most sightings are used: the gate is for outliers, not for a diverged filter.
     EXPECT_GT(r.accepted, 9 * r.gated);
     lm_sum += r.landmark_rms_m * r.landmark_rms_m * static_cast<double>(r.landmarks_compared);
@@ -126,6 +126,10 @@ TEST(MrclamCalibration, PooledAndLeaveOneOutFitsStayInTheirBandsAndEncodeWritesT
   EXPECT_NEAR(all.speed_scale, 0.936, 0.005);      // 0.9361
   EXPECT_NEAR(all.yaw_rate_sigma, 0.030, 0.003);   // 0.0301 rad/√s
   EXPECT_NEAR(all.speed_sigma, 0.0173, 0.002);     // 0.0173 m/√s
+  EXPECT_NEAR(all.turn_bias_mean, -0.038, 0.005);  // -0.0379 rad/m: the mean of the five robots' k
+  EXPECT_GT(all.turn_bias_sigma, 0.015);           // 0.0230 rad/m
+  EXPECT_LT(all.turn_bias_sigma, 0.03);
+  EXPECT_EQ(all.turn_bias_random_walk, 0.0);       // maximum likelihood: a constant k per robot
   ASSERT_EQ(all.per_robot.size(), 5u);
   for (const auto& r : all.per_robot) {
     EXPECT_GT(r.yaw_rate_scale, 0.92) << r.robot;  // 0.928 (robot 4) to 0.967 (robot 1)
@@ -156,6 +160,10 @@ TEST(MrclamCalibration, PooledAndLeaveOneOutFitsStayInTheirBandsAndEncodeWritesT
     EXPECT_LT(f.yaw_rate_sigma, 0.034) << k;
     EXPECT_GT(f.speed_sigma, 0.015) << k;
     EXPECT_LT(f.speed_sigma, 0.020) << k;
+    EXPECT_GT(f.turn_bias_mean, -0.05) << k;  // -0.0435 (without robot 4) to -0.0300 (without robot 3)
+    EXPECT_LT(f.turn_bias_mean, -0.025) << k;
+    EXPECT_GT(f.turn_bias_sigma, 0.01) << k;  // 0.0142-0.0273
+    EXPECT_LT(f.turn_bias_sigma, 0.035) << k;
   }
   // encode: robot 3's recording carries the fit on robots 1, 2, 4 and 5, unless the robots are given.
   const std::filesystem::path rec =
@@ -169,6 +177,9 @@ TEST(MrclamCalibration, PooledAndLeaveOneOutFitsStayInTheirBandsAndEncodeWritesT
   EXPECT_NEAR(c.odometry.speed_scale, loro.speed_scale, 1e-12);
   EXPECT_NEAR(c.odometry.noise.yaw_rate_sigma, loro.yaw_rate_sigma, 1e-12);
   EXPECT_NEAR(c.odometry.noise.speed_sigma, loro.speed_sigma, 1e-12);
+  EXPECT_NEAR(c.odometry.turn_bias_mean, loro.turn_bias_mean, 1e-12);
+  EXPECT_NEAR(c.odometry.turn_bias_sigma, loro.turn_bias_sigma, 1e-12);
+  EXPECT_NEAR(c.odometry.noise.yaw_per_metre_random_walk, loro.turn_bias_random_walk, 1e-12);
   EXPECT_NE(c.range_sensor.provenance.find("robots 1, 2, 4, 5 (this robot left out)"), std::string::npos)
       << c.range_sensor.provenance;
   cairn::mrclam::EncodeOptions pooled;
@@ -182,12 +193,13 @@ TEST(MrclamCalibration, PooledAndLeaveOneOutFitsStayInTheirBandsAndEncodeWritesT
   std::filesystem::remove_all(rec);
 }
 
-// The real-data ATE target for Robot 4, which this build misses (0.317 m): half of Robot 4's run lies in ten
-// stretches of 30-78 s without a single landmark sighting, where the filter can only dead-reckon
-// (docs/real-data.md). Run with --gtest_also_run_disabled_tests.
-TEST(MrclamSlam, DISABLED_Robot4MeetsTheIssueAteTarget) {
+// The real-data ATE target for Robot 2, which this build misses (0.222 m, 0.209 m with the in-sample calibration):
+// its odometry loses 0.5 rad of heading in the first 40 s without a landmark, and the filter stays overconfident
+// (NEES 25) with the turn-bias prior that the other robots give (docs/real-data.md, "Why robot 2 misses"). Run
+// with --gtest_also_run_disabled_tests.
+TEST(MrclamSlam, DISABLED_Robot2MeetsTheIssueAteTarget) {
   CAIRN_REQUIRE_SHARED_DATA(src, "mrclam-ds6");
-  const RobotRun run = run_robot(src, 4);
+  const RobotRun run = run_robot(src, 2);
   ASSERT_TRUE(run.slam.aligned.ok());
   EXPECT_LE(run.slam.aligned.ate_rmse_m, 0.20);
 }

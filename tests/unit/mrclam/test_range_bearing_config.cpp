@@ -124,6 +124,7 @@ TEST_F(RangeBearingConfig, CalibrationRoundTripsThroughItsYaml) {
   c.odometry.noise.speed_sigma = 0.031;
   c.odometry.noise.yaw_rate_sigma = 0.021;
   c.odometry.noise.lateral_sigma = 0.004;
+  c.odometry.turn_bias_mean = -0.04;
   c.odometry.turn_bias_sigma = 0.15;
   c.odometry.noise.yaw_per_metre_random_walk = 0.011;
   c.odometry.provenance = "odometry";
@@ -141,6 +142,7 @@ TEST_F(RangeBearingConfig, CalibrationRoundTripsThroughItsYaml) {
   EXPECT_DOUBLE_EQ(r.odometry.yaw_rate_scale, 0.95);
   EXPECT_DOUBLE_EQ(r.odometry.speed_scale, 0.94);
   EXPECT_DOUBLE_EQ(r.odometry.noise.yaw_rate_sigma, 0.021);
+  EXPECT_DOUBLE_EQ(r.odometry.turn_bias_mean, -0.04);
   EXPECT_DOUBLE_EQ(r.odometry.turn_bias_sigma, 0.15);
   EXPECT_DOUBLE_EQ(r.odometry.noise.yaw_per_metre_random_walk, 0.011);
 }

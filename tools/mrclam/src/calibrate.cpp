@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <cstdlib>
 #include <stdexcept>
@@ -283,6 +284,47 @@ CalibrationFit fit_calibration(const std::filesystem::path& src, const std::vect
   }
   fit.yaw_rate_sigma = turn_n > 0 ? std::sqrt(turn_sum / static_cast<double>(turn_n) / kTurnWindowS) : 0.0;
   fit.speed_sigma = speed_n > 0 ? std::sqrt(speed_sum / static_cast<double>(speed_n) / kTurnWindowS) : 0.0;
+  // The turn per metre k of a robot not among these (the prior of the SLAM's k state): the pooled fit's per-robot
+  // k are draws from the fleet, so the mean of the n draws and the predictive σ of one more, s·√(1 + 1/n) with s
+  // their sample standard deviation. One robot: its k and that k's standard error from the window fit.
+  double k_sum = 0.0;
+  for (int j = 0; j < n; ++j) k_sum += coef[1 + j];
+  fit.turn_bias_mean = k_sum / n;
+  if (n >= 2) {
+    double ss = 0.0;
+    for (int j = 0; j < n; ++j) ss += (coef[1 + j] - fit.turn_bias_mean) * (coef[1 + j] - fit.turn_bias_mean);
+    fit.turn_bias_sigma = std::sqrt(ss / (n - 1) * (1.0 + 1.0 / n));
+  } else {
+    double vv = 0.0;
+    for (const double v : windows.front().travel) vv += v * v;
+    fit.turn_bias_sigma = vv > 0.0 ? fit.yaw_rate_sigma * std::sqrt(kTurnWindowS / vv) : 0.0;
+  }
+  for (int j = 0; j < n; ++j) fit.per_robot[static_cast<std::size_t>(j)].k_pooled_rad_per_m = coef[1 + j];
+  // Its random walk, by maximum likelihood: the window errors left by the common scale, y = k·∫v dt + noise of
+  // σ_ω²·T, with k a random walk of density q from that prior, through a scalar Kalman filter per robot; the
+  // smallest negative log-likelihood over a grid of q.
+  double best_nll = std::numeric_limits<double>::infinity();
+  for (const double q : {0.0, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2}) {
+    double nll = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const Windows& w = windows[static_cast<std::size_t>(j)];
+      double k = fit.turn_bias_mean, p = fit.turn_bias_sigma * fit.turn_bias_sigma;
+      for (std::size_t i = 0; i < w.error.size(); ++i) {
+        p += q * q * kTurnWindowS;
+        const double h = w.travel[i];
+        const double s = h * h * p + fit.yaw_rate_sigma * fit.yaw_rate_sigma * kTurnWindowS;
+        const double innovation = w.error[i] - coef[0] * w.turn[i] - h * k;
+        nll += 0.5 * (std::log(s) + innovation * innovation / s);
+        const double gain = p * h / s;
+        k += gain * innovation;
+        p *= 1.0 - gain * h;
+      }
+    }
+    if (nll < best_nll) {
+      best_nll = nll;
+      fit.turn_bias_random_walk = q;
+    }
+  }
   return fit;
 }
 

@@ -223,14 +223,15 @@ RecordingCalibration mrclam_calibration(const std::filesystem::path& src, int ro
   o.noise.yaw_rate_sigma_per_radps = 0.0;
   o.noise.yaw_rate_sigma_per_mps = 0.0;
   o.noise.lateral_sigma = 0.005;  // m/√s: non-holonomic slack, no side slip on a differential drive
-  // A weak prior on the turn per metre k (a few times the largest fitted per-robot k, 0.07 rad/m), and a walk
-  // that lets k drift by about 0.3 rad/m over a 15 min run (floor, tyres).
-  o.turn_bias_sigma = 0.2;
-  o.noise.yaw_per_metre_random_walk = 0.01;
+  // The turn per metre k of this robot before its landmarks say more: the fleet's, from the fit, as its walk.
+  o.turn_bias_mean = fit.turn_bias_mean;
+  o.turn_bias_sigma = fit.turn_bias_sigma;
+  o.noise.yaw_per_metre_random_walk = fit.turn_bias_random_walk;
   o.provenance = "iRobot Create wheel odometry: yaw_rate_scale and yaw_rate_sigma_radps fitted on the 5 s heading "
                  "changes, speed_scale and speed_sigma_mps on the distance driven, against Vicon on " + on +
-                 " (cairn-mrclam calibrate); lateral_sigma_mps (no side slip on a differential drive) and the turn "
-                 "bias prior and walk: chosen (docs/real-data.md)";
+                 " (cairn-mrclam calibrate), the turn bias prior as the mean and predictive sigma of those robots' "
+                 "turn per metre and its walk by maximum likelihood; lateral_sigma_mps (no side slip on a "
+                 "differential drive): chosen (docs/real-data.md)";
   return c;
 }
 

@@ -122,12 +122,18 @@ int calibrate(const std::vector<std::string>& a) {
               f.yaw_rate_scale, f.speed_scale);
   std::printf("noise densities left by the fits: yaw rate %.4f rad/sqrt(s), speed %.4f m/sqrt(s)\n", f.yaw_rate_sigma,
               f.speed_sigma);
+  std::printf("turn per metre of a further robot: %+.4f rad/m, sigma %.4f rad/m, random walk %.4f rad/m/sqrt(s)\n",
+              f.turn_bias_mean, f.turn_bias_sigma, f.turn_bias_random_walk);
   for (const auto& r : f.per_robot) {
-    std::printf("  robot %d alone: yaw_rate_scale %.4f, k %+.4f rad/m, %zu windows, speed_scale %.4f\n", r.robot,
-                r.yaw_rate_scale, r.k_rad_per_m, r.windows, r.speed_scale);
+    std::printf("  robot %d alone: yaw_rate_scale %.4f, k %+.4f rad/m, %zu windows, speed_scale %.4f; k in the pooled "
+                "fit %+.4f rad/m\n",
+                r.robot, r.yaw_rate_scale, r.k_rad_per_m, r.windows, r.speed_scale, r.k_pooled_rad_per_m);
   }
-  std::printf("--set range_offset_m=%.4f --set range_scale=%.4f --set yaw_rate_scale=%.4f --set speed_scale=%.4f\n",
-              f.range_offset, f.range_scale, f.yaw_rate_scale, f.speed_scale);
+  std::printf("--set range_offset_m=%.4f --set range_scale=%.4f --set yaw_rate_scale=%.4f --set speed_scale=%.4f "
+              "--set yaw_rate_sigma_radps=%.4f --set speed_sigma_mps=%.4f --set turn_bias_mean_rad_per_m=%.4f "
+              "--set turn_bias_sigma_rad_per_m=%.4f --set turn_bias_random_walk=%.4f\n",
+              f.range_offset, f.range_scale, f.yaw_rate_scale, f.speed_scale, f.yaw_rate_sigma, f.speed_sigma,
+              f.turn_bias_mean, f.turn_bias_sigma, f.turn_bias_random_walk);
   return 0;
 }
 

@@ -156,6 +156,7 @@ RecordingCalibration read_recording_calibration(const std::filesystem::path& rec
       od.yaw_rate_scale = o.number("yaw_rate_scale", 0.5, 2.0);
       od.noise.yaw_rate_sigma_per_radps = o.number("yaw_rate_sigma_per_radps", 0.0, 10.0);
       od.noise.yaw_rate_sigma_per_mps = o.number("yaw_rate_sigma_per_mps", 0.0, 10.0);
+      od.turn_bias_mean = o.number("turn_bias_mean_rad_per_m", -10.0, 10.0);
       od.turn_bias_sigma = o.number("turn_bias_sigma_rad_per_m", 1e-6, 10.0);
       od.noise.yaw_per_metre_random_walk = o.number("turn_bias_random_walk", 0.0, 10.0);
     } else {
@@ -196,6 +197,7 @@ std::string calibration_yaml(const RecordingCalibration& c) {
   }
   y += "    lateral_sigma_mps: " + format(o.noise.lateral_sigma) + "\n";
   if (differential) {
+    y += "    turn_bias_mean_rad_per_m: " + format(o.turn_bias_mean) + "\n";
     y += "    turn_bias_sigma_rad_per_m: " + format(o.turn_bias_sigma) + "\n";
     y += "    turn_bias_random_walk: " + format(o.noise.yaw_per_metre_random_walk) + "\n";
   } else {

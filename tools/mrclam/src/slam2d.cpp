@@ -329,7 +329,10 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
   const double sa = settings.initial_attitude_sigma, sp = settings.initial_position_sigma_m;
   for (int k = 0; k < est::robot::kPoseDim; ++k) config.p0_diag[static_cast<std::size_t>(k)] = sa * sa;
   config.p0_diag[0] = config.p0_diag[1] = sp * sp;
-  if (yaw_bias) config.p0_diag[est::kYawPerMetre] = odometry.turn_bias_sigma * odometry.turn_bias_sigma;
+  if (yaw_bias) {
+    config.x0[est::kYawPerMetre] = odometry.turn_bias_mean;
+    config.p0_diag[est::kYawPerMetre] = odometry.turn_bias_sigma * odometry.turn_bias_sigma;
+  }
   const double gate2 = settings.gate_chi2(2);
   config.update.chi2_gate[2] = gate2;
   config.update.chi2_gate[3] = settings.gate_chi2(3);
@@ -798,6 +801,7 @@ bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
   else if (k == "yaw_rate_sigma_per_radps") d.noise.yaw_rate_sigma_per_radps = v;
   else if (k == "yaw_rate_sigma_per_mps") d.noise.yaw_rate_sigma_per_mps = v;
   else if (k == "lateral_sigma_mps") d.noise.lateral_sigma = v;
+  else if (k == "turn_bias_mean_rad_per_m") d.turn_bias_mean = v;
   else if (k == "turn_bias_sigma_rad_per_m") d.turn_bias_sigma = v;
   else if (k == "turn_bias_random_walk") d.noise.yaw_per_metre_random_walk = v;
   else if (k == "steering_sigma_rad") d.steering_sigma = v;

@@ -171,14 +171,18 @@ DeadReckonResult dead_reckon(const std::filesystem::path& recording, const DeadR
 //              with |e| ≥ 0.5·√5 rad left out; yaw_rate_scale = 1 + a;
 //   speed:     the distance Vicon drove over the distance the odometry reports (∫|v| dt), summed over 1 s steps
 //              of every robot given; speed_scale = their ratio;
-//   noise:     the RMS of what the two fits leave of the 5 s heading and distance errors, divided by √5 s.
+//   noise:     the RMS of what the two fits leave of the 5 s heading and distance errors, divided by √5 s;
+//   turn bias: the per-robot k of the turn fit as draws from the fleet: their mean, and the predictive σ of one
+//              more robot's k, s·√(1 + 1/n) (one robot: its k's standard error); k's random walk by maximum
+//              likelihood over a grid, a scalar Kalman filter over the window errors.
 // tools/mrclam/fit_calibration.py is the same fit in numpy. Throws std::runtime_error on missing files.
 struct RobotTurnFit {
   int robot = 0;
   double yaw_rate_scale = 1.0;  // 1 + a of this robot alone
-  double k_rad_per_m = 0.0;
+  double k_rad_per_m = 0.0;     // with this robot's own scale
   std::size_t windows = 0;
   double speed_scale = 1.0;     // Vicon distance over odometry distance, this robot alone
+  double k_pooled_rad_per_m = 0.0;  // this robot's k in the pooled fit (with the common yaw-rate scale)
 };
 struct CalibrationFit {
   double range_offset = 0.0, range_scale = 1.0, range_residual_mad_m = 0.0;
@@ -187,6 +191,9 @@ struct CalibrationFit {
   double speed_scale = 1.0;     // pooled
   // Noise densities: the RMS of the 5 s window errors the fits leave (pooled), per √s: rad/√s and m/√s.
   double yaw_rate_sigma = 0.0, speed_sigma = 0.0;
+  // The prior of a further robot's turn per metre k (rad/m).
+  double turn_bias_mean = 0.0, turn_bias_sigma = 0.0;
+  double turn_bias_random_walk = 0.0;  // rad/m/√s
   std::vector<RobotTurnFit> per_robot;
 };
 [[nodiscard]] CalibrationFit fit_calibration(const std::filesystem::path& src_dir, const std::vector<int>& robots);

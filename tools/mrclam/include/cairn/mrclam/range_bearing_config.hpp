@@ -77,7 +77,8 @@ struct OdometryCalibration {
   // Noise densities (σ of the rate averaged over Δt is σ/√Δt): speed, yaw rate, lateral slip; hold_sigma is a
   // setting (RangeBearingSettings::planar_hold_sigma), not a property of the vehicle.
   estimation::PlanarNoise noise{};
-  double turn_bias_sigma = 0.2;    // differential: prior σ of k, rad/m (noise.yaw_per_metre_random_walk its walk)
+  double turn_bias_mean = 0.0;     // differential: prior mean of the turn per metre k, rad/m
+  double turn_bias_sigma = 0.2;    // its prior σ (noise.yaw_per_metre_random_walk its walk)
   double steering_sigma = 0.0;     // Ackermann: steering noise density, rad·√s
   std::string provenance;
 };
