@@ -5,6 +5,8 @@
   turn rate: the 5 s heading change against Vicon, e = a * int(w dt) + k * int(v dt); yaw_rate_scale = 1 + a
   speed:     speed_scale = the distance Vicon drove / the distance the odometry reports (1 s steps, pooled)
   noise:     the RMS of what the turn and speed fits leave of the 5 s window errors, per sqrt(5 s)
+  turn bias: the per-robot k of the pooled turn fit as draws from the fleet (mean, predictive sigma of one
+             more robot), and k's random walk by maximum likelihood (a scalar Kalman filter over the windows)
 
 Usage:  /usr/bin/python3 tools/mrclam/fit_calibration.py SRC_DIR ROBOT... [--json] [--measured-bearing] [--window S]
         SRC_DIR = ../shared/data/mrclam-ds6; ROBOT = 1..5 (the robots to fit on, pooled)
@@ -145,8 +147,34 @@ def fit_turn(src, robots, window=5.0):
     a_mat, y = np.vstack(cols), np.concatenate(ys)
     coef = np.linalg.lstsq(a_mat, y, rcond=None)[0]
     res = y - a_mat @ coef
+    sigma = float(np.sqrt(np.mean(res ** 2) / window))
+    ks = coef[1:]
+    n = len(ks)
+    k_mean = float(np.mean(ks))
+    if n >= 2:
+        k_sigma = float(np.std(ks, ddof=1) * np.sqrt(1.0 + 1.0 / n))
+    else:
+        k_sigma = float(sigma * np.sqrt(window / np.sum(cols[0][:, 1] ** 2)))
+
+    def nll(q):
+        total = 0.0
+        for j, block in enumerate(cols):
+            k, p = k_mean, k_sigma ** 2
+            for turn, travel, e in zip(block[:, 0], block[:, 1 + j], ys[j]):
+                p += q * q * window
+                s = travel * travel * p + sigma * sigma * window
+                innovation = e - coef[0] * turn - travel * k
+                total += 0.5 * (np.log(s) + innovation * innovation / s)
+                gain = p * travel / s
+                k += gain * innovation
+                p *= 1.0 - gain * travel
+        return total
+
+    walks = [0.0, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2]
+    walk = min(walks, key=nll)
     return {"a": float(coef[0]), "yaw_rate_scale": float(1.0 + coef[0]), "per_robot": per_robot,
-            "yaw_rate_sigma": float(np.sqrt(np.mean(res ** 2) / window))}
+            "yaw_rate_sigma": sigma, "turn_bias_mean": k_mean, "turn_bias_sigma": k_sigma,
+            "turn_bias_random_walk": walk}
 
 
 def fit_speed(src, robots, window=5.0):
@@ -182,7 +210,9 @@ def main(argv):
         print(f"robots {robots}: range r_meas = {rg['offset']:.4f} + {rg['scale']:.4f} r cos b over "
               f"{rg['samples']} sightings (residual MAD {rg['residual_mad_m']:.3f} m, raw {rg['raw_mad_m']:.3f} m); "
               f"yaw_rate_scale {tn['yaw_rate_scale']:.4f} (noise {tn['yaw_rate_sigma']:.4f} rad/sqrt(s)); "
-              f"speed_scale {out['speed']['speed_scale']:.4f} (noise {out['speed']['speed_sigma']:.4f} m/sqrt(s))")
+              f"speed_scale {out['speed']['speed_scale']:.4f} (noise {out['speed']['speed_sigma']:.4f} m/sqrt(s)); "
+              f"turn bias {tn['turn_bias_mean']:+.4f} +- {tn['turn_bias_sigma']:.4f} rad/m, walk "
+              f"{tn['turn_bias_random_walk']:.4f}")
         for robot, p in tn["per_robot"].items():
             print(f"  robot {robot}: a {p['a']:+.3f} (scale {p['scale']:.3f}), k {p['k_rad_per_m']:+.3f} rad/m, "
                   f"{p['windows']} windows")
