@@ -222,10 +222,10 @@ TEST(CairnSlamCommandLine, RecordingAndOutWorkInBothModesAndAnUnknownFlagIsAnErr
   CAIRN_REQUIRE_SHARED_DATA(mrclam_src, "mrclam-ds6");
   CAIRN_REQUIRE_SHARED_DATA(kitti_src, "kitti-07-first160");
   const std::string slam = CAIRN_SLAM;
+  // Converted every time (about a second): a recording left by an older converter lacks its calibration section.
   const fs::path mrclam = kWork / "cli_mrclam_robot1";
-  if (!fs::exists(mrclam / "recording.yaml")) {
-    run(std::string(CAIRN_CONVERT) + " mrclam " + mrclam_src.string() + " 1 " + mrclam.string() + " 2>&1");
-  }
+  fs::remove_all(mrclam);
+  run(std::string(CAIRN_CONVERT) + " mrclam " + mrclam_src.string() + " 1 " + mrclam.string() + " 2>&1");
   const fs::path kitti = convert("kitti", kitti_src, "kitti07_cli");
   for (const fs::path& rec : {mrclam, kitti}) {
     SCOPED_TRACE(rec.string());

@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <iterator>
 #include <string>
 #include <vector>
 
@@ -69,7 +68,7 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
   Slam2dOptions o = load_slam_options(a[0], config);
   for (const std::string& kv : sets) {
     if (!set_slam_option(o, kv)) {
-      std::cerr << prog << ": unknown option '" << kv << "'\n";
+      std::cerr << prog << ": unknown option or bad value '" << kv << "' (keys: docs/real-data.md)\n";
       return 2;
     }
   }

@@ -24,8 +24,6 @@ namespace cairn::mrclam {
 
 // How each detection is associated follows the detection itself: one with a landmark id (MRCLAM's barcodes) by
 // that id, one without (id 0: Victoria Park's trees) by gated nearest neighbour over the map.
-enum class Association { kKnown, kNearestNeighbour };
-
 struct Slam2dOptions {
   RangeBearingSettings settings{};         // config/range-bearing.yaml (read_range_bearing_settings)
   RecordingCalibration calibration{};      // recording.yaml's calibration (read_recording_calibration)
