@@ -13,8 +13,8 @@ association:
   gate_probability: 0.99
   # Nearest neighbour: a detection outside this region of every landmark starts a new landmark; between the gate
   # and it, it is ambiguous and dropped. χ²(2) quantile 27.6 (1 - 1e-6: a sighting of a mapped landmark lands
-  # beyond it once in a million). Chosen default; on Victoria Park 1 - 1e-6 ... 1 - 1e-9 give the same path to
-  # 2 mm (measured, docs/real-data.md).
+  # beyond it once in a million). Chosen default; on Victoria Park 1 - 1e-3 ... 1 - 1e-7 give 4.196-4.203 m
+  # against GPS, 1 - 1e-9 4.271 m (measured, docs/real-data.md). MRCLAM's detections all carry an id.
   new_landmark_probability: 0.999999
 
 robust:
@@ -39,7 +39,7 @@ landmarks:
 
 filter:
   # EKF states: the robot block (7, +1 with the turn bias) and up to 512 landmarks of 3 states. A map larger than
-  # that gets no more landmarks; Victoria Park's stays below 275 (measured), MRCLAM's has 15. Chosen default: the
+  # that gets no more landmarks; Victoria Park's stays below 425 (measured), MRCLAM's has 15. Chosen default: the
   # cost of an update is that of the states in use, the capacity only sizes the covariance (19 MB).
   state_capacity: 1544
   # The start pose is given (ground truth at the first frame, or the recording's initial_pose): 1 mm, and 1e-4 on

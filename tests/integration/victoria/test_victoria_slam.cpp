@@ -50,9 +50,9 @@ TEST(VictoriaParkSlam, FullRunStaysWithinFiveMetresOfGpsWithoutHeap) {
   EXPECT_EQ(r.prediction_failures, 0u);
   EXPECT_EQ(r.update_failures, 0u);
   EXPECT_EQ(r.faults, 0u);
-  EXPECT_LT(r.aligned.ate_rmse_m, 5.0);  // measured 4.53 m
-  EXPECT_LT(r.aligned.ate_max_m, 15.0);  // measured 12.8 m
-  EXPECT_GT(r.landmarks, 150);           // measured 252
+  EXPECT_LT(r.aligned.ate_rmse_m, 5.0);  // measured 4.20 m
+  EXPECT_LT(r.aligned.ate_max_m, 15.0);  // measured 11.7 m
+  EXPECT_GT(r.landmarks, 150);           // measured 397
   EXPECT_LT(r.landmarks, 600);
   std::filesystem::remove_all(rec);
 }

@@ -62,10 +62,11 @@ RecordingCalibration victoria_calibration() {
   r.sigma_m = 0.5;
   r.sigma_per_m = 0.0;
   r.bearing_sigma_rad = 0.02;
-  r.min_range_m = 1.0;
-  r.max_range_m = 30.0;
+  r.min_range_m = 0.0;
+  r.max_range_m = 80.0;
   r.provenance = "SICK laser, trees extracted from its scans (measurements.dat): no range model to correct "
-                 "(offset 0, scale 1); sigma_m, bearing_sigma_rad, min/max range: chosen for this recording "
+                 "(offset 0, scale 1); max_range_m: the laser's, from the dataset's documentation (ranges above "
+                 "8000 cm are no return), no minimum given; sigma_m, bearing_sigma_rad: chosen for this recording "
                  "(no tree map to fit them against; docs/real-data.md)";
   OdometryCalibration& o = c.odometry;
   o.kind = OdometryKind::kAckermann;
