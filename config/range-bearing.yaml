@@ -18,9 +18,9 @@ association:
   new_landmark_probability: 0.999999
 
 robust:
-  # Every sighting's R is scaled up beyond this Mahalanobis distance, so that its NIS becomes huber_k² (Huber's
-  # weight: the pull of a large residual is bounded, not cut off). 1.345 is Huber's constant for 95 % efficiency
-  # at the normal distribution (Huber 1964; Hampel et al. 1986). The barcode ranges are heavy-tailed.
+  # Beyond this Mahalanobis distance a sighting's R is scaled by NIS / huber_k², so that its NIS drops to about
+  # huber_k² (Huber's weight: the pull of a large residual is bounded, not cut off). 1.345 is Huber's constant for
+  # 95 % efficiency at the normal distribution (Huber 1964; Hampel et al. 1986). The barcode ranges are heavy-tailed.
   huber_k: 1.345
   # A sighting beyond this quantile (χ²(2) 27.6, about 5σ) is dropped, not down-weighted: the same one-in-a-million
   # line as new_landmark_probability. Chosen default.

@@ -421,8 +421,8 @@ void run_filter(Slam2dRecording& rec, const Slam2dOptions& options, Slam2dRun& r
   };
 
   // The block of one sighting of landmark `lid`, robustly weighted (Huber-like): beyond the Mahalanobis distance
-  // huber_k its R is scaled so that its NIS becomes huber_k² (its pull is bounded), beyond the reject quantile it
-  // is dropped; the update's χ² gate then sees only what is left. False when no block was added.
+  // huber_k its R is scaled by NIS / huber_k² (its NIS drops to about huber_k², its pull is bounded), beyond the
+  // reject quantile it is dropped; the update's χ² gate then sees only what is left. False when no block was added.
   auto add_block = [&](est::LandmarkId lid, const est::RangeBearing& z, const Eigen::Matrix3d& rr, int& nb) {
     const est::LandmarkEntry* e = estimator->landmark(lid);
     est::MeasurementBlock& b = (*blocks)[static_cast<std::size_t>(nb)];

@@ -26,8 +26,8 @@ struct RangeBearingSettings {
   // Nearest neighbour (a detection without an id): outside this region of every landmark it starts a new one;
   // between the gate and it, it is ambiguous and dropped.
   double new_landmark_probability = 0.999999;
-  // Robust weighting of every sighting: beyond a Mahalanobis distance of huber_k its R is scaled so that its NIS
-  // is huber_k² (its pull stays bounded); beyond the reject_probability quantile it is dropped.
+  // Robust weighting of every sighting: beyond a Mahalanobis distance of huber_k its R is scaled by NIS / huber_k²
+  // (its NIS drops to about huber_k², its pull stays bounded); beyond the reject_probability quantile it is dropped.
   double huber_k = 1.0;
   double reject_probability = 1.0 - 1e-9;
   // A landmark started from a detection without an id that is seen fewer than probation_min_hits times in the
