@@ -47,11 +47,12 @@ function(cairn_add_library name)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS})
 endfunction()
 
-# cairn_add_test(NAME SOURCES ... [DEPS ...] [OPENCV] [ALLOC_GUARD] [LABELS ...]): a GoogleTest executable
-# registered with ctest. Tests are discovered at ctest time so that cross builds list them under qemu.
+# cairn_add_test(NAME SOURCES ... [DEPS ...] [OPENCV] [ALLOC_GUARD] [LABELS ...] [RESOURCE_LOCK NAME]): a GoogleTest
+# executable registered with ctest. Tests are discovered at ctest time so that cross builds list them under qemu.
+# RESOURCE_LOCK: ctest runs no two tests holding the same lock at once (a simulator on a fixed loopback port).
 # OPENCV tests are built only where the OpenCV oracle exists; elsewhere a placeholder test prints a visible skip.
 function(cairn_add_test name)
-  cmake_parse_arguments(ARG "OPENCV;ALLOC_GUARD" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "OPENCV;ALLOC_GUARD" "RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
   # A test of a component this build leaves out (the ground tools in the aarch64 build, an undetected driver)
   # is not built; the configure step says which and why. fsw/, hal/, drivers/ and tools/ are added before tests/;
   # test-support libraries (cairn_test_*) may be defined later in tests/ and are not checked.
@@ -85,8 +86,12 @@ function(cairn_add_test name)
   # ("unit;heavy" loses "heavy"), so the labels are joined into one: "unit-heavy". ctest's -L and -LE take
   # regular expressions, so `-LE heavy` and `-L unit` still select them.
   string(JOIN "-" labels ${labels})
+  set(lock)
+  if(ARG_RESOURCE_LOCK)
+    set(lock RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
+  endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120
-    PROPERTIES LABELS "${labels}" ENVIRONMENT "CAIRN_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
+    PROPERTIES LABELS "${labels}" ENVIRONMENT "CAIRN_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared" ${lock})
 endfunction()
 
 # cairn_add_bench(NAME SOURCES ... [DEPS ...]): a benchmark executable cairn-bench-NAME, run by

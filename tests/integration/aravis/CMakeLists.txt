@@ -6,9 +6,11 @@ if(CAIRN_HAVE_ARAVIS)
   cairn_add_test(cairn_test_aravis_fake_gv
     SOURCES aravis_fake_gv_test.cpp
     DEPS cairn_aravis cairn_clock ALLOC_GUARD
-    LABELS integration heavy)
+    LABELS integration heavy
+    RESOURCE_LOCK aravis_fake_gv)  # every simulator answers on 127.0.0.1: one at a time
   cairn_add_test(cairn_test_recorder_fake_gv
     SOURCES recorder_fake_gv_test.cpp
     DEPS cairn_aravis cairn_recorder cairn_clock cairn_test_fakes
-    LABELS integration heavy)
+    LABELS integration heavy
+    RESOURCE_LOCK aravis_fake_gv)
 endif()
