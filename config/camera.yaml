@@ -34,6 +34,10 @@ filter:
   # their next ray (fsw/estimation README "The mirrored branch"; measured better on the paper simulation and
   # KITTI 07).
   remove_mirrored: true
+  # Delayed use of inverse-depth points: 0 uses every sighting from the first (undelayed); R > 0 holds a new point
+  # until the two-view triangulation of its first ray and the current sighting gives σ_ρ ≤ R·max(ρ, ρ0), then
+  # linearises that update at the triangulated ρ (docs/consistency.md, "Delayed use").
+  release_sigma_ratio: 0.0
 
 depth_prior:
   # A new inverse-depth point starts at ρ0 ± σ_ρ along its ray (Civera, Davison and Montiel 2008). from_map:

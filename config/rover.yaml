@@ -93,6 +93,7 @@ estimator:
     rho0: 0.1                   # 1/m: initial inverse distance (10 m)
     sigma_rho: 0.5
     linearity_threshold: 0.1
+    release_sigma_ratio: 0.0    # delayed use (docs/consistency.md): measured worse on the yard drive, so off
   confirm_hits: 3
   delete_after_misses: 10
   lost:                         # lost mode: matches collapsed (health fault bit 8 while it lasts)

@@ -184,6 +184,7 @@ void read_estimator(ConfigNode n, FswConfig& c) {
   e.rho0 = id.number_or("rho0", e.rho0, 1e-6, 100.0);
   e.sigma_rho = id.number_or("sigma_rho", e.sigma_rho, 1e-6, 100.0);
   e.linearity_threshold = id.number_or("linearity_threshold", e.linearity_threshold, 1e-6, 10.0);
+  e.release_sigma_ratio = id.number_or("release_sigma_ratio", e.release_sigma_ratio, 0.0, 1.0);
   id.finish();
   e.confirm_hits = static_cast<std::uint32_t>(n.integer_or("confirm_hits", e.confirm_hits, 1, 1000));
   e.delete_after_misses = static_cast<std::uint32_t>(n.integer_or("delete_after_misses", e.delete_after_misses, 1, 100000));

@@ -155,8 +155,14 @@ Status Estimator::update(std::span<const PointObservation> points, std::span<con
       ++health_.unknown_landmarks;
       continue;
     }
-    const Status s = make_point_block(state_, landmarks_.at(li), rig_, ob.z, ob.r, blocks_[static_cast<std::size_t>(nb)],
-                                    config_.second_order_inverse_depth);
+    LandmarkEntry& e = landmarks_.at(li);
+    MeasurementBlock& block = blocks_[static_cast<std::size_t>(nb)];
+    const Status s = e.held ? held_sighting(e, ob, block)
+                            : make_point_block(state_, e, rig_, ob.z, ob.r, block, config_.second_order_inverse_depth);
+    if (e.held && s == Status::kNotFound) {
+      ++health_.held_sightings;
+      continue;
+    }
     if (s == Status::kOk) {
       block_source_[static_cast<std::size_t>(nb)] = static_cast<int>(pi);
       ++nb;
@@ -215,6 +221,10 @@ void Estimator::record_outcomes(int nb) noexcept {
     const int li = landmarks_.find(b.landmark);
     if (li >= 0) {
       LandmarkEntry& e = landmarks_.at(li);
+      if (e.held) {  // its release block was accepted: an ordinary landmark from now on
+        e.held = false;
+        ++health_.releases;
+      }
       if (e.last_hit_frame != frame_) {
         ++e.hits;
         e.consecutive_misses = 0;
@@ -305,6 +315,39 @@ void Estimator::mark_missed(std::span<const LandmarkId> ids) noexcept {
   }
 }
 
+// A held landmark's two-view triangulation: ρ along its first ray (anchor and bearing kept, the robot at its
+// estimate) that best reprojects onto ob.z, by Gauss-Newton from the prior ρ; its σ from this sighting's R alone.
+// Released when σ ≤ release_sigma_ratio · max(ρ, ρ0), i.e. when this one update fixes the depth, and ρ is not
+// confidently behind the anchor; the block is then linearised at max(ρ, 0). The prior ρ0 ± σ_ρ is left out of the
+// triangulation: the release point must come from the rays, not from the guess.
+Status Estimator::held_sighting(LandmarkEntry& e, const PointObservation& ob, MeasurementBlock& out) noexcept {
+  constexpr int kIterations = 8;
+  constexpr int kRho = inverse_depth::kInverseDistance;
+  const Eigen::Matrix2d w = ob.r.inverse();
+  if (!w.allFinite()) return Status::kInvalidInput;
+  const PointQuaternion pose = robot_pose();
+  const Vector6d prior = state_.segment<6>(e.offset);
+  Vector6d id = prior;
+  double info = 0.0;
+  for (int it = 0; it < kIterations; ++it) {
+    Eigen::Vector2d zh;
+    Matrix26d h_id;
+    if (!predict_inverse_depth_point(rig_, pose, id, zh, nullptr, &h_id)) return Status::kNotFound;
+    const Eigen::Vector2d hr = h_id.col(kRho);
+    info = hr.dot(w * hr);
+    if (!(info > 0.0) || !std::isfinite(info)) return Status::kNotFound;
+    id[kRho] += hr.dot(w * (ob.z - zh)) / info;
+  }
+  const double sigma = 1.0 / std::sqrt(info);
+  const double rho = id[kRho];
+  e.held_rho = rho;
+  e.held_sigma = sigma;
+  if (!std::isfinite(rho) || sigma > config_.release_sigma_ratio * std::max(rho, prior[kRho])) return Status::kNotFound;
+  if (rho + config_.mirrored_sigmas * sigma < 0.0) return Status::kNotFound;
+  id[kRho] = std::max(rho, 0.0);
+  return make_inverse_depth_block_at(state_, e, rig_, ob.z, ob.r, id, out);
+}
+
 Status Estimator::predict_point(LandmarkId id, const Eigen::Matrix2d& r, Eigen::Vector2d& z,
                                 Eigen::Matrix2d& s) const noexcept {
   const int li = landmarks_.find(id);
@@ -367,6 +410,7 @@ Result<LandmarkId> Estimator::add_inverse_depth_landmark(const Eigen::Vector2d& 
   e->created_frame = frame_;
   e->hits = 1;  // the sighting that created it
   e->last_hit_frame = frame_;
+  e->held = config_.release_sigma_ratio > 0.0;
   refresh_counts();
   return e->id;
 }
@@ -437,7 +481,7 @@ Status Estimator::end_frame() noexcept {
   const Eigen::LDLT<Eigen::Matrix<double, robot::kPoseDim, robot::kPoseDim>> pose_ldlt(p_pose);
   for (int i = 0; i < landmarks_.size(); ++i) {
     const LandmarkEntry& e = landmarks_.at(i);
-    if (e.type != LandmarkType::kInverseDepth) continue;
+    if (e.type != LandmarkType::kInverseDepth || e.held) continue;
     const int rho = e.offset + inverse_depth::kInverseDistance;
     const Eigen::Matrix<double, robot::kPoseDim, 1> p_pose_rho =
         state_.cov_block<robot::kPoseDim, 1>(robot::kPosition, rho);

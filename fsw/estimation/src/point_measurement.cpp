@@ -100,6 +100,35 @@ bool predict_inverse_depth_point(const CameraRig& rig, const PointQuaternion& et
   return true;
 }
 
+namespace {
+
+// An inverse-depth block's rows on the robot pose and the landmark.
+void start_inverse_depth_block(const LandmarkEntry& lm, const Matrix27d& h_pose, const Matrix26d& h_l,
+                               MeasurementBlock& out) noexcept {
+  out.reset(MeasurementKind::kInverseDepthPoint, lm.id, 2, 2);
+  const int c0 = out.add_segment(robot::kPosition, robot::kPoseDim);
+  const int c1 = out.add_segment(lm.offset, 6);
+  out.h.block<2, 7>(0, c0) = h_pose;
+  out.h.block<2, 6>(0, c1) = h_l;
+}
+
+}  // namespace
+
+Status make_inverse_depth_block_at(const EkfState& state, const LandmarkEntry& lm, const CameraRig& rig,
+                                   const Eigen::Vector2d& z, const Eigen::Matrix2d& r, const Vector6d& id_lin,
+                                   MeasurementBlock& out) noexcept {
+  if (lm.type != LandmarkType::kInverseDepth) return Status::kUnsupported;
+  if (!z.allFinite() || !r.allFinite() || !id_lin.allFinite()) return Status::kInvalidInput;
+  Eigen::Vector2d h;
+  Matrix27d h_pose;
+  Matrix26d h_l;
+  if (!predict_inverse_depth_point(rig, robot_pose(state), id_lin, h, &h_pose, &h_l)) return Status::kOutOfRange;
+  start_inverse_depth_block(lm, h_pose, h_l, out);
+  out.residual.head<2>() = z - h - h_l * (state.segment<6>(lm.offset) - id_lin);
+  out.r.topLeftCorner<2, 2>() = r;
+  return Status::kOk;
+}
+
 Status make_point_block(const EkfState& state, const LandmarkEntry& lm, const CameraRig& rig,
                         const Eigen::Vector2d& z, const Eigen::Matrix2d& r, MeasurementBlock& out,
                         bool second_order) noexcept {
@@ -138,11 +167,7 @@ Status make_point_block(const EkfState& state, const LandmarkEntry& lm, const Ca
       const Eigen::Matrix2d e = dz_du * (state.cov(rho, rho) * sd + c * c.transpose()) * dz_du.transpose();
       extra = 0.5 * (e + e.transpose());
     }
-    out.reset(MeasurementKind::kInverseDepthPoint, lm.id, 2, 2);
-    const int c0 = out.add_segment(robot::kPosition, robot::kPoseDim);
-    const int c1 = out.add_segment(lm.offset, 6);
-    out.h.block<2, 7>(0, c0) = h_pose;
-    out.h.block<2, 6>(0, c1) = h_l;
+    start_inverse_depth_block(lm, h_pose, h_l, out);
   } else {
     return Status::kUnsupported;  // rigid bodies have their own models (RB)
   }

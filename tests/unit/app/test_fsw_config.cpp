@@ -233,8 +233,15 @@ TEST(FswConfig, TheDefaultRoverRunsTheVisionFrontEndInAGroupOfItsOwn) {
 
 TEST(FswConfig, RateGroupMistakesAreRefusedAtTheirLineAndKey) {
   const std::string vision = "    - {name: vision, core: 2, tasks: [camera_rx]}";
+  // The vision group's line in the committed file.
+  const std::string text = rover_yaml();
+  const auto vision_at = text.find(vision);
+  ASSERT_NE(vision_at, std::string::npos);
+  const auto line_number = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(vision_at), '\n');
+  std::string line = ":";
+  line.append(std::to_string(line_number)).append(": ");
   EXPECT_NE(error_of(edited(vision, "    - {name: vision, core: 2, tasks: [camera_rx, lidar]}"))
-                .find(":146: executive.groups[0].tasks: unknown task 'lidar'"),
+                .find(line + "executive.groups[0].tasks: unknown task 'lidar'"),
             std::string::npos)
       << error_of(edited(vision, "    - {name: vision, core: 2, tasks: [camera_rx, lidar]}"));
   EXPECT_NE(error_of(edited(vision, "    - {name: vision, core: 2, tasks: [camera_rx, health]}"))
@@ -250,7 +257,7 @@ TEST(FswConfig, RateGroupMistakesAreRefusedAtTheirLineAndKey) {
                 .find("already in group"),
             std::string::npos);
   EXPECT_NE(error_of(edited(vision, "    - {name: vision, core: 2, tasks: [camera_rx], cpu: 3}"))
-                .find(":146: executive.groups[0].cpu: unknown key"),
+                .find(line + "executive.groups[0].cpu: unknown key"),
             std::string::npos)
       << error_of(edited(vision, "    - {name: vision, core: 2, tasks: [camera_rx], cpu: 3}"));
   EXPECT_NE(error_of(edited(vision, "    - {name: vision, core: -2, tasks: [camera_rx]}"))

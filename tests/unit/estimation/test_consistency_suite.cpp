@@ -13,7 +13,8 @@
 //
 // Runs: 50 per case; 20 under AddressSanitizer (about ten times slower), so the band there is wider.
 // Cases the plain EKF does not pass yet are instantiated DISABLED_ with their measured figures (run them with
-// --gtest_also_run_disabled_tests); rigid-body scenes are not in the suite yet.
+// --gtest_also_run_disabled_tests); the inverse-depth scenes pass with delayed use (EstimatorConfig::
+// release_sigma_ratio), which is not the default; rigid-body scenes are not in the suite yet.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -66,6 +67,7 @@ struct Case {
   bool inverse_depth;  // the non-prior points as undelayed inverse-depth landmarks, else as XYZ priors
   int update_iterations = 1;  // EstimatorConfig::update_iterations: 1 the plain EKF, more the iterated EKF
   bool second_order = false;  // EstimatorConfig::second_order_inverse_depth
+  double release_ratio = 0.0; // EstimatorConfig::release_sigma_ratio: 0 undelayed, else delayed use
 };
 
 // The truth of a run: the robot block in the estimator's layout, the points, the camera's noise.
@@ -111,6 +113,7 @@ TEST_P(ConsistencySuite, PoseAndLandmarkNeesStayInsideThe95PercentBand) {
   }
   std::array<double, kChecks.size()> pose_nees{}, landmark_nees{};
   std::array<double, kChecks.size()> landmark_dof{};
+  std::array<double, kChecks.size()> squared_position_error{};  // summed over the runs
   std::uint64_t created = 0, observations = 0;
   auto est = std::make_unique<Estimator>();
   for (int run = 0; run < kRuns; ++run) {
@@ -134,6 +137,7 @@ TEST_P(ConsistencySuite, PoseAndLandmarkNeesStayInsideThe95PercentBand) {
     cfg.delete_after_misses = 1000;  // the suite follows the same landmarks all along
     cfg.update_iterations = c.update_iterations;
     cfg.second_order_inverse_depth = c.second_order;
+    cfg.release_sigma_ratio = c.release_ratio;
     for (int i = 0; i < rd; ++i) {
       double var = 1e-10;  // the gauge: the start pose is exact
       if (i >= robot::kVelocity && i < robot::kAngularVelocity) var = c.rover ? 1e-10 : 0.01;
@@ -223,6 +227,7 @@ TEST_P(ConsistencySuite, PoseAndLandmarkNeesStayInsideThe95PercentBand) {
         const EkfState& s = est->state();
         const Eigen::Matrix<double, 6, 1> e = pose_error(s.mean_data(), truth.x.data());
         pose_nees[check] += e.dot(pose_covariance(s).ldlt().solve(e));
+        squared_position_error[check] += e.head<3>().squaredNorm();
         // The landmarks' joint NEES (they share the robot's error, so they are not independent samples; the runs
         // are): every XYZ point and inverse-depth landmark of the map together against its joint covariance.
         Eigen::VectorXd el(s.dim());
@@ -230,6 +235,7 @@ TEST_P(ConsistencySuite, PoseAndLandmarkNeesStayInsideThe95PercentBand) {
         int m = 0;
         for (const LandmarkEntry& lm : est->landmarks().entries()) {
           const auto pi = static_cast<std::size_t>(lm.descriptor.feature_id - 1);
+          if (lm.held) continue;  // not in use yet: its ρ is the prior, not an estimate
           if (lm.type == LandmarkType::kXyz) {
             el.segment<3>(m) = s.segment<3>(lm.offset) - truth.points[pi];
           } else if (lm.type == LandmarkType::kInverseDepth) {
@@ -263,8 +269,9 @@ TEST_P(ConsistencySuite, PoseAndLandmarkNeesStayInsideThe95PercentBand) {
     // Per degree of freedom: the runs' joint landmark NEES summed, over the landmark dimensions summed.
     const Band lb = band(landmark_dof[k], 1.0);
     const double landmark = landmark_nees[k] / landmark_dof[k];
-    std::printf("[ NEES ] %s frame %d: pose %.3f in [%.3f, %.3f]; landmarks %.3f per dof in [%.3f, %.3f] (%.0f dof)\n",
-                c.name, kChecks[k], pose, pose_band.lo, pose_band.hi, landmark, lb.lo, lb.hi, landmark_dof[k]);
+    std::printf("[ NEES ] %s frame %d: pose %.3f in [%.3f, %.3f]; landmarks %.3f per dof in [%.3f, %.3f] (%.0f dof); "
+                "rms position error %.4f m\n", c.name, kChecks[k], pose, pose_band.lo, pose_band.hi, landmark, lb.lo,
+                lb.hi, landmark_dof[k], std::sqrt(squared_position_error[k] / kRuns));
     EXPECT_GT(pose, pose_band.lo) << "pose, frame " << kChecks[k];
     EXPECT_LT(pose, pose_band.hi) << "pose, frame " << kChecks[k];
     EXPECT_GT(landmark, lb.lo) << "landmarks, frame " << kChecks[k];
@@ -275,6 +282,22 @@ TEST_P(ConsistencySuite, PoseAndLandmarkNeesStayInsideThe95PercentBand) {
 INSTANTIATE_TEST_SUITE_P(Scenes, ConsistencySuite,
                          ::testing::Values(Case{"xyz_constant_velocity", false, false},
                                            Case{"xyz_wheel_gyro", true, false}),
+                         [](const auto& info) { return std::string(info.param.name); });
+// Delayed use of the inverse-depth landmarks (EstimatorConfig::release_sigma_ratio = 0.02, docs/consistency.md,
+// "Delayed use"): the same scenes, each ID landmark held until the two-view triangulation of its first ray with a
+// sighting fixes ρ to 2 %, that update linearised at the triangulated ρ. Held landmarks are left out of the
+// landmark NEES (their ρ is the prior, not an estimate). Measured (50 runs, frames 100 / 200 / 300):
+//   constant velocity: pose 5.87 / 5.51 / 5.36, landmarks 1.012 / 1.018 / 1.021, rms position 0.059 / 0.096 / 0.286 m
+//     (undelayed 0.105 / 0.121 / 0.307 m);
+//   wheel + gyro:      pose 6.86 / 6.35 / 6.20, landmarks 1.002 / 0.966 / 0.964, rms position 0.0107 / 0.0129 / 0.0140 m
+//     (undelayed 0.0107 / 0.0125 / 0.0132 m).
+// Ratios 0.05 and 0.1 are over-confident again (constant velocity 0.05: pose 6.82 / 6.28 / 5.82, landmarks up to
+// 1.065; 0.1: pose 8.81 / 7.88 / 6.45, landmarks up to 1.17). The option is not the default: it loses the
+// sightings before the release, and on every recording measured that costs more than the consistency gains
+// (docs/consistency.md).
+INSTANTIATE_TEST_SUITE_P(Delayed, ConsistencySuite,
+                         ::testing::Values(Case{"inverse_depth_constant_velocity_delayed", false, true, 1, false, 0.02},
+                                           Case{"inverse_depth_wheel_gyro_delayed", true, true, 1, false, 0.02}),
                          [](const auto& info) { return std::string(info.param.name); });
 // KNOWN FAILURES of the plain EKF with undelayed inverse-depth landmarks, disabled so the suite stays green; the
 // consistent-filter work must enable them. Measured (50 runs, frames 100 / 200 / 300, bands [5.08, 7.00] for the

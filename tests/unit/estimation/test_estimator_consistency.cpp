@@ -126,10 +126,39 @@ struct JacobianPoint {
   // > 0: an ID landmark's Jacobian follows its estimate until σ_ρ/ρ ≤ freeze_ratio, then stays at that estimate
   // (first estimates taken once the depth is known); XYZ landmarks at their first estimates.
   double freeze_ratio = 0.0;
+  // > 0: delayed first estimates. A new ID landmark enters the state at its first sighting (anchor, bearing, ρ0 and
+  // their covariance, as always) but is not used for `hold_frames` frames; at its next sighting after that, ρ is
+  // triangulated from the first ray and that sighting (Gauss-Newton on the reprojection error, everything else at
+  // the estimate), the landmark's first estimates become (anchor, bearing, ρ_tri), and that frame's update is
+  // linearised there (residual z − h(x_lin) − H(x̂ − x_lin)). Robot at its estimate.
+  int hold_frames = 0;
+  double release_ratio = 1.0 / 3.0;  // hold_frames: released once the two-view σ_ρ/ρ_tri is at most this
+  bool hold_then_estimate = false;   // hold_frames: after the release, Jacobians at the estimate (no FEJ)
+  bool plain_release = false;        // hold_frames: the release's update at the estimate, not at ρ_tri
 };
 
 // The diagnostic scene below with the measurement Jacobians at `where`; returns the average NEES at frames 20, 40.
-std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_created);
+std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_created, double* rms_position = nullptr);
+
+// ρ of the ID landmark `id` (anchor and bearing kept) that best reprojects onto z from `pose`: Gauss-Newton from
+// id's ρ. False without enough parallax (σ_ρ of the two-view estimate above a third of ρ) or behind the camera.
+bool triangulate_inverse_distance(const CameraRig& rig, const PointQuaternion& pose, const Eigen::Vector2d& z,
+                                  double release_ratio, Vector6d& id) {
+  constexpr int kIterations = 8;
+  constexpr double kPixelSigma = 1.0;
+  double info = 0.0;
+  for (int it = 0; it < kIterations; ++it) {
+    Eigen::Vector2d zh;
+    Matrix26d h_id;
+    if (!predict_inverse_depth_point(rig, pose, id, zh, nullptr, &h_id)) return false;
+    const Eigen::Vector2d hr = h_id.col(inverse_depth::kInverseDistance);
+    info = hr.squaredNorm();
+    if (info <= 0.0) return false;
+    id[inverse_depth::kInverseDistance] += hr.dot(z - zh) / info;
+  }
+  const double rho = id[inverse_depth::kInverseDistance];
+  return rho > 0.0 && kPixelSigma / std::sqrt(info) <= release_ratio * rho;
+}
 
 TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansAtTheTruth) {
   int id_created = 0;
@@ -152,8 +181,39 @@ TEST(EstimatorConsistencyDiagnostic, InverseDepthSceneIsConsistentWithJacobiansA
 // truth + landmark first estimates 5.74 / 8.45; robot truth + first estimates with current ρ 6.27 / 6.01 (the plain
 // EKF: 8.64 / 7.86). ID landmarks linearised at their estimate until σ_ρ/ρ ≤ r, then frozen there: r 0.5 and 0.3
 // freeze at creation (σ_ρ/ρ0 = 0.3) and give the first-estimate figures; r 0.2 8.26 / 12.9, 0.1 8.51 / 9.62,
-// 0.05 8.61 / 7.92.
+// 0.05 8.61 / 7.92. Delayed use (ID landmarks held until the two-view triangulation of the first ray with a
+// sighting gives σ_ρ/ρ ≤ r, that update linearised at the triangulated ρ; rms position error at frame 40, plain
+// EKF 0.0655 m): Jacobians at the estimate after the release, r 0.3 7.26 / 7.39 (0.0601), 0.1 6.48 / 7.18 (0.0608),
+// 0.05 5.81 / 6.33 (0.0566), 0.02 5.81 / 5.93 (0.0586); FEJ at the triangulated point after the release, r 0.3
+// 60.3 / 992, 0.1 6.63 / 9.06, 0.05 5.81 / 6.24, 0.02 5.81 / 5.93; released at the estimate without the
+// relinearisation, r 0.1 7.51 / 8.30, 0.05 5.94 / 6.80 (docs/consistency.md, "Delayed use").
 TEST(EstimatorConsistencyDiagnostic, DISABLED_WhichLinearisationPointMatters) {
+  {
+    int created = 0;
+    double rms = 0.0;
+    const std::array<double, 2> a = inverse_depth_scene_nees(JacobianPoint{false, false, false, true}, created, &rms);
+    std::printf("[ NEES ] plain EKF: frame 20 %.3f, frame 40 %.3f, rms position error at 40 %.4f\n", a[0], a[1], rms);
+  }
+  for (const bool fej : {true, false}) {
+    for (const double release : {0.3, 0.1, 0.05, 0.02}) {
+      int created = 0;
+      double rms = 0.0;
+      JacobianPoint w{false, false, false, false, 0.0, 1, release, !fej};
+      const std::array<double, 2> a = inverse_depth_scene_nees(w, created, &rms);
+      std::printf("[ NEES ] ID landmarks held to two-view sigma_rho/rho <= %.2f, then at %s: frame 20 %.3f, "
+                  "frame 40 %.3f, rms position error at 40 %.4f\n", release,
+                  fej ? "triangulated first estimates" : "their estimates", a[0], a[1], rms);
+    }
+  }
+  for (const double release : {0.1, 0.05}) {
+    int created = 0;
+    double rms = 0.0;
+    JacobianPoint w{false, false, false, false, 0.0, 1, release, true, true};
+    const std::array<double, 2> a = inverse_depth_scene_nees(w, created, &rms);
+    std::printf("[ NEES ] ID landmarks held to two-view sigma_rho/rho <= %.2f, released at the estimate (no "
+                "relinearisation), then at their estimates: frame 20 %.3f, frame 40 %.3f, rms position error at 40 "
+                "%.4f\n", release, a[0], a[1], rms);
+  }
   for (const double ratio : {0.5, 0.3, 0.2, 0.1, 0.05}) {
     int created = 0;
     JacobianPoint w{false, false, false, false, ratio};
@@ -177,12 +237,13 @@ TEST(EstimatorConsistencyDiagnostic, DISABLED_WhichLinearisationPointMatters) {
   }
 }
 
-std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_created) {
+std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_created, double* rms_position) {
   constexpr int kRuns = 50;
   constexpr int kFrames = 40;
   constexpr int kNewPerFrame = 3;
   const double sigma_v = 0.1, sigma_w = 0.02, dt = 1.0 / 30, sigma_p = 0.1;
   std::array<double, 2> nees_sum{};
+  double squared_position_error = 0.0;  // at frame 40, summed over the runs
   id_created = 0;
   auto est = std::make_unique<Estimator>();
   auto truth = std::make_unique<EkfState>();
@@ -208,6 +269,8 @@ std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_crea
     std::array<Vector6d, test::SimScene::kMaxPoints> first{};  // each landmark's estimate when it was made
     std::array<LandmarkType, test::SimScene::kMaxPoints> first_type{};  // and its type then (ID → XYZ starts anew)
     std::array<bool, test::SimScene::kMaxPoints> frozen{};  // freeze_ratio: the linearisation point is fixed
+    std::array<int, test::SimScene::kMaxPoints> made_at{};   // hold_frames: the frame an ID landmark was made
+    std::array<bool, test::SimScene::kMaxPoints> released{};  // hold_frames: triangulated and in use
     for (int i = 0; i < 20; ++i) {
       Descriptor d;
       d.feature_id = static_cast<std::uint32_t>(i + 1);
@@ -244,7 +307,7 @@ std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_crea
             xt[e.offset + inverse_depth::kInverseDistance] = est->state().mean_data()[e.offset + inverse_depth::kInverseDistance];
           }
         }
-        if (where.landmarks_at_estimate) {
+        if (where.landmarks_at_estimate || (where.hold_then_estimate && released[pi])) {
           for (int j = 0; j < e.dim(); ++j) xt[e.offset + j] = est->state().mean_data()[e.offset + j];
         }
       }
@@ -262,6 +325,21 @@ std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_crea
           missed[static_cast<std::size_t>(nm++)] = e.id;
           continue;
         }
+        const auto pu = static_cast<std::size_t>(pi);
+        const bool held = where.hold_frames > 0 && e.type == LandmarkType::kInverseDepth && !released[pu];
+        bool relinearise = false;
+        if (held) {
+          if (k - made_at[pu] < where.hold_frames) continue;  // held: neither used nor missed
+          Vector6d lin = first[pu];
+          lin[inverse_depth::kInverseDistance] = est->state().mean_data()[e.offset + inverse_depth::kInverseDistance];
+          if (!triangulate_inverse_distance(rig, est->robot_pose(), z, where.release_ratio, lin)) continue;  // no parallax yet
+          first[pu] = lin;
+          released[pu] = true;
+          relinearise = !where.plain_release;
+          Eigen::VectorXd x_lin = Eigen::Map<const Eigen::VectorXd>(truth->mean_data(), n);
+          if (relinearise) x_lin.segment<6>(e.offset) = lin;
+          EXPECT_EQ(truth->reset(x_lin.data(), view(unit)), Status::kOk);
+        }
         MeasurementBlock& b = blocks[static_cast<std::size_t>(nb)];
         MeasurementBlock at_truth;
         if (!ok(make_point_block(est->state(), e, rig, z, scene.pixel_r(), b)) ||
@@ -269,6 +347,18 @@ std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_crea
           continue;
         }
         b.h = at_truth.h;
+        if (relinearise) {  // the first step of an iterated update started at x_lin: z − h(x_lin) − H(x̂ − x_lin)
+          b.residual = at_truth.residual;
+          int col = 0;
+          for (int g = 0; g < b.segment_count; ++g) {
+            const MeasurementBlock::Segment sg = b.segments[static_cast<std::size_t>(g)];
+            for (int j = 0; j < sg.width; ++j) {
+              const double dx = est->state().mean_data()[sg.offset + j] - truth->mean_data()[sg.offset + j];
+              b.residual.head(b.dim) -= b.h.col(col + j).head(b.dim) * dx;
+            }
+            col += sg.width;
+          }
+        }
         ++nb;
       }
       EXPECT_EQ(est->update({}, std::span<const MeasurementBlock>(blocks.data(), static_cast<std::size_t>(nb))), Status::kOk);
@@ -287,6 +377,8 @@ std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_crea
         first[static_cast<std::size_t>(i)] = est->state().segment<6>(est->landmark(made.value())->offset);
         first_type[static_cast<std::size_t>(i)] = LandmarkType::kInverseDepth;
         frozen[static_cast<std::size_t>(i)] = false;
+        made_at[static_cast<std::size_t>(i)] = k;
+        released[static_cast<std::size_t>(i)] = false;
         // Truth of the new ID landmark: anchored at the true camera centre, the true ray and inverse distance.
         const Eigen::Vector3d anchor = scene.x_true.segment<3>(robot::kPosition);
         const Eigen::Vector3d ray = scene.points[static_cast<std::size_t>(i)] - anchor;
@@ -304,11 +396,13 @@ std::array<double, 2> inverse_depth_scene_nees(JacobianPoint where, int& id_crea
         p << est->state().cov_block<3, 3>(0, 0), est->state().cov_block<3, 3>(0, 7),
             est->state().cov_block<3, 3>(7, 0), est->state().cov_block<3, 3>(7, 7);
         nees_sum[k == 20 ? 0 : 1] += e.dot(p.ldlt().solve(e));
+        if (k == 40) squared_position_error += e.head<3>().squaredNorm();
       }
     }
     EXPECT_EQ(est->health().faults, 0u);
   }
   for (double& v : nees_sum) v /= kRuns;
+  if (rms_position != nullptr) *rms_position = std::sqrt(squared_position_error / kRuns);
   return nees_sum;
 }
 

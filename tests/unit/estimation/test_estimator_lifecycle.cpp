@@ -186,6 +186,67 @@ TEST_F(EstimatorLifecycle, AnInverseDepthLandmarkConfidentlyBehindItsAnchorIsRem
   }
 }
 
+// Delayed use (EstimatorConfig::release_sigma_ratio): a new inverse-depth landmark stays in the state untouched
+// (ρ at its prior, no correlation of ρ with the robot) while its sightings cannot fix the depth, each sighting
+// counted as held; it is released once the two-view triangulation reaches the ratio, and its ρ is then near the
+// truth (the motion is known here, so one update fixes it). With the ratio at 0 the first sighting already moves ρ.
+TEST_F(EstimatorLifecycle, ADelayedInverseDepthLandmarkIsHeldUntilTwoViewsFixItsDepth) {
+  const ConstantVelocityModel model(ConstantVelocityConfig{1e-3, 1e-4});
+  for (int i = 7; i < 13; ++i) cfg.p0_diag[static_cast<std::size_t>(i)] = 1e-8;
+  for (const double ratio : {0.0, 0.02}) {
+    cfg.release_sigma_ratio = ratio;
+    scene.reset(3, 30);
+    ASSERT_EQ(est->init(cfg, CameraRig{&scene.projection, {}}), Status::kOk);
+    // The nearest visible point: the most parallax for the sideways drift.
+    int point = -1;
+    Eigen::Vector2d z;
+    for (int i = 0; i < scene.count; ++i) {
+      if (scene.project(i, z) && (point < 0 || scene.points[static_cast<std::size_t>(i)].x() <
+                                                   scene.points[static_cast<std::size_t>(point)].x())) {
+        point = i;
+      }
+    }
+    ASSERT_GE(point, 0);
+    ASSERT_TRUE(scene.project(point, z));
+    const auto made = est->add_inverse_depth_landmark(z, scene.pixel_r(), descriptor_for(point));
+    ASSERT_TRUE(made.ok());
+    const LandmarkId id = made.value();
+    const int rho_index = est->landmark(id)->offset + inverse_depth::kInverseDistance;
+    EXPECT_EQ(est->landmark(id)->held, ratio > 0.0);
+    const Eigen::Vector3d anchor = scene.x_true.segment<3>(robot::kPosition);
+    const double rho_true = 1.0 / (scene.points[static_cast<std::size_t>(point)] - anchor).norm();
+    int released_at = -1;
+    for (int k = 1; k <= 150 && released_at < 0; ++k) {
+      scene.step(1.0 / 30.0, 1e-3, 1e-4);
+      ASSERT_EQ(est->predict(model, MotionInput{}, 1.0 / 30.0), Status::kOk);
+      if (!scene.observe(point, z)) break;
+      const PointObservation ob{id, z, scene.pixel_r()};
+      ASSERT_EQ(est->update(std::span<const PointObservation>(&ob, 1), {}), Status::kOk);
+      const double rho = est->state().mean_data()[rho_index];
+      if (est->landmark(id)->held) {
+        EXPECT_EQ(rho, cfg.rho0) << "frame " << k;
+        for (int j = 0; j < robot::kPoseDim; ++j) EXPECT_EQ(est->state().cov(rho_index, j), 0.0) << "frame " << k;
+        EXPECT_EQ(est->health().held_sightings, static_cast<std::uint64_t>(k));
+      } else {
+        released_at = k;
+        EXPECT_NE(rho, cfg.rho0);
+      }
+    }
+    if (ratio == 0.0) {
+      EXPECT_EQ(released_at, 1) << "undelayed: the first sighting is used";
+      EXPECT_EQ(est->health().releases, 0u);
+      EXPECT_EQ(est->health().held_sightings, 0u);
+      continue;
+    }
+    ASSERT_GT(released_at, 5) << "held while the parallax is small";
+    EXPECT_EQ(est->health().releases, 1u);
+    EXPECT_EQ(est->health().held_sightings, static_cast<std::uint64_t>(released_at - 1));
+    EXPECT_NEAR(est->state().mean_data()[rho_index], rho_true, 0.1 * rho_true);
+    EXPECT_LT(std::abs(est->landmark(id)->held_rho - rho_true), 0.1 * rho_true);
+    EXPECT_LE(est->landmark(id)->held_sigma, ratio * std::max(est->landmark(id)->held_rho, cfg.rho0) * (1 + 1e-12));
+  }
+}
+
 TEST_F(EstimatorLifecycle, LandmarkIsDeletedAfterTheConfiguredConsecutiveMisses) {
   const auto a = est->add_xyz_landmark(scene.points[1], Eigen::Matrix3d::Identity() * 0.01, descriptor_for(1));
   const auto b = est->add_xyz_landmark(scene.points[2], Eigen::Matrix3d::Identity() * 0.01, descriptor_for(2));

@@ -26,7 +26,7 @@ int usage(const char* why) {
   std::fprintf(stderr,
                "usage: cairn-sim paper --path u|s|lost|s+r --test 1..6 [--runs N] [--seed S] [--frames F]\n"
                "                       [--descriptors SIGMA] [--project-rho F] [--keep-mirrored] [--persistent-body-points]\n"
-               "                       [--update-iterations K] [--tum FILE] [--json]\n"
+               "                       [--update-iterations K] [--release-ratio R] [--tum FILE] [--json]\n"
                "       cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye]\n"
                "                       [--route FILE] [--width W] [--height H] [--fps F] [--lens pinhole|fisheye]\n"
                "                       [--threads N] [--no-camera] [--rock-max-radius M] [--rock-density D]\n");
@@ -52,6 +52,7 @@ int run_paper_command(int argc, char** argv) {
   bool remove_mirrored = true;
   bool persistent_body_points = false;
   long update_iterations = 1;
+  double release_ratio = 0.0;
   bool have_path = false;
   for (int i = 0; i < argc; ++i) {
     const std::string_view a = argv[i];
@@ -76,6 +77,9 @@ int run_paper_command(int argc, char** argv) {
       persistent_body_points = true;
     } else if (a == "--update-iterations" && has_value) {
       if (!parse_int(argv[++i], 1, 8, update_iterations)) return usage("--update-iterations: expected 1..8");
+    } else if (a == "--release-ratio" && has_value) {
+      release_ratio = std::strtod(argv[++i], nullptr);
+      if (!(release_ratio >= 0.0 && release_ratio <= 1.0)) return usage("--release-ratio: expected a ratio in [0, 1]");
     } else if (a == "--descriptors" && has_value) {
       descriptor_sigma = std::atof(argv[++i]);
       if (!(descriptor_sigma >= 0.0)) return usage("--descriptors: expected a noise sigma >= 0");
@@ -94,6 +98,7 @@ int run_paper_command(int argc, char** argv) {
   options.remove_mirrored = remove_mirrored;
   options.persistent_body_points = persistent_body_points;
   options.update_iterations = static_cast<int>(update_iterations);
+  options.release_sigma_ratio = release_ratio;
   if (descriptor_sigma >= 0.0) {
     options.descriptor_matching = true;
     options.scene.descriptor_sigma = descriptor_sigma;

@@ -117,6 +117,7 @@ PaperRunResult run_paper(PaperPath path, int test_number, std::uint64_t seed, co
   config.max_landmarks = options.max_landmarks;
   config.remove_mirrored = options.remove_mirrored;
   config.update_iterations = options.update_iterations;
+  config.release_sigma_ratio = options.release_sigma_ratio;
   config.rho0 = 1.0 / options.initial_depth;
   config.sigma_rho = options.sigma_rho_ratio / options.initial_depth;
   est::ConstantVelocityConfig cv;

@@ -40,6 +40,7 @@ constexpr std::array kKeys{
     Key{"filter", "initial_gyro_bias_variance", Kind::kNumber, 1e-15, 1.0, CAIRN_FIELD(initial_gyro_bias_variance)},
     Key{"filter", "update_iterations", Kind::kInteger, 1, estimation::kMaxUpdateIterations, CAIRN_FIELD(update_iterations)},
     Key{"filter", "remove_mirrored", Kind::kBoolean, 0, 1, CAIRN_FIELD(remove_mirrored)},
+    Key{"filter", "release_sigma_ratio", Kind::kNumber, 0.0, 1.0, CAIRN_FIELD(release_sigma_ratio)},
     Key{"depth_prior", "rho0_inv_m", Kind::kNumber, 1e-6, 1e3, CAIRN_FIELD(rho0)},
     Key{"depth_prior", "sigma_rho_inv_m", Kind::kNumber, 1e-6, 1e3, CAIRN_FIELD(sigma_rho)},
     Key{"depth_prior", "from_map", Kind::kBoolean, 0, 1, CAIRN_FIELD(depth_from_map)},
@@ -159,6 +160,7 @@ void apply_camera_settings(const CameraSettings& s, CameraMotion motion, slam::R
   for (int i = 13; i < 16; ++i) cfg.estimator.p0_diag[static_cast<std::size_t>(i)] = s.initial_gyro_bias_variance;
   cfg.estimator.update_iterations = s.update_iterations;
   cfg.estimator.remove_mirrored = s.remove_mirrored;
+  cfg.estimator.release_sigma_ratio = s.release_sigma_ratio;
   cfg.estimator.rho0 = s.rho0;
   cfg.estimator.sigma_rho = s.sigma_rho;
   cfg.depth_prior.mode = s.depth_from_map ? slam::DepthPriorMode::kFromMap : slam::DepthPriorMode::kFixed;

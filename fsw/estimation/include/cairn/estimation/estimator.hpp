@@ -68,6 +68,14 @@ struct EstimatorConfig {
   // (make_point_block's `second_order`; docs/consistency.md).
   bool second_order_inverse_depth = false;
   bool remove_mirrored = true;
+  // Delayed use of inverse-depth landmarks (docs/consistency.md, "Delayed use"): > 0 holds a new ID landmark in the
+  // state, with its anchor, bearing, prior ρ0 ± σ_ρ and their correlation with the pose, but uses none of its
+  // sightings until the two-view triangulation of its first ray with the current sighting gives σ_ρ ≤ this ×
+  // max(ρ_tri, ρ0), i.e. until one update fixes its depth; that update is then linearised at ρ_tri
+  // (z − h(x_lin) − H(x̂ − x_lin)), and the landmark is an ordinary one from then on. A held landmark is never
+  // updated, so its ρ stays at the prior, its cross-covariance with the map stays zero and nothing of the anchor is
+  // lost; the sightings before the release are not used. 0 uses every sighting (the undelayed filter).
+  double release_sigma_ratio = 0.0;
   // Positive-definiteness audit of the covariance at every end_frame() (covariance_audit.hpp).
   CovarianceAuditConfig audit{};
 };
@@ -100,6 +108,9 @@ struct EstimatorHealth {
   int mirrored_max = 0;
   std::uint64_t mirrored_frames = 0;
   std::uint64_t mirrored_removed = 0;
+  // Delayed use (EstimatorConfig::release_sigma_ratio): sightings of held landmarks not yet used, and releases.
+  std::uint64_t held_sightings = 0;
+  std::uint64_t releases = 0;
   double covariance_min_pivot = 1.0;
   std::uint64_t faults = 0;            // non-finite / non-PSD state → safe reset
   std::uint64_t id_to_xyz = 0;
@@ -163,6 +174,9 @@ class Estimator {
   // The mirrored branch: an inverse-depth landmark with ρ + mirrored_sigmas·σ_ρ < 0 (marginal σ_ρ); false for the
   // other types and when the check is off.
   [[nodiscard]] bool behind_anchor(const LandmarkEntry& e) const noexcept;
+  // A held landmark's sighting `ob` (EstimatorConfig::release_sigma_ratio): kOk with the block linearised at the
+  // two-view triangulated ρ once that fixes the depth, kNotFound while it does not (the sighting is held).
+  [[nodiscard]] Status held_sighting(LandmarkEntry& e, const PointObservation& ob, MeasurementBlock& out) noexcept;
 
   // ---- rigid-body hooks (RB) ----
   [[nodiscard]] int confirmed_xyz_points(std::span<LandmarkId> out) const noexcept;

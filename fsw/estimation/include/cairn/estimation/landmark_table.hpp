@@ -26,6 +26,9 @@ struct LandmarkEntry {
   std::uint32_t created_frame = 0;
   std::uint32_t last_hit_frame = 0;
   int rigid_body_slot = -1;     // index into RigidBodyPool for rigid bodies, else -1
+  bool held = false;            // an ID landmark whose sightings are not used yet (EstimatorConfig::release_sigma_ratio)
+  double held_rho = 0.0;        // while held: the last two-view triangulation's ρ along the first ray
+  double held_sigma = 0.0;      // and its σ (telemetry and tests)
   Descriptor descriptor;
 
   [[nodiscard]] int dim() const noexcept { return landmark_dim(type); }

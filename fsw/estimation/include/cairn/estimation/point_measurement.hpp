@@ -61,6 +61,14 @@ struct CameraRig {
                                       const Eigen::Vector2d& z, const Eigen::Matrix2d& r, MeasurementBlock& out,
                                       bool second_order = false) noexcept;
 
+// The inverse-depth block of sighting z linearised at the landmark value `id_lin` (robot at its estimate): H at
+// (robot, id_lin) and the residual z − h(x_lin) − H (x̂ − x_lin), the first step of an iterated update started at
+// x_lin (a delayed landmark's release, EstimatorConfig::release_sigma_ratio).
+[[nodiscard]] Status make_inverse_depth_block_at(const EkfState& state, const LandmarkEntry& landmark,
+                                                 const CameraRig& rig, const Eigen::Vector2d& z,
+                                                 const Eigen::Matrix2d& r, const Vector6d& id_lin,
+                                                 MeasurementBlock& out) noexcept;
+
 // Undelayed inverse-depth initialisation (spec §6.3; Civera): from measurement z with noise R, the new block
 // (anchor = camera centre, θ, φ, ρ0) and its linearisation J_pose (6×7, on eta_map_robot) and the noise
 // N = J_z R J_zᵀ + J_ρ σ_ρ² J_ρᵀ (6×6), ready for EkfState::append_linear.

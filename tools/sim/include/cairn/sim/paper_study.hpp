@@ -31,6 +31,7 @@ struct PaperRunOptions {
   bool remove_mirrored = true;      // the estimator's own removal of mirrored landmarks (EstimatorConfig)
   bool persistent_body_points = false;  // VirtualObservationConfig::persistent_body_points (a study option)
   int update_iterations = 1;        // EstimatorConfig::update_iterations (1: the plain EKF)
+  double release_sigma_ratio = 0.0; // EstimatorConfig::release_sigma_ratio (0: undelayed inverse depth)
   // Experiment (off): after each frame, an ID landmark whose ρ fell below this fraction of ρ0 is projected back
   // onto ρ = fraction·ρ0 with the estimate projection of a constrained KF (x += P e (ρmin − ρ) / P_ρρ, P kept),
   // which moves the correlated camera and map with it, off the mirrored branch (ρ, t − a) → (−ρ, −(t − a)).

@@ -36,6 +36,7 @@ struct CameraSettings {
   double initial_gyro_bias_variance = 2.5e-5;  // states 13..15 (rover model)
   int update_iterations = 1;
   bool remove_mirrored = true;
+  double release_sigma_ratio = 0.0;  // delayed use of inverse-depth points (EstimatorConfig)
   // depth_prior
   double rho0 = 0.1;
   double sigma_rho = 0.5;
