@@ -1,6 +1,7 @@
 cairn_add_test(cairn_sim_tests SOURCES test_paper_paths.cpp test_paper_scene.cpp DEPS cairn_sim)
 # The Mars-yard rover recording generator (cairn-sim rover).
 cairn_add_test(cairn_sim_rover_tests SOURCES test_rover_route.cpp test_rover_can.cpp test_rover_render.cpp
+  test_rover_variants.cpp
   DEPS cairn_sim_rover cairn_vision cairn_odometry cairn_candump)
 # Renders and runs the feature extractor on a dozen full-size frames: ~10 s.
 cairn_add_test(cairn_sim_rover_feature_tests SOURCES test_rover_features.cpp DEPS cairn_sim_rover cairn_vision

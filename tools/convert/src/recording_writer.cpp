@@ -102,8 +102,9 @@ void write_recording_yaml(const fs::path& path, const RecordingDescription& d) {
         << "    rate_hz: " << format_double(c.rate_hz) << "\n"
         << "    lens:\n"
         << "      model: " << c.lens_model << "\n"
-        << "      intrinsics: " << list(c.intrinsics.data(), 4) << "  # fx, fy, cx, cy [px]\n"
-        << "      distortion_model: " << c.distortion_model << "\n"
+        << "      intrinsics: " << list(c.intrinsics.data(), 4) << "  # fx, fy, cx, cy [px]\n";
+    if (c.lens_model == "omni") out << "      xi: " << format_double(c.xi) << "  # Mei unified model\n";
+    out << "      distortion_model: " << c.distortion_model << "\n"
         << "      distortion: " << list(c.distortion.data(), c.distortion.size()) << "\n"
         << "    # maps camera0 coordinates (z forward, x right, y down) into the body frame; row-major 4x4, metres\n"
         << "    T_body_camera: " << list(c.T_body_camera.data(), 16) << "\n";

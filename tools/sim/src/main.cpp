@@ -1,6 +1,7 @@
 // cairn-sim: the ground-side simulators.
 //   cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye] [--route FILE]
-//                   [--width W] [--height H] [--fps F] [--lens pinhole|fisheye] [--threads N] [--no-camera]
+//                   [--width W] [--height H] [--fps F] [--lens pinhole|fisheye|omni] [--threads N] [--no-camera]
+//                   [--speed V] [--terrain mars-yard|ripples] [--slip-episodes N]
 // Writes a synthetic Mars-yard recording (tools/sim/README.md).
 //   cairn-sim paper --path u|s|lost|s+r --test 1..6 [--runs N] [--seed S] [--frames F] [--descriptors SIGMA]
 //                   [--tum FILE] [--json]
@@ -28,8 +29,9 @@ int usage(const char* why) {
                "                       [--descriptors SIGMA] [--project-rho F] [--keep-mirrored] [--persistent-body-points]\n"
                "                       [--update-iterations K] [--tum FILE] [--json]\n"
                "       cairn-sim rover --out DIR [--seed N] [--duration S] [--preset mars-yard|mars-yard-fisheye]\n"
-               "                       [--route FILE] [--width W] [--height H] [--fps F] [--lens pinhole|fisheye]\n"
-               "                       [--threads N] [--no-camera] [--rock-max-radius M] [--rock-density D]\n");
+               "                       [--route FILE] [--width W] [--height H] [--fps F] [--lens pinhole|fisheye|omni]\n"
+               "                       [--threads N] [--no-camera] [--rock-max-radius M] [--rock-density D]\n"
+               "                       [--speed V] [--terrain mars-yard|ripples] [--slip-episodes N]\n");
   return 2;
 }
 
@@ -163,6 +165,8 @@ int run_rover_command(int argc, char** argv) {
   cairn::sim::RoverOptions o;
   o.progress = &std::cerr;
   bool have_out = false;
+  std::string terrain = "mars-yard";
+  double rock_density = -1.0;
   for (int i = 0; i < argc; ++i) {
     const std::string_view a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -199,13 +203,22 @@ int run_rover_command(int argc, char** argv) {
         return usage("--rock-max-radius: expected metres in 0.06..2");
       }
     } else if (a == "--rock-density" && has_value) {
-      if (!parse_double(argv[++i], 0.0, 5.0, o.scene.rock_density)) return usage("--rock-density: expected 0..5 per m^2");
+      if (!parse_double(argv[++i], 0.0, 5.0, rock_density)) return usage("--rock-density: expected 0..5 per m^2");
+    } else if (a == "--speed" && has_value) {
+      if (!parse_double(argv[++i], 0.05, 10.0, o.speed)) return usage("--speed: expected a cruise speed of 0.05..10 m/s");
+    } else if (a == "--terrain" && has_value) {
+      terrain = argv[++i];
+    } else if (a == "--slip-episodes" && has_value) {
+      if (!parse_int(argv[++i], 0, 100, n)) return usage("--slip-episodes: expected 0..100");
+      o.slip_episode_count = static_cast<int>(n);
     } else {
       return usage(("unexpected argument '" + std::string(a) + "'").c_str());
     }
   }
   if (!have_out) return usage("rover: --out DIR is required");
   try {
+    cairn::sim::apply_terrain(o, terrain);
+    if (rock_density >= 0.0) o.scene.rock_density = rock_density;  // an explicit density wins over the terrain's
     const auto s = cairn::sim::generate_rover_recording(o);
     std::printf("cairn-sim rover: %s: %.1f s, %.1f m, %zu frames, %zu CAN frames, %zu rocks; rendered in %.1f s "
                 "(%.1f frames/s), total %.1f s\n",

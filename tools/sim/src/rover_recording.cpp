@@ -170,12 +170,22 @@ void check_rover_options(const RoverOptions& o) {
   if (o.preset != "mars-yard" && o.preset != "mars-yard-fisheye") {
     throw std::invalid_argument("unknown preset '" + o.preset + "' (mars-yard, mars-yard-fisheye)");
   }
-  if (!o.lens.empty() && o.lens != "pinhole" && o.lens != "fisheye") {
-    throw std::invalid_argument("unknown lens '" + o.lens + "' (pinhole, fisheye)");
+  if (!o.lens.empty() && o.lens != "pinhole" && o.lens != "fisheye" && o.lens != "omni") {
+    throw std::invalid_argument("unknown lens '" + o.lens + "' (pinhole, fisheye, omni)");
+  }
+  if (o.terrain != "mars-yard" && o.terrain != "ripples") {
+    throw std::invalid_argument("unknown terrain '" + o.terrain + "' (mars-yard, ripples)");
+  }
+  if (!(o.speed < 0.0 || (o.speed >= 0.05 && o.speed <= 10.0))) throw std::invalid_argument("speed must be 0.05..10 m/s");
+  for (const SlipEpisode& e : o.slip_episodes) {
+    if (!(e.end_s - e.start_s >= 2.0 * kSlipEdgeSeconds) || !(e.over_read >= 0.0 && e.over_read <= 2.0)) {
+      throw std::invalid_argument("a slip episode needs end - start >= 1 s and an over-read in [0, 2]");
+    }
   }
   if (o.width < 64 || o.height < 48 || o.width > 4096 || o.height > 4096) throw std::invalid_argument("bad image size");
   if (!(o.fps > 0.0 && o.fps <= 120.0)) throw std::invalid_argument("fps must be in (0, 120]");
   if (o.threads < 1 || o.threads > 64) throw std::invalid_argument("threads must be 1..64");
+  if (o.slip_episode_count < 0 || o.slip_episode_count > 100) throw std::invalid_argument("slip episodes: 0..100");
 }
 
 vision::LensParams rover_lens(const RoverOptions& o) {
@@ -191,6 +201,13 @@ vision::LensParams rover_lens(const RoverOptions& o) {
     p.kind = vision::LensKind::kKannalaBrandt;
     p.fx = p.fy = 250.0 * scale;
     p.distortion = {-0.012, 0.004, -0.0012, 0.0002, 0.0};
+  } else if (lens == "omni") {
+    // Mei unified model, xi = 1.2, f = 330 px: r(θ) = f sinθ/(cosθ + ξ) reaches the image's side edges at
+    // θ = 101° (202° across the width), the top and bottom at 81° (162°), the corners at 118°; the model folds
+    // at θ = acos(-1/ξ) = 146°, beyond every pixel. ξ > 1 is what lets the field of view pass 180°.
+    p.kind = vision::LensKind::kUnifiedOmni;
+    p.fx = p.fy = 330.0 * scale;
+    p.xi = 1.2;
   } else {
     p.kind = vision::LensKind::kPinholeRadTan;
     p.fx = p.fy = 400.0 * scale;
@@ -198,11 +215,85 @@ vision::LensParams rover_lens(const RoverOptions& o) {
   return p;
 }
 
-Route rover_route(const RoverOptions& o) {
-  if (!o.route_file.empty()) return load_route(o.route_file);
-  Route r = mars_yard_route();
-  r.name = o.preset;
+Route scale_route_speed(const Route& route, double cruise_mps) {
+  double cruise = 0.0;
+  for (const RouteSegment& s : route.segments) {
+    if (s.kind == RouteSegment::Kind::kStraight) cruise = std::max(cruise, s.speed);
+  }
+  if (!(cruise > 0.0)) throw std::invalid_argument("--speed: the route has no straight to set the cruise speed of");
+  const double k = cruise_mps / cruise;
+  Route r = route;
+  for (RouteSegment& s : r.segments) {
+    if (s.kind == RouteSegment::Kind::kStraight || s.kind == RouteSegment::Kind::kArc) s.speed *= k;
+  }
+  // The raised-cosine ramp's peak acceleration is (π/2) Δv / ramp_time: scaling the ramp with the speed keeps it.
+  r.ramp_time = route.ramp_time * std::max(1.0, k);
   return r;
+}
+
+Route rover_route(const RoverOptions& o) {
+  Route r;
+  if (!o.route_file.empty()) {
+    r = load_route(o.route_file);
+  } else {
+    r = mars_yard_route();
+    r.name = o.preset;
+  }
+  return o.speed > 0.0 ? scale_route_speed(r, o.speed) : r;
+}
+
+void apply_terrain(RoverOptions& o, const std::string& terrain) {
+  const SceneConfig scene;
+  const RenderConfig render;
+  if (terrain == "mars-yard") {
+    o.scene.rock_density = scene.rock_density;
+    o.render.ground_contrast = render.ground_contrast;
+    o.render.ripple_amplitude = render.ripple_amplitude;
+  } else if (terrain == "ripples") {
+    // Sand sheet: rocks 10x sparser, the yard's pebbles and albedo noise at 0.3 of their contrast, and ripples
+    // of 0.45 m (the albedo swing 0.05, half the yard's pebbles'): mostly straight edges, few corners, and the
+    // same pattern every wavelength.
+    o.scene.rock_density = 0.1 * scene.rock_density;
+    o.render.ground_contrast = 0.3;
+    o.render.ripple_amplitude = 0.05;
+    o.render.ripple_wavelength = 0.45;
+    o.render.ripple_heading_deg = 30.0;
+  } else {
+    throw std::invalid_argument("unknown terrain '" + terrain + "' (mars-yard, ripples)");
+  }
+  o.terrain = terrain;
+}
+
+std::vector<SlipEpisode> draw_slip_episodes(std::uint64_t seed, int count, double duration_s) {
+  std::vector<SlipEpisode> episodes;
+  if (count <= 0) return episodes;
+  Rng rng(hash_combine(seed, 0x51195));
+  const double start = 0.15 * duration_s, slot = 0.70 * duration_s / count;
+  for (int i = 0; i < count; ++i) {
+    SlipEpisode e;
+    const double length = std::min(3.0 + 3.0 * rng.uniform(0.0, 1.0), 0.9 * slot);
+    e.start_s = start + i * slot + (slot - length) * rng.uniform(0.0, 1.0);
+    e.end_s = e.start_s + length;
+    e.over_read = 0.2 + 0.3 * rng.uniform(0.0, 1.0);
+    episodes.push_back(e);
+  }
+  return episodes;
+}
+
+std::vector<SlipEpisode> rover_slip_episodes(const RoverOptions& o, double duration_s) {
+  std::vector<SlipEpisode> episodes = o.slip_episodes;
+  for (const SlipEpisode& e : draw_slip_episodes(o.seed, o.slip_episode_count, duration_s)) episodes.push_back(e);
+  return episodes;
+}
+
+double slip_episode_over_read(const std::vector<SlipEpisode>& episodes, double t) noexcept {
+  double s = 0.0;
+  for (const SlipEpisode& e : episodes) {
+    if (t <= e.start_s || t >= e.end_s) continue;
+    const double edge = std::min({t - e.start_s, e.end_s - t, kSlipEdgeSeconds}) / kSlipEdgeSeconds;
+    s += e.over_read * 0.5 * (1.0 - std::cos(kPi * edge));
+  }
+  return s;
 }
 
 std::vector<Eigen::Vector2d> RoverWorld::sample_route(const Trajectory& trajectory) {
@@ -234,6 +325,7 @@ RoverStats generate_rover_recording(const RoverOptions& o) {
   const double T = o.duration > 0.0 ? o.duration : traj.duration();
   stats.duration_s = T;
   stats.distance_m = traj.distance(T);
+  const std::vector<SlipEpisode> slip_episodes = rover_slip_episodes(o, T);
   fs::create_directories(o.out);
   const fs::path dbc = o.dbc.empty() ? fs::path(CAIRN_SOURCE_DIR) / "config" / "rover.dbc" : o.dbc;
 
@@ -274,7 +366,8 @@ RoverStats generate_rover_recording(const RoverOptions& o) {
     auto surface = [&](double t, double& ul, double& ur) {
       const double v = traj.speed(t), w = traj.yaw_rate(t);
       const double turn = std::min(1.0, std::abs(w) / 0.25);
-      const double s = nz.slip_mean + nz.slip_variation * slip_noise(t) + nz.slip_turn * turn;
+      double s = nz.slip_mean + nz.slip_variation * slip_noise(t) + nz.slip_turn * turn;
+      if (!slip_episodes.empty()) s += slip_episode_over_read(slip_episodes, t);
       const double eta = nz.differential_slip * (1.0 + 0.4 * diff_noise(t));
       ul = (1.0 + s) * (v - 0.5 * w * W) - eta * 0.5 * w * W;
       ur = (1.0 + s) * (v + 0.5 * w * W) + eta * 0.5 * w * W;
@@ -424,8 +517,11 @@ RoverStats generate_rover_recording(const RoverOptions& o) {
   d.camera.width = o.width;
   d.camera.height = o.height;
   d.camera.rate_hz = o.fps;
-  d.camera.lens_model = lens_params.kind == vision::LensKind::kKannalaBrandt ? "equidistant" : "pinhole";
+  d.camera.lens_model = lens_params.kind == vision::LensKind::kKannalaBrandt ? "equidistant"
+                        : lens_params.kind == vision::LensKind::kUnifiedOmni ? "omni"
+                                                                             : "pinhole";
   d.camera.intrinsics = {lens_params.fx, lens_params.fy, lens_params.cx, lens_params.cy};
+  d.camera.xi = lens_params.xi;
   if (lens_params.kind == vision::LensKind::kKannalaBrandt) {
     d.camera.distortion_model = "equidistant";
     d.camera.distortion.assign(lens_params.distortion.begin(), lens_params.distortion.begin() + 4);
@@ -474,6 +570,22 @@ RoverStats generate_rover_recording(const RoverOptions& o) {
     << "  timing: {can_jitter_s: " << fmt(nz.can_jitter_s) << ", camera_jitter_s: " << fmt(nz.camera_jitter_s)
     << "}  # uniform +-\n"
     << "  camera_pixel_noise_sigma: " << fmt(o.render.pixel_noise_sigma) << "  # grey levels\n";
+  // Written only when they differ from the defaults, so that the default recording stays byte-identical.
+  if (o.terrain != "mars-yard") {
+    y << "  terrain: {name: " << o.terrain << ", rock_density: " << fmt(o.scene.rock_density)
+      << ", ground_contrast: " << fmt(o.render.ground_contrast) << ", ripple_amplitude: "
+      << fmt(o.render.ripple_amplitude) << ", ripple_wavelength_m: " << fmt(o.render.ripple_wavelength)
+      << ", ripple_heading_deg: " << fmt(o.render.ripple_heading_deg) << "}\n";
+  }
+  if (o.speed > 0.0) y << "  cruise_speed_mps: " << fmt(o.speed) << "  # the route's speeds scaled to it (route.yaml)\n";
+  if (!slip_episodes.empty()) {
+    y << "  slip_episodes:  # extra over-read of both wheels' travel, raised-cosine edges of " << fmt(kSlipEdgeSeconds)
+      << " s\n";
+    for (const SlipEpisode& e : slip_episodes) {
+      y << "    - {start_s: " << fmt(e.start_s) << ", end_s: " << fmt(e.end_s) << ", over_read: " << fmt(e.over_read)
+        << "}\n";
+    }
+  }
   d.extra_yaml = y.str();
   convert::write_recording_yaml(o.out / "recording.yaml", d);
   stats.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

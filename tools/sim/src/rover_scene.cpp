@@ -260,10 +260,24 @@ double Renderer::ground_albedo(double x, double y, const Eigen::Vector3d& d, dou
   const double stretch = f2 * (1.0 / (c * c) - 1.0);
   const double fxx = f2 + stretch * ex * ex, fxy = stretch * ex * ey, fyy = f2 + stretch * ey * ey;
   const double blur_along = std::sqrt(f2 + stretch);
+  // The Mars yard's texture is scaled by ground_contrast (1 there: the product is exact, the image unchanged).
+  const double contrast = config_.ground_contrast;
   for (const NoiseOctave& o : kGroundNoise) {
     const double g = blur_gain(o.wavelength, blur_along);
     if (g < 1e-3) continue;
-    albedo += o.amplitude * g * value_noise2(hash_combine(seed, o.salt), x / o.wavelength, y / o.wavelength);
+    albedo += contrast * o.amplitude * g * value_noise2(hash_combine(seed, o.salt), x / o.wavelength, y / o.wavelength);
+  }
+  if (config_.ripple_amplitude > 0.0) {
+    // Sand ripples: the sinusoid blurred by the footprint's spread across the crests (a Gaussian's transfer).
+    const double h = config_.ripple_heading_deg * kPi / 180.0;
+    const double nx = -std::sin(h), ny = std::cos(h);  // normal to the crests
+    const double across = std::sqrt(nx * nx * fxx + 2.0 * nx * ny * fxy + ny * ny * fyy);
+    const double g = blur_gain(config_.ripple_wavelength, across);
+    if (g >= 1e-3) {
+      const double warp = 1.2 * value_noise2(hash_combine(seed, 0x2101), x / 4.0, y / 4.0);
+      albedo += config_.ripple_amplitude * g *
+                std::sin(2.0 * kPi * (nx * x + ny * y) / config_.ripple_wavelength + warp);
+    }
   }
   for (const BlobLayer& L : kGroundLayers) {
     // Beyond a sixth of a cell of blur the layer has become its mean (about zero: dark and bright pebbles).
@@ -313,7 +327,7 @@ double Renderer::ground_albedo(double x, double y, const Eigen::Vector3d& d, dou
         sum += amp * std::sqrt(a2 * b2 / det) * std::exp(-0.5 * m2);
       }
     }
-    albedo += fade * sum;
+    albedo += contrast * fade * sum;
   }
   return std::clamp(albedo, 0.03, 1.0);
 }

@@ -223,6 +223,13 @@ Calibration read_calibration(const fs::path& file) {
       throw std::runtime_error("lens.distortion_model '" + model +
                                "' is not supported (none, radtan, radial-pixel, equidistant)");
     }
+    if (lens["model"] && lens["model"].as<std::string>() == "omni") {
+      // The unified model's distortion is radtan (k1, k2, p1, p2) after the shift by xi.
+      if (model != "none" && model != "radtan") throw std::runtime_error("an omni lens takes distortion_model none or radtan");
+      if (!lens["xi"]) throw std::runtime_error("an omni lens needs xi");
+      p.kind = vision::LensKind::kUnifiedOmni;
+      p.xi = lens["xi"].as<double>();
+    }
     if (lens["distortion"]) {
       for (std::size_t i = 0; i < lens["distortion"].size() && i < 5; ++i) p.distortion[i] = lens["distortion"][i].as<double>();
     }

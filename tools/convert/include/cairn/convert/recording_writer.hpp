@@ -15,7 +15,8 @@ struct CameraCalibration {
   std::int32_t width = 0;
   std::int32_t height = 0;
   double rate_hz = 0.0;
-  std::string lens_model = "pinhole";
+  std::string lens_model = "pinhole";   // pinhole | equidistant | omni
+  double xi = 0.0;                      // omni only: the unified model's mirror parameter (written for omni)
   std::array<double, 4> intrinsics{};   // fx, fy, cx, cy (pixels)
   std::string distortion_model = "none";  // none | radtan (k1 k2 p1 p2) | equidistant (k1 k2 k3 k4)
   std::vector<double> distortion;

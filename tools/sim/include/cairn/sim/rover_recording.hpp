@@ -41,6 +41,21 @@ struct SensorNoise {
   double camera_jitter_s = 1e-3;        // exposure timestamp jitter, uniform +-
 };
 
+// A wheel-slip episode (sand): both wheels' surface travel over-reads the true travel by `over_read` (0.3: the
+// encoders count 30 % more than the rover moved) between start_s and end_s, with raised-cosine edges of
+// kSlipEdgeSeconds inside that interval.
+struct SlipEpisode {
+  double start_s = 0.0;
+  double end_s = 0.0;
+  double over_read = 0.0;
+};
+inline constexpr double kSlipEdgeSeconds = 0.5;
+
+// N episodes of 3-6 s with over-reads of 20-50 %, one in each of N equal slots of [0.15 T, 0.85 T] (drawn from
+// the seed; no two overlap). The extra over-read an episode list gives at time t (0 outside every episode).
+[[nodiscard]] std::vector<SlipEpisode> draw_slip_episodes(std::uint64_t seed, int count, double duration_s);
+[[nodiscard]] double slip_episode_over_read(const std::vector<SlipEpisode>& episodes, double t) noexcept;
+
 struct RoverOptions {
   std::filesystem::path out;
   std::uint64_t seed = 1;
@@ -50,7 +65,11 @@ struct RoverOptions {
   std::int32_t width = 640;
   std::int32_t height = 480;
   double fps = 15.0;
-  std::string lens = "";                // pinhole | fisheye; empty: the preset's
+  std::string lens = "";                // pinhole | fisheye | omni; empty: the preset's
+  double speed = -1.0;                  // m/s: the route's cruise (fastest straight) speed; < 0: the route's own
+  std::string terrain = "mars-yard";    // mars-yard | ripples (apply_terrain sets the scene and texture)
+  std::vector<SlipEpisode> slip_episodes;  // extra wheel over-read episodes on the CAN side (none by default)
+  int slip_episode_count = 0;           // more episodes, drawn by draw_slip_episodes over the recording's length
   int threads = 2;
   bool camera = true;                   // false: CAN and ground truth only
   std::filesystem::path dbc;            // empty: config/rover.dbc of the source tree
@@ -74,11 +93,18 @@ struct RoverStats {
 // Recording start on its timeline (ns): every time in the recording is 1000 s + simulation time.
 inline constexpr std::int64_t kRoverTimelineStartNs = 1'000'000'000'000LL;
 
-// The camera lens of the options (preset + overrides): pinhole fx = fy = 400 (scaled with the width), or
-// Kannala-Brandt equidistant.
+// The camera lens of the options (preset + overrides): pinhole fx = fy = 400 (scaled with the width),
+// Kannala-Brandt equidistant, or a Mei unified omnidirectional camera of more than 180 degrees across.
 [[nodiscard]] vision::LensParams rover_lens(const RoverOptions& options);
-// The route of the options: route_file when given, else the preset's.
+// The route of the options: route_file when given, else the preset's; with `speed` set, scaled to it.
 [[nodiscard]] Route rover_route(const RoverOptions& options);
+// The route with its straight and arc speeds scaled so that its fastest straight runs at `cruise_mps`; above
+// the route's own speed the ramp time grows in proportion, so the peak acceleration stays the route's.
+[[nodiscard]] Route scale_route_speed(const Route& route, double cruise_mps);
+// Sets options.terrain and the scene and texture parameters of that terrain: "mars-yard" (the defaults) or
+// "ripples" (sand: 1/10 of the rocks, the Mars-yard texture at 0.3 of its contrast under periodic ripples).
+// Throws std::invalid_argument for another name.
+void apply_terrain(RoverOptions& options, const std::string& terrain);
 // Throws std::invalid_argument for an unknown preset or lens.
 void check_rover_options(const RoverOptions& options);
 
@@ -105,6 +131,9 @@ class RoverWorld {
   Trajectory trajectory_;
   Scene scene_;
 };
+
+// The slip episodes of a recording of length duration_s: the listed ones, then the drawn ones.
+[[nodiscard]] std::vector<SlipEpisode> rover_slip_episodes(const RoverOptions& options, double duration_s);
 
 RoverStats generate_rover_recording(const RoverOptions& options);
 

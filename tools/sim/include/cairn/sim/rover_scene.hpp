@@ -64,6 +64,13 @@ struct RenderConfig {
   double exposure = 320.0;         // grey levels per unit radiance
   double haze_start = 25.0;        // m: ground and rocks fade into the sky's grey between these distances
   double haze_end = 45.0;
+  // Second terrain ("ripples", apply_terrain): the texture's noise and pebbles scaled by ground_contrast, plus
+  // sand ripples, a sinusoid of this amplitude and wavelength whose crests run at ripple_heading_deg from x
+  // (phase warped slowly so crests bend), blurred by the pixel footprint across the crests.
+  double ground_contrast = 1.0;
+  double ripple_amplitude = 0.0;   // albedo; 0: no ripples
+  double ripple_wavelength = 0.45; // m
+  double ripple_heading_deg = 30.0;
 };
 
 class Renderer {
