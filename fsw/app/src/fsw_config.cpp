@@ -450,6 +450,36 @@ bool read_all(ConfigFile& file, FswConfig& out, std::string& error) {
 
 }  // namespace
 
+bool apply_recording_calibration(const std::string& recording_yaml, FswConfig& config, bool& applied,
+                                 std::string& error) {
+  applied = false;
+  ConfigFile file(recording_yaml);
+  if (file.ok()) {
+    ConfigNode root = file.root();
+    ConfigNode cameras = root.optional_section("cameras");
+    if (!cameras.has("camera0")) return true;
+    ConfigNode cam = cameras.section("camera0");
+    const std::vector<double> size = cam.numbers("image_size", 2, 1, 1e5);
+    if (file.ok() && (size[0] != config.camera.width || size[1] != config.camera.height)) {
+      cam.error("image_size", "expected the configuration's camera size " + std::to_string(config.camera.width) + " x " +
+                                  std::to_string(config.camera.height));
+    }
+    read_lens(cam.section("lens"), config);
+    const std::vector<double> t = cam.numbers("T_body_camera", 16, -1e3, 1e3);
+    std::array<double, 16> m{};
+    for (std::size_t i = 0; i < 16 && i < t.size(); ++i) m[i] = t[i];
+    if (file.ok() && !pose_from_matrix(m, config.camera.eta_body_camera)) {
+      cam.error("T_body_camera", "expected a rigid transform: an orthonormal rotation (determinant +1) and last row 0 0 0 1");
+    }
+  }
+  if (!file.ok()) {
+    error = file.error();
+    return false;
+  }
+  applied = true;
+  return true;
+}
+
 bool pose_from_matrix(const std::array<double, 16>& t, PointQuaternion& out) noexcept {
   Eigen::Matrix3d r;
   for (int i = 0; i < 3; ++i) {

@@ -563,6 +563,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cairn-fsw: %s\n", error.c_str());
     return 1;
   }
+  if (!options->replay.empty()) {
+    // Calibration belongs to the recording: its camera's lens and mounting replace the configuration's.
+    const std::string recording_yaml = (fs::path(options->replay) / "recording.yaml").string();
+    std::error_code ec;
+    bool applied = false;
+    if (fs::is_regular_file(recording_yaml, ec) && !app::apply_recording_calibration(recording_yaml, config, applied, error)) {
+      std::fprintf(stderr, "cairn-fsw: %s\n", error.c_str());
+      return 1;
+    }
+    if (applied) std::fprintf(stderr, "cairn-fsw: camera calibration from %s\n", recording_yaml.c_str());
+  }
   if (!options->telemetry.empty()) config.telemetry.destination = options->telemetry;
   std::uint32_t address = 0;
   std::uint16_t port = 0;

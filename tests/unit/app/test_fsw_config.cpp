@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -394,6 +395,59 @@ TEST(FswConfig, RelocalisationIsConfigurableAndItsBoundsAreChecked) {
       << few;
   const std::string unknown = error_of(edited("      threshold_px: 4.0", "      threshold_px: 4.0\n      seed: 1"));
   EXPECT_NE(unknown.find("estimator.lost.relocalisation.seed: unknown key"), std::string::npos) << unknown;
+}
+
+// A recording.yaml with the given lens block under cameras.camera0 (the keys cairn-sim and cairn-convert write).
+std::string write_recording_yaml(const std::string& name, const std::string& camera0) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("cairn_calib_" + name);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "recording.yaml") << "format: cairn-recording\nversion: 1\n" << camera0;
+  return (dir / "recording.yaml").string();
+}
+
+const char* const kExtrinsic =
+    "    T_body_camera: [0, 0, 1, 0.5, -1, 0, 0, 0.1, 0, -1, 0, 1.0, 0, 0, 0, 1]\n";
+
+TEST(FswConfig, AReplayedRecordingsMeiCameraReplacesTheConfiguredLensAndMounting) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(rover_yaml(), (test::source_dir() / "config" / "rover.yaml").string(), c, error)) << error;
+  ASSERT_EQ(c.camera.lens.kind, vision::LensKind::kPinholeRadTan);
+  const std::string file = write_recording_yaml(
+      "omni", std::string("cameras:\n  camera0:\n    directory: camera0\n    image_size: [640, 480]\n    rate_hz: 15\n"
+                          "    lens:\n      model: omni\n      intrinsics: [330, 331, 319.5, 239.5]\n      xi: 1.2\n"
+                          "      distortion_model: none\n      distortion: []\n") + kExtrinsic);
+  bool applied = false;
+  ASSERT_TRUE(apply_recording_calibration(file, c, applied, error)) << error;
+  EXPECT_TRUE(applied);
+  EXPECT_EQ(c.camera.lens.kind, vision::LensKind::kUnifiedOmni);
+  EXPECT_DOUBLE_EQ(c.camera.lens.xi, 1.2);
+  EXPECT_DOUBLE_EQ(c.camera.lens.fy, 331.0);
+  EXPECT_EQ(c.camera.lens.width, 640);
+  EXPECT_NEAR(c.camera.eta_body_camera.t.x(), 0.5, 1e-12);
+  EXPECT_NEAR(c.camera.eta_body_camera.t.z(), 1.0, 1e-12);
+}
+
+TEST(FswConfig, ARecordingWithoutACameraKeepsTheConfiguredOneAndAWrongSizeIsRefusedAtItsLine) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(rover_yaml(), (test::source_dir() / "config" / "rover.yaml").string(), c, error)) << error;
+  const double fx = c.camera.lens.fx;
+  bool applied = true;
+  ASSERT_TRUE(apply_recording_calibration(write_recording_yaml("none", "source: {dataset: test}\n"), c, applied, error));
+  EXPECT_FALSE(applied);
+  EXPECT_EQ(c.camera.lens.fx, fx);
+  const std::string wrong = write_recording_yaml(
+      "size", std::string("cameras:\n  camera0:\n    image_size: [752, 480]\n    lens:\n      model: pinhole\n"
+                          "      intrinsics: [400, 400, 319.5, 239.5]\n") + kExtrinsic);
+  EXPECT_FALSE(apply_recording_calibration(wrong, c, applied, error));
+  EXPECT_NE(error.find("recording.yaml:5: cameras.camera0.image_size: expected the configuration's camera size 640 x 480"),
+            std::string::npos) << error;
+  const std::string no_xi = write_recording_yaml(
+      "noxi", std::string("cameras:\n  camera0:\n    image_size: [640, 480]\n    lens:\n      model: omni\n"
+                          "      intrinsics: [330, 330, 319.5, 239.5]\n") + kExtrinsic);
+  EXPECT_FALSE(apply_recording_calibration(no_xi, c, applied, error));
+  EXPECT_NE(error.find("xi"), std::string::npos) << error;
 }
 
 }  // namespace

@@ -106,6 +106,14 @@ struct FswConfig {
 [[nodiscard]] bool parse_fsw_config(std::string_view text, const std::string& filename, FswConfig& out,
                                     std::string& error);
 
+// A recording's camera calibration (recording.yaml `cameras.camera0`: lens and T_body_camera, the keys of
+// docs/recording-format.md, read as the configuration's camera.lens) in place of the configuration's, so that
+// one configuration replays recordings of different cameras. `applied` is false, and nothing changes, when the
+// file has no cameras.camera0. False with `error` = "file:line: key: what" on a malformed block or an image
+// size other than the configuration's camera.width x height (the buffers are sized by those).
+[[nodiscard]] bool apply_recording_calibration(const std::string& recording_yaml, FswConfig& config, bool& applied,
+                                               std::string& error);
+
 // The 4x4 row-major homogeneous transform as a point-quaternion; false when the rotation block is not a proper
 // rotation (orthonormal within 1e-6, determinant +1) or the last row is not (0, 0, 0, 1).
 [[nodiscard]] bool pose_from_matrix(const std::array<double, 16>& t_row_major, PointQuaternion& out) noexcept;
