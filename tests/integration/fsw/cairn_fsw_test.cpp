@@ -201,6 +201,29 @@ TEST_F(CairnFsw, AMissingConfigurationFileOrRecordingIsAClearErrorWithANonZeroEx
   EXPECT_NE(err.find("unknown argument '--frobnicate'"), std::string::npos) << err;
 }
 
+TEST_F(CairnFsw, AReplayTakesTheRecordingsCameraCalibrationAndAWrongImageSizeStopsTheStart) {
+  const fs::path c = config();
+  const fs::path r = recording();
+  const std::string base = read_text(r / "recording.yaml");
+  auto with_camera = [&](const std::string& size) {
+    std::ofstream(r / "recording.yaml")
+        << base << "cameras:\n  camera0:\n    directory: camera0\n    image_size: " << size
+        << "\n    rate_hz: 15\n    lens:\n      model: omni\n      intrinsics: [330, 330, 319.5, 239.5]\n"
+           "      xi: 1.2\n      distortion_model: none\n      distortion: []\n"
+           "    T_body_camera: [0, -0.3420201, 0.9396926, 0.30, -1, 0, 0, 0, 0, -0.9396926, -0.3420201, 0.85, 0, 0, 0, 1]\n";
+  };
+  std::string err;
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9"}, err), 0) << err;
+  EXPECT_EQ(err.find("camera calibration from"), std::string::npos) << "no cameras block: the configuration's camera";
+  with_camera("[640, 480]");
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9"}, err), 0) << err;
+  EXPECT_NE(err.find("camera calibration from " + (r / "recording.yaml").string()), std::string::npos) << err;
+  with_camera("[752, 480]");
+  EXPECT_EQ(run_fsw({"--config", c.string(), "--replay", r.string(), "--telemetry", "127.0.0.1:9"}, err), 1);
+  EXPECT_NE(err.find("cameras.camera0.image_size: expected the configuration's camera size 640 x 480"),
+            std::string::npos) << err;
+}
+
 TEST_F(CairnFsw, AnUnknownCameraDriverIsRefusedAtItsLine) {
   const fs::path c = config("  driver: v4l2", "  driver: gige");
   std::string err;
