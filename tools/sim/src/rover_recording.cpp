@@ -203,7 +203,7 @@ vision::LensParams rover_lens(const RoverOptions& o) {
     p.distortion = {-0.012, 0.004, -0.0012, 0.0002, 0.0};
   } else if (lens == "omni") {
     // Mei unified model, xi = 1.2, f = 330 px: r(θ) = f sinθ/(cosθ + ξ) reaches the image's side edges at
-    // θ = 101° (202° across the width), the top and bottom at 81° (162°), the corners at 118°; the model folds
+    // θ = 101° (201° across the width), the top and bottom at 81° (162°), the corners at 118°; the model folds
     // at θ = acos(-1/ξ) = 146°, beyond every pixel. ξ > 1 is what lets the field of view pass 180°.
     p.kind = vision::LensKind::kUnifiedOmni;
     p.fx = p.fy = 330.0 * scale;
