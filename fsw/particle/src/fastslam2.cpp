@@ -9,9 +9,19 @@
 namespace cairn::particle {
 namespace {
 
-bool finite_observation(const Observation& o, int rows) noexcept {
+bool finite_observation(const Observation& o, int rows, int descriptor_dim) noexcept {
+  if (!o.descriptor.empty()) {
+    if (static_cast<int>(o.descriptor.size()) != descriptor_dim) return false;
+    for (const float v : o.descriptor) {
+      if (!std::isfinite(v)) return false;
+    }
+  }
   return std::isfinite(o.z.range) && o.z.range > 0.0 && std::isfinite(o.z.bearing) && std::isfinite(o.z.elevation) &&
          o.r.topLeftCorner(rows, rows).allFinite() && o.key >= 0;
+}
+
+void copy_models(const float* from, float* to, std::size_t count, std::size_t stride) noexcept {
+  for (std::size_t k = 0; k < count * stride; ++k) to[k] = from[k];
 }
 
 }  // namespace
@@ -22,7 +32,8 @@ Status FastSlam2::init(const FastSlamConfig& config, const PoseVector& x0, const
                      config.candidate_capacity <= kMaxCandidates && pose_dim >= kPlanarPoseDim &&
                      pose_dim <= kMaxPoseDim && config.gate_chi2 > 0.0 && config.nz_min >= 0 &&
                      config.resample_threshold >= 0.0 && x0.allFinite() && p0.allFinite() && config.p_visible >= 0.0 &&
-                     config.p_visible < 1.0;
+                     config.p_visible < 1.0 && config.descriptors.dim >= 0 &&
+                     config.descriptors.dim <= kMaxDescriptorDim && config.descriptors.variance_floor > 0.0;
   if (!valid) return Status::kConfig;
   config_ = config;
   pose_dim_ = pose_dim;
@@ -37,8 +48,23 @@ Status FastSlam2::init(const FastSlamConfig& config, const PoseVector& x0, const
   spare_candidates_.reset(new (std::nothrow) Candidate[nc]);
   log_weights_.reset(new (std::nothrow) double[m]);
   ancestors_.reset(new (std::nothrow) int[m]);
+  bool models_ok = true;
+  if (config.descriptors.dim > 0) {
+    const std::size_t stride = static_cast<std::size_t>(descriptor_stride(config.descriptors.dim));
+    landmark_descriptors_.reset(new (std::nothrow) float[nl * stride]());
+    spare_landmark_descriptors_.reset(new (std::nothrow) float[nl * stride]());
+    candidate_descriptors_.reset(new (std::nothrow) float[nc * stride]());
+    spare_candidate_descriptors_.reset(new (std::nothrow) float[nc * stride]());
+    models_ok = landmark_descriptors_ && spare_landmark_descriptors_ && candidate_descriptors_ &&
+                spare_candidate_descriptors_;
+  } else {
+    landmark_descriptors_.reset();
+    spare_landmark_descriptors_.reset();
+    candidate_descriptors_.reset();
+    spare_candidate_descriptors_.reset();
+  }
   if (!particles_ || !spare_particles_ || !landmarks_ || !spare_landmarks_ || !candidates_ || !spare_candidates_ ||
-      !log_weights_ || !ancestors_) {
+      !log_weights_ || !ancestors_ || !models_ok) {
     particles_.reset();
     return Status::kFull;
   }
@@ -64,6 +90,35 @@ ParticleLandmark* FastSlam2::landmark_block(int i) noexcept {
 
 Candidate* FastSlam2::candidate_block(int i) noexcept {
   return candidates_.get() + static_cast<std::size_t>(i) * static_cast<std::size_t>(config_.candidate_capacity);
+}
+
+float* FastSlam2::landmark_descriptor_block(int i) noexcept {
+  if (!landmark_descriptors_) return nullptr;
+  return landmark_descriptors_.get() + static_cast<std::size_t>(i) * static_cast<std::size_t>(config_.landmark_capacity) *
+                                           static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
+}
+
+float* FastSlam2::candidate_descriptor_block(int i) noexcept {
+  if (!candidate_descriptors_) return nullptr;
+  return candidate_descriptors_.get() + static_cast<std::size_t>(i) *
+                                            static_cast<std::size_t>(config_.candidate_capacity) *
+                                            static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
+}
+
+std::span<const float> FastSlam2::landmark_descriptor(int i, int j) const noexcept {
+  if (!landmark_descriptors_) return {};
+  const std::size_t stride = static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
+  const std::size_t slot = static_cast<std::size_t>(i) * static_cast<std::size_t>(config_.landmark_capacity) +
+                           static_cast<std::size_t>(j);
+  return {landmark_descriptors_.get() + slot * stride, stride};
+}
+
+std::span<const float> FastSlam2::candidate_descriptor(int i, int k) const noexcept {
+  if (!candidate_descriptors_) return {};
+  const std::size_t stride = static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
+  const std::size_t slot = static_cast<std::size_t>(i) * static_cast<std::size_t>(config_.candidate_capacity) +
+                           static_cast<std::size_t>(k);
+  return {candidate_descriptors_.get() + slot * stride, stride};
 }
 
 std::span<const ParticleLandmark> FastSlam2::landmarks(int i) const noexcept {
@@ -108,7 +163,7 @@ Status FastSlam2::update(std::span<const Observation> scan) noexcept {
   std::size_t n = 0;
   for (const Observation& o : scan) {
     if (n == used.size()) break;  // bounded work per scan
-    if (!finite_observation(o, rows)) {
+    if (!finite_observation(o, rows, config_.descriptors.dim)) {
       ++health_.rejected_inputs;
       continue;
     }
@@ -120,7 +175,8 @@ Status FastSlam2::update(std::span<const Observation> scan) noexcept {
   const std::span<const Observation> obs(used.data(), n);
   const detail::ScanContext context{config_, pose_dim_, normal_, health_};
   for (int i = 0; i < config_.particles; ++i) {
-    detail::ParticleRef ref{particles_[static_cast<std::size_t>(i)], landmark_block(i), candidate_block(i)};
+    detail::ParticleRef ref{particles_[static_cast<std::size_t>(i)], landmark_block(i), candidate_block(i),
+                            landmark_descriptor_block(i), candidate_descriptor_block(i)};
     if (rows == 2) {
       detail::update_particle<2>(context, ref, obs);
     } else {
@@ -157,10 +213,20 @@ void FastSlam2::resample() noexcept {
     for (int j = 0; j < src.candidates; ++j) {
       spare_candidates_[k * cap_c + static_cast<std::size_t>(j)] = candidates_[a * cap_c + static_cast<std::size_t>(j)];
     }
+    if (landmark_descriptors_) {
+      const std::size_t stride = static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
+      copy_models(landmark_descriptors_.get() + a * cap_l * stride, spare_landmark_descriptors_.get() + k * cap_l * stride,
+                  static_cast<std::size_t>(src.landmarks), stride);
+      copy_models(candidate_descriptors_.get() + a * cap_c * stride,
+                  spare_candidate_descriptors_.get() + k * cap_c * stride, static_cast<std::size_t>(src.candidates),
+                  stride);
+    }
   }
   particles_.swap(spare_particles_);
   landmarks_.swap(spare_landmarks_);
   candidates_.swap(spare_candidates_);
+  landmark_descriptors_.swap(spare_landmark_descriptors_);
+  candidate_descriptors_.swap(spare_candidate_descriptors_);
   ++health_.resamples;
 }
 

@@ -55,6 +55,12 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
     int best_c = -1;
     for (int k = 0; k < existing; ++k) {
       if (measured_now[static_cast<std::size_t>(k)]) continue;  // one measurement per candidate and scan
+      // Tracking (seed 004 §4.2.4): a described candidate is the same feature only if its descriptor agrees.
+      if (described(cf, o)) {
+        bool accepted = false;
+        (void)descriptor_distance(cf.descriptors, model_of(cf, p.candidate_models, k), o.descriptor, accepted);
+        if (!accepted) continue;
+      }
       const double d2 = candidate_distance<R>(cf, x, p.candidates[k], o);
       if (d2 < best) {
         best = d2;
@@ -68,6 +74,7 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
         ++c.health.numerical_failures;
         continue;
       }
+      if (described(cf, o)) descriptor_add(model_of(cf, p.candidate_models, best_c), o.descriptor);
       ++cand.measurements;
       ++cand.counter;
       cand.misses = 0;
@@ -83,6 +90,7 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
         l.closest_range = cand.closest_range;
         l.type_one = cand.closest_range < cf.d_min;
         if (append_landmark(c, p, l)) {
+          move_model(cf, p.candidate_models, best_c, p.landmark_models, p.particle.landmarks - 1);
           ++c.health.promoted;
           gone[static_cast<std::size_t>(best_c)] = true;
         }
@@ -95,6 +103,9 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
     }
     Candidate& fresh = p.candidates[p.particle.candidates];
     if (!init_point<R>(cf.sensor, x, o, fresh.mean, fresh.cov)) continue;
+    const std::span<float> model = model_of(cf, p.candidate_models, p.particle.candidates);
+    if (!model.empty()) model[0] = 0.0F;
+    if (described(cf, o)) descriptor_start(model, o.descriptor);
     fresh.measurements = 1;
     fresh.counter = 1;
     fresh.misses = 0;
@@ -116,7 +127,10 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
       }
     }
     if (gone[static_cast<std::size_t>(k)]) continue;
-    if (kept != k) p.candidates[kept] = cand;
+    if (kept != k) {
+      p.candidates[kept] = cand;
+      move_model(cf, p.candidate_models, k, p.candidate_models, kept);
+    }
     ++kept;
   }
   p.particle.candidates = kept;
@@ -144,7 +158,10 @@ double visibility_and_deletion(const ScanContext& c, ParticleRef& p, std::span<c
       ++c.health.landmarks_deleted;
       continue;
     }
-    if (kept != j) p.landmarks[kept] = l;
+    if (kept != j) {
+      p.landmarks[kept] = l;
+      move_model(cf, p.landmark_models, j, p.landmark_models, kept);
+    }
     ++kept;
   }
   p.particle.landmarks = kept;
@@ -157,7 +174,10 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
   std::array<Match, kMaxScanObservations> match_store{};
   const std::span<Match> matches(match_store.data(), scan.size());
   bool any_unkeyed = false;
-  // Step 1, at the motion prediction.
+  // FastSLAM 1.0 (seed 004 §4.2.2): the pose is drawn from the motion model first; steps 1-3 then run at the
+  // drawn pose.
+  if (cf.proposal == Proposal::kMotionModel) draw_pose(c, p.particle.pose, p.particle.motion_cov, p.particle);
+  // Step 1, at the motion prediction (or at the draw).
   for (std::size_t i = 0; i < scan.size(); ++i) {
     matches[i] = scan[i].key > 0 ? associate_keyed<R>(c, p, scan[i]) : associate_unkeyed<R>(c, p, scan[i]);
     any_unkeyed = any_unkeyed || scan[i].key <= 0;
@@ -179,6 +199,10 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
           break;
         }
         ++c.health.associated;
+        if (described(cf, scan[i])) {
+          const std::span<float> model = model_of(cf, p.landmark_models, m.landmark);
+          if (descriptor_examples(model) > 0) descriptor_add(model, scan[i].descriptor);
+        }
         ++l.hits;
         ++l.visibility;
         l.closest_range = std::min(l.closest_range, scan[i].z.range);
@@ -196,6 +220,9 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
         l.closest_range = scan[i].z.range;
         l.type_one = l.closest_range < cf.d_min;
         if (append_landmark(c, p, l)) {
+          const std::span<float> model = model_of(cf, p.landmark_models, p.particle.landmarks - 1);
+          if (!model.empty()) model[0] = 0.0F;
+          if (described(cf, scan[i])) descriptor_start(model, scan[i].descriptor);
           seen[static_cast<std::size_t>(p.particle.landmarks - 1)] = true;
           ++c.health.landmarks_created;
         }

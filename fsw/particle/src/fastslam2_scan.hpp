@@ -27,7 +27,30 @@ struct ParticleRef {
   Particle& particle;
   ParticleLandmark* landmarks;  // config.landmark_capacity entries
   Candidate* candidates;        // config.candidate_capacity entries
+  // Descriptor models (descriptor_model.hpp), one per landmark (candidate) slot; null without descriptors.
+  float* landmark_models = nullptr;
+  float* candidate_models = nullptr;
 };
+
+// The descriptor model of a slot (empty span without descriptors).
+inline std::span<float> model_of(const FastSlamConfig& cf, float* block, int slot) noexcept {
+  if (block == nullptr) return {};
+  const std::size_t stride = static_cast<std::size_t>(descriptor_stride(cf.descriptors.dim));
+  return {block + static_cast<std::size_t>(slot) * stride, stride};
+}
+
+inline void move_model(const FastSlamConfig& cf, const float* from_block, int from, float* to_block, int to) noexcept {
+  if (from_block == nullptr || to_block == nullptr) return;
+  const std::size_t stride = static_cast<std::size_t>(descriptor_stride(cf.descriptors.dim));
+  const float* src = from_block + static_cast<std::size_t>(from) * stride;
+  float* dst = to_block + static_cast<std::size_t>(to) * stride;
+  for (std::size_t k = 0; k < stride; ++k) dst[k] = src[k];
+}
+
+// Whether detection o is matched by appearance: the filter keeps models and o carries a descriptor.
+inline bool described(const FastSlamConfig& cf, const Observation& o) noexcept {
+  return cf.descriptors.dim > 0 && static_cast<int>(o.descriptor.size()) == cf.descriptors.dim;
+}
 
 struct ScanContext {
   const FastSlamConfig& config;
@@ -173,6 +196,24 @@ Match associate_unkeyed(const ScanContext& c, const ParticleRef& p, const Observ
     if (llt.info() != Eigen::Success) continue;
     const Vec<R> s_nu = llt.solve(nu);
     const double d2 = nu.dot(s_nu);
+    if (described(cf, o)) {
+      // Seed 004 §4.2.3 inside the geometric gate (digest §4.4 item 2): the landmark whose descriptor model
+      // accepts the detection with the smallest distance wins; one that rejects it is another feature, so it
+      // neither matches nor keeps the detection from starting a candidate.
+      bool accepted = false;
+      const double dist_d =
+          descriptor_distance(cf.descriptors, model_of(cf, p.landmark_models, j), o.descriptor, accepted);
+      if (!accepted) continue;
+      if (d2 < nearest) {
+        nearest = d2;
+        nearest_j = j;
+      }
+      if (d2 <= cf.gate_chi2 && -dist_d > best) {
+        best = -dist_d;
+        best_j = j;
+      }
+      continue;
+    }
     if (d2 < nearest) {
       nearest = d2;
       nearest_j = j;
@@ -243,9 +284,13 @@ inline void draw_pose(const ScanContext& c, const PoseVector& mu, const PoseMatr
 }
 
 // Steps 2-3: the ordered sequential fusion into the motion prior, the draw, and the log weight of the scan.
+// With the motion-model proposal the particle was drawn before step 1 (Σ holds at most the extra state, which
+// no detection observes): the fusion then leaves the pose alone and the weight is FastSLAM 1.0's product of
+// N(ν_j; 0, H_m Σ_j H_mᵀ + R) at the drawn pose (seed 004 Eq. 3.2), and there is nothing more to draw.
 template <int R>
 double propose_and_draw(const ScanContext& c, ParticleRef& p, std::span<const Observation> scan,
                         std::span<const Match> matches) noexcept {
+  const bool draw = c.config.proposal == Proposal::kOptimal;
   std::array<int, kMaxScanObservations> order{};
   std::array<double, kMaxScanObservations> trace{};
   int n = 0;
@@ -292,7 +337,7 @@ double propose_and_draw(const ScanContext& c, ParticleRef& p, std::span<const Ob
     sig = (ikh * sig * ikh.transpose() + gain * q * gain.transpose()).eval();
     sig = (0.5 * (sig + sig.transpose())).eval();
   }
-  draw_pose(c, mu, sig, p.particle);
+  if (draw) draw_pose(c, mu, sig, p.particle);
   return log_w;
 }
 

@@ -1,8 +1,9 @@
-// No heap after init (ARCHITECTURE.md) in FastSLAM 2.0 (PF-07): thousands of predictions and scans with
-// maximum-likelihood association, candidates, promotions, deletions and resampling, and with known association
-// and the turn-per-metre state.
+// No heap after init (ARCHITECTURE.md) in FastSLAM 2.0 (PF-07) and the RBPF (PF-13): thousands of predictions
+// and scans with maximum-likelihood or descriptor association, candidates, promotions, deletions and
+// resampling, and with known association.
 #include <gtest/gtest.h>
 
+#include "cairn/particle/rbpf.hpp"
 #include "cairn/test/alloc_guard.hpp"
 #include "fastslam_sim.hpp"
 
@@ -38,6 +39,34 @@ TEST(FastSlam2ZeroHeap, LongRunsWithCandidatesPromotionsDeletionsAndResamplingTo
       (void)f.landmarks(f.best_particle());
     });
   }
+}
+
+TEST(RbpfZeroHeap, LongRunsWithDescriptorsTrackedCandidatesDeletionsAndResamplingTouchNoHeap) {
+  ASSERT_TRUE(test::alloc_guard_active());
+  test::PlanarSim sim(78);
+  sim.max_range = 5.0;
+  test::SceneDescriptors descriptors(5);
+  FastSlamConfig c;
+  c.particles = 30;
+  c.landmark_capacity = 24;
+  c.candidate_capacity = 8;
+  c.sensor = sim.sensor;
+  c.visible_max_range = sim.max_range;
+  c.visible_half_angle = 3.2;
+  FastSlam2 f;
+  ASSERT_EQ(f.init(rbpf_config(c, test::SceneDescriptors::kDim), PoseVector::Zero(), PoseMatrix::Zero(), 3),
+            Status::kOk);
+  test::FastSlamRunScore s;
+  EXPECT_NO_HEAP({ s = test::run_fastslam(sim, f, 3000, false, &descriptors); });
+  EXPECT_EQ(s.steps, 3000);
+  EXPECT_GT(f.health().resamples, 10u);
+  EXPECT_GT(f.health().promoted, 12u);
+  EXPECT_GT(f.health().candidates_deleted, 0u);
+  EXPECT_NO_HEAP({
+    (void)f.mean_pose();
+    (void)f.landmarks(f.best_particle());
+    (void)f.landmark_descriptor(f.best_particle(), 0);
+  });
 }
 
 }  // namespace

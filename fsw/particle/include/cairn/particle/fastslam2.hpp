@@ -47,6 +47,7 @@
 #include "cairn/estimation/motion_model.hpp"
 #include "cairn/estimation/range_bearing_measurement.hpp"
 #include "cairn/estimation/state_layout.hpp"
+#include "cairn/particle/descriptor_model.hpp"
 #include "cairn/particle/particle_weights.hpp"
 #include "cairn/particle/planar_pose.hpp"
 
@@ -93,9 +94,17 @@ struct Observation {
   estimation::RangeBearing z{};
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();  // measurement noise; the leading rows × rows block is used
   std::int64_t key = 0;                             // > 0: known association
+  // The detection's appearance (config.descriptors.dim values; empty: none), caller-owned for the update call.
+  std::span<const float> descriptor{};
 };
 
+// How a particle's pose is drawn at a scan: FastSLAM 2.0's proposal with the scan fused in (step 2 above), or
+// FastSLAM 1.0's motion model x ~ N(x̂, Σ) drawn before the association (seed 004 §4.2.2), the detections then
+// only weighting the particle and updating its landmarks.
+enum class Proposal : std::uint8_t { kOptimal, kMotionModel };
+
 struct FastSlamConfig {
+  Proposal proposal = Proposal::kOptimal;
   int particles = 30;           // M, 1..kMaxParticles
   int landmark_capacity = 64;   // per particle, ≤ kMaxParticleLandmarks
   int candidate_capacity = 32;  // per particle, ≤ kMaxCandidates
@@ -120,6 +129,10 @@ struct FastSlamConfig {
   double visible_half_angle = 0.5 * std::numbers::pi;
   bool visibility_deletion = true;  // delete unkeyed landmarks whose counter goes negative
   double p_visible = 0.0;           // digest Alg. 4 line 21: w_j = 1 − p_v for a landmark not seen (0: off)
+  // Appearance (seed 004, descriptor_model.hpp): with dim > 0, an unkeyed detection that carries a descriptor
+  // is matched among the landmarks inside the geometric gate by the smallest descriptor distance that its
+  // landmark's model accepts (not by likelihood), and candidates match on geometry and descriptor alike.
+  DescriptorSettings descriptors{};
 };
 
 struct FastSlamHealth {
@@ -161,6 +174,10 @@ class FastSlam2 {
   [[nodiscard]] const Particle& particle(int i) const noexcept { return particles_[static_cast<std::size_t>(i)]; }
   [[nodiscard]] std::span<const ParticleLandmark> landmarks(int i) const noexcept;
   [[nodiscard]] std::span<const Candidate> candidates(int i) const noexcept;
+  // The descriptor model of landmark j (candidate k) of particle i (descriptor_model.hpp); empty when
+  // config.descriptors.dim is 0.
+  [[nodiscard]] std::span<const float> landmark_descriptor(int i, int j) const noexcept;
+  [[nodiscard]] std::span<const float> candidate_descriptor(int i, int k) const noexcept;
   [[nodiscard]] double effective_sample_size() const noexcept;
   [[nodiscard]] const FastSlamHealth& health() const noexcept { return health_; }
   [[nodiscard]] const FastSlamConfig& config() const noexcept { return config_; }
@@ -169,12 +186,17 @@ class FastSlam2 {
   void resample() noexcept;
   [[nodiscard]] ParticleLandmark* landmark_block(int i) noexcept;
   [[nodiscard]] Candidate* candidate_block(int i) noexcept;
+  [[nodiscard]] float* landmark_descriptor_block(int i) noexcept;
+  [[nodiscard]] float* candidate_descriptor_block(int i) noexcept;
 
   FastSlamConfig config_{};
   int pose_dim_ = kPlanarPoseDim;
   std::unique_ptr<Particle[]> particles_, spare_particles_;
   std::unique_ptr<ParticleLandmark[]> landmarks_, spare_landmarks_;
   std::unique_ptr<Candidate[]> candidates_, spare_candidates_;
+  // Descriptor models, descriptor_stride(dim) floats per landmark (candidate) slot; null when dim is 0.
+  std::unique_ptr<float[]> landmark_descriptors_, spare_landmark_descriptors_;
+  std::unique_ptr<float[]> candidate_descriptors_, spare_candidate_descriptors_;
   std::unique_ptr<double[]> log_weights_;
   std::unique_ptr<int[]> ancestors_;
   NormalSource normal_{};
