@@ -72,3 +72,15 @@ fastslam:
   # Gaussian of each particle. Off: measured better on one of the five MRCLAM robots, worse on two and about even
   # on two (docs/estimators.md).
   estimate_turn_bias: false
+rbpf:
+  # `--estimator rbpf` (docs/estimators.md): seed 004's RBPF, FastSLAM 1.0 with tracking before integration
+  # (fsw/particle rbpf.hpp); the same keys as fastslam above, the same overrides. Range-bearing recordings carry
+  # no descriptors: the RBPF associates by the detection's id (MRCLAM) or by maximum likelihood in the gate.
+  # M. Seed 004's own M: "100 particles" (digest §4.3, Fig. 4).
+  particles: 100
+  # The draws. Any value: one seed gives one trajectory; the bench reports the mean over seeds 1, 2, 3.
+  seed: 1
+  # The N_eff < M/2 rule, as fastslam above: seed 004 does not describe its resampling (digest §4.2.2).
+  resample_threshold: 0.5
+  # As fastslam above; seed 004's robot (a B21r) has no such state.
+  estimate_turn_bias: false

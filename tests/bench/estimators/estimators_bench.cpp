@@ -1,8 +1,9 @@
-// cairn-bench-estimators (docs/estimators.md): the EKF, FastSLAM 2.0 at M = 10, 30, 100 (three seeds each) and the
-// minimum-energy observer on the same MRCLAM Dataset 6 recordings (robots 1-5) and on Victoria Park, through the
-// same reader, decoder, executive schedule and score: ATE, final error, time per executive minor frame (p50,
-// p99) and per scan, heap allocations in the replay loops. Needs ../shared/data; without it, it says so and
-// exits 0 with null metrics. `--quick`: MRCLAM robots 1-5 with M = 30 and one seed only, no Victoria Park.
+// cairn-bench-estimators (docs/estimators.md): the EKF, FastSLAM 2.0 and seed 004's RBPF at M = 10, 30, 100 (three
+// seeds each) and the minimum-energy observer on the same MRCLAM Dataset 6 recordings (robots 1-5) and on
+// Victoria Park, through the same reader, decoder, executive schedule and score: ATE, final error, time per
+// executive minor frame (p50, p99) and per scan, heap allocations in the replay loops. Needs ../shared/data;
+// without it, it says so and exits 0 with null metrics. `--quick`: MRCLAM robots 1-5 with M = 30 and one seed
+// only, no Victoria Park.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -36,7 +37,7 @@ void disarm() { cairn::test::alloc_guard_disarm(); }
 
 // One estimator configuration: its key prefix, kind and FastSLAM settings.
 struct Variant {
-  std::string name;  // ekf, fastslam2_m10, fastslam2_m30, fastslam2_m100, me
+  std::string name;  // ekf, fastslam2_m10 .. _m100, rbpf_m10 .. _m100, me
   EstimatorKind kind;
   int particles = 0;
   std::vector<std::uint64_t> seeds{1};
@@ -68,7 +69,7 @@ RunScore run_once(const Variant& v, std::uint64_t seed, const fs::path& rec, con
   cairn::mrclam::Slam2dOptions o = base;
   o.heap_arm = arm;
   o.heap_disarm = disarm;
-  cairn::mrclam::FastSlamSettings& f = o.settings.fastslam;
+  cairn::mrclam::FastSlamSettings& f = v.kind == EstimatorKind::kRbpf ? o.settings.rbpf : o.settings.fastslam;
   if (v.particles > 0) f.particles = v.particles;
   f.seed = seed;
   f.estimate_turn_bias = v.turn_bias;
@@ -150,6 +151,9 @@ int main(int argc, char** argv) {
     variants.push_back({"fastslam2_m" + std::to_string(m), EstimatorKind::kFastSlam2, m, seeds});
   }
   if (!quick) variants.push_back({"fastslam2_m30_turn_bias", EstimatorKind::kFastSlam2, 30, seeds, true});
+  for (const int m : quick ? std::vector<int>{30} : std::vector<int>{10, 30, 100}) {
+    variants.push_back({"rbpf_m" + std::to_string(m), EstimatorKind::kRbpf, m, seeds});
+  }
   variants.push_back({"me", EstimatorKind::kMinimumEnergy, 0, {1}});
   std::map<std::string, Pooled> pools;
   std::map<std::string, double> ate_of;
@@ -160,7 +164,7 @@ int main(int argc, char** argv) {
     for (const Variant& v : variants) report.metric_null(v.name + "_mrclam_robot1_ate_m");
   } else {
     std::printf("MRCLAM Dataset 6: the same recordings, settings (config/range-bearing.yaml), calibration (each "
-                "robot's, fitted on the other four) and score for every estimator; FastSLAM 2.0 over seeds %s\n",
+                "robot's, fitted on the other four) and score for every estimator; the particle filters over seeds %s\n",
                 quick ? "1" : "1, 2, 3 (the key is their mean)");
     int within = 0;
     for (int robot = 1; robot <= 5; ++robot) {
@@ -180,6 +184,9 @@ int main(int argc, char** argv) {
         std::printf("  FastSLAM 2.0 M = 30 / EKF: %.2f (target <= 1.5)\n", ratio);
       }
       within += ratio <= 1.5 ? 1 : 0;
+      const double rbpf_ratio = ate_of["rbpf_m30_" + r] / ate_of["ekf_" + r];
+      report.metric("rbpf_m30_" + r + "_ate_over_ekf", rbpf_ratio);
+      std::printf("  RBPF (FastSLAM 1.0) M = 30 / EKF: %.2f\n", rbpf_ratio);
     }
     report.metric("fastslam2_m30_robots_within_1p5x_ekf", within);
     std::printf("target: FastSLAM 2.0 at M = 30 within 1.5x of the EKF's ATE on every robot: %d of 5\n\n", within);
@@ -194,6 +201,7 @@ int main(int argc, char** argv) {
     std::printf("Victoria Park: against GPS (positions only), nearest-neighbour association, the same settings file\n");
     std::vector<Variant> vp_variants = {{"ekf", EstimatorKind::kEkf, 0, {1}},
                                         {"fastslam2_m30", EstimatorKind::kFastSlam2, 30, {1}},
+                                        {"rbpf_m30", EstimatorKind::kRbpf, 30, {1}},
                                         {"me", EstimatorKind::kMinimumEnergy, 0, {1}}};
     std::map<std::string, Pooled> vp_pools;
     run_dataset(report, vp_variants, rec, "victoria", vp_pools, ate_of);

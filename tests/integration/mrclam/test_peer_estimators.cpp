@@ -1,5 +1,5 @@
-// The peers of the EKF on MRCLAM (PF-08, EST-75, TSL ids in tools/slam, TMR ids in tools/mrclam): FastSLAM 2.0 and
-// the minimum-energy observer read the recording through the same decoder and executive as the EKF runner, with
+// The peers of the EKF on MRCLAM (PF-08, PF-13, EST-75, TSL ids in tools/slam, TMR ids in tools/mrclam): FastSLAM
+// 2.0, seed 004's RBPF and the minimum-energy observer read the recording through the same decoder and executive as the EKF runner, with
 // the same settings file and the recording's calibration, are scored the same way, keep the replay loop off the
 // heap, and `--estimator` refuses what an estimator cannot run. The ATE bounds are
 // loose on purpose (real data, one seed): the comparison with the EKF is the bench's (docs/estimators.md).
@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -55,17 +56,19 @@ cairn::mrclam::Slam2dResult run(EstimatorKind kind, const fs::path& rec, std::ui
   o.heap_arm = arm;
   o.heap_disarm = disarm;
   o.settings.fastslam.particles = 30;
+  o.settings.rbpf.particles = 30;
   const cairn::mrclam::Slam2dResult r = cairn::mrclam::run_planar_estimator(kind, rec, o);
   heap = cairn::test::alloc_guard_counts().total();
   return r;
 }
 
-TEST_F(PeerEstimators, FastSlamOnMrclamRobotOneFollowsTheRobotWithoutHeapInTheReplayLoop) {
-  REQUIRE_RECORDING();
+// A particle filter at M = 30 on robot 1: off the heap in the replay loop, every landmark mapped, and an ATE and
+// landmark RMS well below dead reckoning's 1.1 m (docs/real-data.md; the EKF 0.155 m).
+void expect_particle_filter_follows_robot_one(EstimatorKind kind, const char* name, const fs::path& rec) {
   std::uint64_t heap = 1;
-  const cairn::mrclam::Slam2dResult r = run(EstimatorKind::kFastSlam2, *rec_, heap);
+  const cairn::mrclam::Slam2dResult r = run(kind, rec, heap);
   ASSERT_TRUE(r.aligned.ok()) << r.aligned.error;
-  std::printf("FastSLAM 2.0, M = 30, robot 1: ATE %.3f m, landmark RMS %.3f m, %zu scans, heap calls %llu\n",
+  std::printf("%s, M = 30, robot 1: ATE %.3f m, landmark RMS %.3f m, %zu scans, heap calls %llu\n", name,
               r.aligned.ate_rmse_m, r.landmark_rms_m, r.scans, static_cast<unsigned long long>(heap));
   EXPECT_TRUE(cairn::test::alloc_guard_active());
   EXPECT_EQ(heap, 0u);
@@ -74,9 +77,21 @@ TEST_F(PeerEstimators, FastSlamOnMrclamRobotOneFollowsTheRobotWithoutHeapInTheRe
   EXPECT_EQ(r.landmarks_compared, 15u);
   EXPECT_GT(r.scans, 1000u);
   EXPECT_FALSE(r.step_ns.empty());
-  // Dead reckoning is 1.1 m on this robot (docs/real-data.md), the EKF 0.155 m; seeds 1-3 gave 0.13-0.23 m.
   EXPECT_LT(r.aligned.ate_rmse_m, 0.4);
   EXPECT_LT(r.landmark_rms_m, 0.4);
+}
+
+// FastSLAM 2.0: seeds 1-3 gave 0.13-0.23 m.
+TEST_F(PeerEstimators, FastSlamOnMrclamRobotOneFollowsTheRobotWithoutHeapInTheReplayLoop) {
+  REQUIRE_RECORDING();
+  expect_particle_filter_follows_robot_one(EstimatorKind::kFastSlam2, "FastSLAM 2.0", *rec_);
+}
+
+// Seed 004's RBPF (FastSLAM 1.0): MRCLAM's barcodes are the association, so on this recording it differs from
+// FastSLAM 2.0 in its proposal and in tracking unkeyed landmarks (there are none) only; seed 1 gave 0.187 m.
+TEST_F(PeerEstimators, RbpfOnMrclamRobotOneFollowsTheRobotWithoutHeapInTheReplayLoop) {
+  REQUIRE_RECORDING();
+  expect_particle_filter_follows_robot_one(EstimatorKind::kRbpf, "RBPF (FastSLAM 1.0)", *rec_);
 }
 
 TEST_F(PeerEstimators, MinimumEnergyObserverOnMrclamRobotOneFollowsTheRobotWithoutHeapInTheReplayLoop) {
@@ -142,17 +157,20 @@ TEST_F(PeerEstimators, AnEstimatorAskedForWhatItDoesNotSupportIsAClearError) {
   const cairn::test::CommandResult bogus =
       cairn::test::run_command(tool + " slam " + rec_->string() + " --estimator ukf 2>&1");
   EXPECT_EQ(bogus.exit_code, 2) << bogus.output;
-  EXPECT_NE(bogus.output.find("expected ekf, fastslam2 or me"), std::string::npos) << bogus.output;
-  const cairn::test::CommandResult too_many = cairn::test::run_command(
-      tool + " slam " + rec_->string() + " --estimator fastslam2 --particles 100000 2>&1");
-  EXPECT_EQ(too_many.exit_code, 2) << too_many.output;
-  EXPECT_NE(too_many.output.find("CAIRN_MAX_PARTICLES"), std::string::npos) << too_many.output;
+  EXPECT_NE(bogus.output.find("expected ekf, fastslam2, rbpf or me"), std::string::npos) << bogus.output;
+  for (const std::string estimator : {"fastslam2", "rbpf"}) {
+    const cairn::test::CommandResult too_many = cairn::test::run_command(
+        tool + " slam " + rec_->string() + " --estimator " + estimator + " --particles 100000 2>&1");
+    EXPECT_EQ(too_many.exit_code, 2) << too_many.output;
+    EXPECT_NE(too_many.output.find(estimator + ": --particles must be"), std::string::npos) << too_many.output;
+    EXPECT_NE(too_many.output.find("CAIRN_MAX_PARTICLES"), std::string::npos) << too_many.output;
+  }
   fs::remove_all(nn);
 }
 
-// FastSLAM's M comes from the settings file's fastslam section (the file the EKF reads), and --particles
-// overrides it: a file asking for more particles than the build holds is refused, the same file with
-// --particles 5 runs with M = 5.
+// A particle filter's M comes from its section of the settings file (the file the EKF reads: fastslam for
+// FastSLAM 2.0, rbpf for the RBPF), and --particles overrides it: a section asking for more particles than the
+// build holds is refused, the same file with --particles 5 runs with M = 5.
 TEST_F(PeerEstimators, FastSlamReadsItsParticleCountFromTheSettingsFileAndTheFlagOverridesIt) {
   REQUIRE_RECORDING();
   std::string text;
@@ -160,21 +178,25 @@ TEST_F(PeerEstimators, FastSlamReadsItsParticleCountFromTheSettingsFileAndTheFla
     std::ifstream in(cairn::mrclam::default_range_bearing_config());
     text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
-  const std::string key = "  particles: 30\n";
-  const std::size_t at = text.find(key);
-  ASSERT_NE(at, std::string::npos);
-  text.replace(at, key.size(), "  particles: 100000\n");
-  const fs::path config = rec_->string() + "-many-particles.yaml";
-  std::ofstream(config) << text;
   const std::string tool = CAIRN_MRCLAM_TOOL;
-  const std::string base = tool + " slam " + rec_->string() + " --estimator fastslam2 --config " + config.string();
-  const cairn::test::CommandResult from_file = cairn::test::run_command(base + " 2>&1");
-  EXPECT_EQ(from_file.exit_code, 2) << from_file.output;
-  EXPECT_NE(from_file.output.find("CAIRN_MAX_PARTICLES"), std::string::npos) << from_file.output;
-  const cairn::test::CommandResult flag = cairn::test::run_command(base + " --particles 5 2>&1");
-  EXPECT_EQ(flag.exit_code, 0) << flag.output;
-  EXPECT_NE(flag.output.find("M = 5 particles"), std::string::npos) << flag.output;
-  fs::remove(config);
+  for (const auto& [estimator, section] :
+       {std::pair<std::string, std::string>{"fastslam2", "fastslam:"}, std::pair<std::string, std::string>{"rbpf", "rbpf:"}}) {
+    std::string edited = text;
+    const std::size_t at = edited.find("  particles: ", edited.find("\n" + section));
+    ASSERT_NE(at, std::string::npos) << section;
+    edited.replace(at, edited.find('\n', at) - at, "  particles: 100000");
+    const fs::path config = rec_->string() + "-many-particles.yaml";
+    std::ofstream(config) << edited;
+    const std::string base = tool + " slam " + rec_->string() + " --estimator " + estimator + " --config " +
+                             config.string();
+    const cairn::test::CommandResult from_file = cairn::test::run_command(base + " 2>&1");
+    EXPECT_EQ(from_file.exit_code, 2) << from_file.output;
+    EXPECT_NE(from_file.output.find("CAIRN_MAX_PARTICLES"), std::string::npos) << from_file.output;
+    const cairn::test::CommandResult flag = cairn::test::run_command(base + " --particles 5 2>&1");
+    EXPECT_EQ(flag.exit_code, 0) << flag.output;
+    EXPECT_NE(flag.output.find("estimator " + estimator + ": M = 5 particles"), std::string::npos) << flag.output;
+    fs::remove(config);
+  }
 }
 
 // cairn-slam's camera mode runs the EKF (fsw/slam): a peer estimator there is refused with exit 2 and a reason,
@@ -186,9 +208,12 @@ TEST(CairnSlam, ACameraRecordingRefusesAPeerEstimator) {
   const fs::path d = fs::temp_directory_path() / ("cairn-peer-camera-" + std::to_string(::getpid()));
   fs::create_directories(d / "camera0");
   const std::string tool = CAIRN_SLAM_TOOL;
-  const cairn::test::CommandResult fs2 = cairn::test::run_command(tool + " " + d.string() + " --estimator fastslam2 2>&1");
-  EXPECT_EQ(fs2.exit_code, 2) << fs2.output;
-  EXPECT_NE(fs2.output.find("runs the EKF only"), std::string::npos) << fs2.output;
+  for (const std::string estimator : {"fastslam2", "rbpf"}) {
+    const cairn::test::CommandResult peer =
+        cairn::test::run_command(tool + " " + d.string() + " --estimator " + estimator + " 2>&1");
+    EXPECT_EQ(peer.exit_code, 2) << peer.output;
+    EXPECT_NE(peer.output.find("runs the EKF only"), std::string::npos) << peer.output;
+  }
   const cairn::test::CommandResult ekf =
       cairn::test::run_command(tool + " " + d.string() + " --estimator ekf --out " + (d / "o.tum").string() + " 2>&1");
   EXPECT_EQ(ekf.exit_code, 1) << ekf.output;

@@ -178,10 +178,20 @@ TEST_F(RangeBearingConfig, SetOverridesOneSettingOrCalibrationValueAndRefusesUnk
   EXPECT_FALSE(cairn::mrclam::set_slam_option(o, "fastslam_particles=0"));
   EXPECT_FALSE(cairn::mrclam::set_slam_option(o, "fastslam_particles=2.5"));
   EXPECT_EQ(o.settings.fastslam.particles, 12);
+  // The RBPF's (the rbpf section): the same keys, its own values.
+  EXPECT_TRUE(cairn::mrclam::set_slam_option(o, "rbpf_particles=40"));
+  EXPECT_TRUE(cairn::mrclam::set_slam_option(o, "rbpf_seed=3"));
+  EXPECT_EQ(o.settings.rbpf.particles, 40);
+  EXPECT_EQ(o.settings.rbpf.seed, 3u);
+  EXPECT_EQ(o.settings.fastslam.particles, 12);
+  EXPECT_FALSE(cairn::mrclam::set_slam_option(o, "rbpf_particles=0"));
+  EXPECT_FALSE(cairn::mrclam::set_slam_option(o, "rbpf_bogus=1"));
 }
 
 TEST_F(RangeBearingConfig, TheFastSlamSectionReadsAndABadParticleCountNamesItsKey) {
   const RangeBearingSettings s = cairn::mrclam::read_range_bearing_settings(cairn::mrclam::default_range_bearing_config());
+  EXPECT_EQ(s.rbpf.particles, 100);  // seed 004's M, its own section
+  EXPECT_EQ(s.rbpf.seed, 1u);
   EXPECT_EQ(s.fastslam.particles, 30);
   EXPECT_EQ(s.fastslam.seed, 1u);
   EXPECT_DOUBLE_EQ(s.fastslam.resample_threshold, 0.5);

@@ -44,6 +44,19 @@ struct SceneDescriptors {
   }
 };
 
+// The filter's configuration for the scene: capacities for its 12 landmarks, its sensor and perceptual range.
+inline particle::FastSlamConfig scene_config(const PlanarSim& sim, int particles, std::uint64_t seed) {
+  particle::FastSlamConfig c;
+  c.particles = particles;
+  c.landmark_capacity = 32;
+  c.candidate_capacity = 16;
+  c.sensor = sim.sensor;
+  c.seed = seed;
+  c.visible_max_range = sim.max_range;
+  c.visible_half_angle = 3.2;  // the scene's sensor sees all round
+  return c;
+}
+
 struct FastSlamRunScore {
   double position_rms = 0.0;     // weighted mean pose vs truth, over the steps
   double dead_reckoning_rms = 0.0;

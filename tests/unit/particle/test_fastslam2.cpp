@@ -10,43 +10,19 @@
 
 #include "cairn/estimation/planar_motion_model.hpp"
 #include "cairn/particle/fastslam2.hpp"
+#include "particle_test_util.hpp"
 
 namespace cairn::particle {
 namespace {
 
 namespace est = cairn::estimation;
 
-constexpr double kSigmaR = 0.1, kSigmaB = 0.02;
+using test_util::kSigmaB;
+using test_util::kSigmaR;
+using test_util::obs;
+using test_util::still_model;
 
-Observation obs(double range, double bearing, std::int64_t key, double sr = kSigmaR, double sb = kSigmaB) {
-  Observation o;
-  o.z.range = range;
-  o.z.bearing = bearing;
-  o.key = key;
-  o.r = Eigen::Vector3d(sr * sr, sb * sb, sb * sb).asDiagonal();
-  return o;
-}
-
-FastSlamConfig config(int particles) {
-  FastSlamConfig c;
-  c.particles = particles;
-  c.landmark_capacity = 16;
-  c.candidate_capacity = 8;
-  c.seed = 11;
-  return c;
-}
-
-// A unicycle standing still (v = ω = 0) diffuses by exactly diag(σ_v², σ_lat², σ_ω²) Δt at ψ = 0.
-est::UnicycleMotionModel still_model(double sx, double sy, double spsi) {
-  est::PlanarNoise n;
-  n.speed_sigma = sx;
-  n.speed_sigma_per_mps = 0.0;
-  n.lateral_sigma = sy;
-  n.yaw_rate_sigma = spsi;
-  n.yaw_rate_sigma_per_radps = 0.0;
-  n.yaw_rate_sigma_per_mps = 0.0;
-  return est::UnicycleMotionModel(n);
-}
+FastSlamConfig config(int particles) { return test_util::small_config(particles); }
 
 TEST(FastSlam2, OneStepMatchesAHandComputationOfProposalWeightDrawAndLandmarkUpdate) {
   FastSlam2 f;

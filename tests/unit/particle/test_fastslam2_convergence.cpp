@@ -9,17 +9,7 @@
 namespace cairn::particle {
 namespace {
 
-FastSlamConfig scene_config(const test::PlanarSim& sim, int particles, std::uint64_t seed) {
-  FastSlamConfig c;
-  c.particles = particles;
-  c.landmark_capacity = 32;
-  c.candidate_capacity = 16;
-  c.sensor = sim.sensor;
-  c.seed = seed;
-  c.visible_max_range = sim.max_range;
-  c.visible_half_angle = 3.2;  // the scene's sensor sees all round
-  return c;
-}
+using test::scene_config;
 
 TEST(FastSlam2Convergence, KnownAssociationFollowsALoopFarBetterThanDeadReckoningAndKeepsItsParticles) {
   constexpr int kSteps = 630;  // one circle: 2π / 0.1 rad/s at 0.1 s

@@ -10,20 +10,25 @@
 namespace cairn::particle {
 namespace {
 
+// M = 30 with small capacities, so that long runs fill them; the scene's sensor sees all round.
+FastSlamConfig long_run_config(const test::PlanarSim& sim) {
+  FastSlamConfig c;
+  c.particles = 30;
+  c.landmark_capacity = 24;
+  c.candidate_capacity = 8;
+  c.sensor = sim.sensor;
+  c.visible_max_range = sim.max_range;
+  c.visible_half_angle = 3.2;
+  return c;
+}
+
 TEST(FastSlam2ZeroHeap, LongRunsWithCandidatesPromotionsDeletionsAndResamplingTouchNoHeap) {
   ASSERT_TRUE(test::alloc_guard_active());
   for (const bool keyed : {false, true}) {
     test::PlanarSim sim(77);
     sim.max_range = 5.0;  // landmarks leave and re-enter the view: misses, deletions, new candidates
-    FastSlamConfig c;
-    c.particles = 30;
-    c.landmark_capacity = 24;
-    c.candidate_capacity = 8;
-    c.sensor = sim.sensor;
-    c.visible_max_range = sim.max_range;
-    c.visible_half_angle = 3.2;
     FastSlam2 f;
-    ASSERT_EQ(f.init(c, PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
+    ASSERT_EQ(f.init(long_run_config(sim), PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
     test::FastSlamRunScore s;
     EXPECT_NO_HEAP({ s = test::run_fastslam(sim, f, 3000, keyed); });
     EXPECT_EQ(s.steps, 3000);
@@ -46,15 +51,9 @@ TEST(RbpfZeroHeap, LongRunsWithDescriptorsTrackedCandidatesDeletionsAndResamplin
   test::PlanarSim sim(78);
   sim.max_range = 5.0;
   test::SceneDescriptors descriptors(5);
-  FastSlamConfig c;
-  c.particles = 30;
-  c.landmark_capacity = 24;
-  c.candidate_capacity = 8;
-  c.sensor = sim.sensor;
-  c.visible_max_range = sim.max_range;
-  c.visible_half_angle = 3.2;
   FastSlam2 f;
-  ASSERT_EQ(f.init(rbpf_config(c, test::SceneDescriptors::kDim), PoseVector::Zero(), PoseMatrix::Zero(), 3),
+  ASSERT_EQ(f.init(rbpf_config(long_run_config(sim), test::SceneDescriptors::kDim), PoseVector::Zero(),
+                   PoseMatrix::Zero(), 3),
             Status::kOk);
   test::FastSlamRunScore s;
   EXPECT_NO_HEAP({ s = test::run_fastslam(sim, f, 3000, false, &descriptors); });

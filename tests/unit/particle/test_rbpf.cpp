@@ -11,33 +11,22 @@
 #include "cairn/estimation/planar_motion_model.hpp"
 #include "cairn/particle/rbpf.hpp"
 #include "fastslam_sim.hpp"
+#include "particle_test_util.hpp"
 
 namespace cairn::particle {
 namespace {
 
 namespace est = cairn::estimation;
 
-constexpr double kSigmaR = 0.1, kSigmaB = 0.02;
+using test_util::kSigmaB;
+using test_util::kSigmaR;
+
 constexpr int kDim = 8;
 using Descriptor = std::array<float, kDim>;
 
-Observation obs(double range, double bearing, std::int64_t key = 0) {
-  Observation o;
-  o.z.range = range;
-  o.z.bearing = bearing;
-  o.key = key;
-  o.r = Eigen::Vector3d(kSigmaR * kSigmaR, kSigmaB * kSigmaB, kSigmaB * kSigmaB).asDiagonal();
-  return o;
-}
+Observation obs(double range, double bearing, std::int64_t key = 0) { return test_util::obs(range, bearing, key); }
 
-FastSlamConfig config(int particles, int dim) {
-  FastSlamConfig c;
-  c.particles = particles;
-  c.landmark_capacity = 16;
-  c.candidate_capacity = 8;
-  c.seed = 11;
-  return rbpf_config(c, dim);
-}
+FastSlamConfig config(int particles, int dim) { return rbpf_config(test_util::small_config(particles), dim); }
 
 // The unit vector along axis a, tilted by t along axis a + 1 (a small change of view).
 Descriptor unit(int a, double t = 0.0) {
@@ -78,14 +67,7 @@ TEST(Rbpf, TheMotionModelProposalDrawsFirstAndWeightsByTheInnovationLikelihoodAt
   const Observation first = obs(5.0, 0.0, 7);
   update(f, std::span<const Observation>(&first, 1));
   ASSERT_EQ(f.landmarks(0).size(), 1u);  // keyed: into the map at once, as with FastSLAM 2.0
-  est::PlanarNoise n;
-  n.speed_sigma = 0.2;
-  n.speed_sigma_per_mps = 0.0;
-  n.lateral_sigma = 0.1;
-  n.yaw_rate_sigma = 0.05;
-  n.yaw_rate_sigma_per_radps = 0.0;
-  n.yaw_rate_sigma_per_mps = 0.0;
-  ASSERT_EQ(f.predict(est::UnicycleMotionModel(n), est::make_unicycle_input(0.0, 0.0), 1.0), Status::kOk);
+  ASSERT_EQ(f.predict(test_util::still_model(0.2, 0.1, 0.05), est::make_unicycle_input(0.0, 0.0), 1.0), Status::kOk);
   const Observation second = obs(5.1, 0.02, 7);
   update(f, std::span<const Observation>(&second, 1));
   // The draw is x ~ N(0, diag(0.04, 0.01, 0.0025)) with the 4th-6th normals of the seed (scan 1 drew three),
@@ -244,16 +226,9 @@ TEST(RbpfConvergence, DescriptorAssociationBuildsTheMapThroughTrackedCandidatesA
   for (unsigned seed = 1; seed <= 2; ++seed) {
     test::PlanarSim sim(300u + seed);
     test::SceneDescriptors descriptors(seed);
-    FastSlamConfig c;
-    c.particles = 30;
-    c.landmark_capacity = 32;
-    c.candidate_capacity = 16;
-    c.sensor = sim.sensor;
-    c.seed = seed;
-    c.visible_max_range = sim.max_range;
-    c.visible_half_angle = 3.2;
     FastSlam2 f;
-    ASSERT_EQ(f.init(rbpf_config(c, test::SceneDescriptors::kDim), PoseVector::Zero(), PoseMatrix::Zero(), 3),
+    ASSERT_EQ(f.init(rbpf_config(test::scene_config(sim, 30, seed), test::SceneDescriptors::kDim), PoseVector::Zero(),
+                     PoseMatrix::Zero(), 3),
               Status::kOk);
     const test::FastSlamRunScore s = test::run_fastslam(sim, f, kSteps, false, &descriptors);
     ASSERT_EQ(s.steps, kSteps);

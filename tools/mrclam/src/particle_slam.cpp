@@ -1,4 +1,5 @@
-// FastSLAM 2.0 on a range-bearing recording, and the `--estimator` dispatch (see particle_slam.hpp).
+// FastSLAM 2.0 and seed 004's RBPF on a range-bearing recording, and the `--estimator` dispatch (see
+// particle_slam.hpp).
 #include "cairn/mrclam/particle_slam.hpp"
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 #include <memory>
 
 #include "cairn/particle/fastslam2.hpp"
+#include "cairn/particle/rbpf.hpp"
 #include "slam2d_recording.hpp"
 #include "slam2d_replay.hpp"
 
@@ -16,29 +18,35 @@ namespace {
 namespace est = cairn::estimation;
 namespace pf = cairn::particle;
 
-// FastSLAM 2.0 behind the replay's filter interface (slam2d_replay.hpp). A detection with a landmark id carries
-// that id as its key (keys are > 0: associated by key); one without (id 0) carries none (maximum-likelihood
-// association with the candidate pool).
+// The particle filter behind the replay's filter interface (slam2d_replay.hpp): FastSLAM 2.0, or with `rbpf`
+// seed 004's RBPF (rbpf.hpp: the motion-model proposal, tracking for more than 5 scans before integration). A
+// detection with a landmark id carries that id as its key (keys are > 0: associated by key); one without (id 0)
+// carries none (maximum-likelihood association with the candidate pool). Range-bearing recordings have no
+// descriptors, so the RBPF runs with descriptor dimension 0: a key is the association (MRCLAM's barcodes),
+// else maximum likelihood inside the gate (Victoria Park's trees).
 class FastSlamFilter {
  public:
-  FastSlamFilter(const Slam2dRecording& rec, const Slam2dOptions& o) : range_sensor_(o.calibration.range_sensor) {
+  FastSlamFilter(const Slam2dRecording& rec, const Slam2dOptions& o, bool rbpf)
+      : range_sensor_(o.calibration.range_sensor) {
     const RangeBearingSettings& s = o.settings;
+    const FastSlamSettings& pf_settings = rbpf ? s.rbpf : s.fastslam;
     const OdometryCalibration& odometry = o.calibration.odometry;
-    bias_ = s.fastslam.estimate_turn_bias && s.estimate_turn_bias && !rec.ackermann;
+    bias_ = pf_settings.estimate_turn_bias && s.estimate_turn_bias && !rec.ackermann;
     const bool bias = bias_;
     const int robot_dim = est::robot::kPoseDim + (bias ? 1 : 0);
     pf::FastSlamConfig c;
-    c.particles = s.fastslam.particles;
+    c.particles = pf_settings.particles;
     c.landmark_capacity = std::clamp((s.state_capacity - robot_dim) / 3, 1, pf::kMaxParticleLandmarks);
     c.candidate_capacity = 32;
     c.sensor = rec.sensor;
-    c.seed = s.fastslam.seed;
-    c.resample_threshold = s.fastslam.resample_threshold;
+    c.seed = pf_settings.seed;
+    c.resample_threshold = pf_settings.resample_threshold;
     c.gate_chi2 = s.gate_chi2(2);
     c.new_landmark_chi2 = s.new_landmark_chi2();
     c.huber_chi2 = s.huber_k * s.huber_k;
     c.huber_reject_chi2 = s.reject_chi2();
     c.visible_max_range = range_sensor_.max_range_m;
+    if (rbpf) c = pf::rbpf_config(c, 0);
     pf::PoseVector x0 = pf::PoseVector::Zero();
     x0 << rec.start.x(), rec.start.y(), rec.start.z(), bias ? odometry.turn_bias_mean : 0.0;
     // The EKF runner's start covariance: σ_p² in position; σ_a on each quaternion component is 2 σ_a in yaw.
@@ -46,7 +54,10 @@ class FastSlamFilter {
     pf::PoseMatrix p0 = pf::PoseMatrix::Zero();
     p0.diagonal() << sp * sp, sp * sp, 4.0 * sa * sa, bias ? odometry.turn_bias_sigma * odometry.turn_bias_sigma : 0.0;
     const Status st = filter_.init(c, x0, p0, bias ? 4 : 3);
-    if (!ok(st)) throw std::runtime_error(std::string("fastslam2: the filter rejects its configuration: ") + to_string(st));
+    if (!ok(st)) {
+      throw std::runtime_error(std::string(rbpf ? "rbpf" : "fastslam2") +
+                               ": the filter rejects its configuration: " + to_string(st));
+    }
   }
 
   [[nodiscard]] Status predict(const est::MotionModel& model, const est::MotionInput& u, double dt) noexcept {
@@ -96,6 +107,8 @@ bool parse_estimator_kind(const std::string& name, EstimatorKind& kind) {
     kind = EstimatorKind::kEkf;
   } else if (name == "fastslam2") {
     kind = EstimatorKind::kFastSlam2;
+  } else if (name == "rbpf") {
+    kind = EstimatorKind::kRbpf;
   } else if (name == "me") {
     kind = EstimatorKind::kMinimumEnergy;
   } else {
@@ -108,16 +121,20 @@ const char* estimator_name(EstimatorKind kind) {
   switch (kind) {
     case EstimatorKind::kEkf: return "ekf";
     case EstimatorKind::kFastSlam2: return "fastslam2";
+    case EstimatorKind::kRbpf: return "rbpf";
     case EstimatorKind::kMinimumEnergy: return "me";
   }
   return "?";
 }
 
-Slam2dResult run_fastslam2(const std::filesystem::path& recording, const Slam2dOptions& options) {
+namespace {
+
+Slam2dResult run_particle_filter(const std::filesystem::path& recording, const Slam2dOptions& options, bool rbpf) {
   const Slam2dRecording rec = load_slam2d_recording(recording, options);
-  const int particles = options.settings.fastslam.particles;
+  const char* name = rbpf ? "rbpf" : "fastslam2";
+  const int particles = (rbpf ? options.settings.rbpf : options.settings.fastslam).particles;
   if (particles < 1 || particles > pf::kMaxParticles) {
-    throw UnsupportedRecording("fastslam2: --particles must be 1.." + std::to_string(pf::kMaxParticles) +
+    throw UnsupportedRecording(std::string(name) + ": --particles must be 1.." + std::to_string(pf::kMaxParticles) +
                                " (CAIRN_MAX_PARTICLES)");
   }
   Slam2dResult r;
@@ -125,7 +142,7 @@ Slam2dResult run_fastslam2(const std::filesystem::path& recording, const Slam2dO
   r.first_malformed_detection = rec.first_malformed_detection;
   r.can_malformed = rec.can_malformed;
   r.first_malformed_can_line = rec.first_malformed_can_line;
-  auto runner = std::make_unique<FastSlamFilter>(rec, options);
+  auto runner = std::make_unique<FastSlamFilter>(rec, options, rbpf);
   replay_slam2d(rec, options, *runner, r);
   // Counts per particle (the filter sums them over the M particles); the map is the best particle's.
   const pf::FastSlam2& f = runner->filter();
@@ -153,11 +170,22 @@ Slam2dResult run_fastslam2(const std::filesystem::path& recording, const Slam2dO
   return r;
 }
 
+}  // namespace
+
+Slam2dResult run_fastslam2(const std::filesystem::path& recording, const Slam2dOptions& options) {
+  return run_particle_filter(recording, options, false);
+}
+
+Slam2dResult run_rbpf(const std::filesystem::path& recording, const Slam2dOptions& options) {
+  return run_particle_filter(recording, options, true);
+}
+
 Slam2dResult run_planar_estimator(EstimatorKind kind, const std::filesystem::path& recording,
                                   const Slam2dOptions& options) {
   switch (kind) {
     case EstimatorKind::kEkf: return run_slam2d(recording, options);
     case EstimatorKind::kFastSlam2: return run_fastslam2(recording, options);
+    case EstimatorKind::kRbpf: return run_rbpf(recording, options);
     case EstimatorKind::kMinimumEnergy: return run_minimum_energy(recording, options);
   }
   throw UnsupportedRecording("unknown estimator");

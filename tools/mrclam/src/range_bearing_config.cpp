@@ -104,12 +104,12 @@ RangeBearingSettings read_range_bearing_settings(const std::filesystem::path& pa
     s.estimate_turn_bias = f.boolean("estimate_turn_bias");
     f.finish();
   }
-  {
-    app::ConfigNode f = root.section("fastslam");
-    s.fastslam.particles = static_cast<int>(f.integer("particles", 1, 1'000'000));
-    s.fastslam.seed = static_cast<std::uint64_t>(f.integer("seed", 0, std::numeric_limits<std::int64_t>::max()));
-    s.fastslam.resample_threshold = f.number("resample_threshold", 0.0, 1e3);
-    s.fastslam.estimate_turn_bias = f.boolean("estimate_turn_bias");
+  for (const auto& [name, pf] : {std::pair{"fastslam", &s.fastslam}, std::pair{"rbpf", &s.rbpf}}) {
+    app::ConfigNode f = root.section(name);
+    pf->particles = static_cast<int>(f.integer("particles", 1, 1'000'000));
+    pf->seed = static_cast<std::uint64_t>(f.integer("seed", 0, std::numeric_limits<std::int64_t>::max()));
+    pf->resample_threshold = f.number("resample_threshold", 0.0, 1e3);
+    pf->estimate_turn_bias = f.boolean("estimate_turn_bias");
     f.finish();
   }
   root.finish();

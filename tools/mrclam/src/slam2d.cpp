@@ -569,16 +569,25 @@ bool set_slam_option(Slam2dOptions& o, const std::string& kv) {
   else if (k == "height_sigma_m") s.landmark_height_sigma_m = v;
   else if (k == "planar_hold_sigma") s.planar_hold_sigma = v;
   else if (k == "estimate_turn_bias") s.estimate_turn_bias = v != 0.0;
-  else if (k == "fastslam_particles") {
-    if (!(v >= 1.0 && v <= 1e6 && v == std::floor(v))) return false;
-    s.fastslam.particles = static_cast<int>(v);
-  } else if (k == "fastslam_seed") {
-    if (!(v >= 0.0 && v <= 9e15 && v == std::floor(v))) return false;
-    s.fastslam.seed = static_cast<std::uint64_t>(v);
-  } else if (k == "fastslam_resample_threshold") {
-    if (!(v >= 0.0)) return false;
-    s.fastslam.resample_threshold = v;
-  } else if (k == "fastslam_estimate_turn_bias") s.fastslam.estimate_turn_bias = v != 0.0;
+  else if (k.starts_with("fastslam_") || k.starts_with("rbpf_")) {
+    // The particle filters' sections: fastslam_* (FastSLAM 2.0) and rbpf_* (seed 004's RBPF).
+    FastSlamSettings& pf = k.starts_with("rbpf_") ? s.rbpf : s.fastslam;
+    const std::string key = k.substr(k.find('_') + 1);
+    if (key == "particles") {
+      if (!(v >= 1.0 && v <= 1e6 && v == std::floor(v))) return false;
+      pf.particles = static_cast<int>(v);
+    } else if (key == "seed") {
+      if (!(v >= 0.0 && v <= 9e15 && v == std::floor(v))) return false;
+      pf.seed = static_cast<std::uint64_t>(v);
+    } else if (key == "resample_threshold") {
+      if (!(v >= 0.0)) return false;
+      pf.resample_threshold = v;
+    } else if (key == "estimate_turn_bias") {
+      pf.estimate_turn_bias = v != 0.0;
+    } else {
+      return false;
+    }
+  }
   // Calibration of the range sensor (recording.yaml calibration.range_sensor).
   else if (k == "range_is_depth") r.model = v != 0.0 ? RangeModel::kDepth : RangeModel::kEuclidean;
   else if (k == "range_offset_m") r.offset_m = v;

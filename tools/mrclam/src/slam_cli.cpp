@@ -30,17 +30,18 @@ void print_eval(const char* label, const eval::EvalResult& e) {
 int slam_usage(const char* prog) {
   std::cerr << "usage: " << prog
             << " --recording DIR [--out TRAJ.tum] [--map OUT] [--timing OUT] [--json] [--config FILE]\n"
-               "    [--set KEY=VALUE]... [--estimator ekf|fastslam2|me] [--particles M] [--seed N]\n"
-               "    [--resample-threshold F] [--turn-bias]\n"
+               "    [--set KEY=VALUE]... [--estimator ekf|fastslam2|rbpf|me] [--particles M]\n"
+               "    [--seed N] [--resample-threshold F] [--turn-bias]\n"
                "  planar EKF-SLAM of a recording: its CAN motion frames (WHEEL_ENCODERS or ACKERMANN) and its\n"
                "  detections.csv as range-bearing updates, run by fsw/exec's executive on logical time; the settings\n"
                "  of --config (default config/range-bearing.yaml) with the recording's own calibration\n"
                "  (recording.yaml calibration:); --set overrides one value of either (keys: docs/real-data.md)\n"
                "  (DIR may also come first without --recording; --tum is the same as --out)\n"
-               "  --estimator: ekf (default), fastslam2 (FastSLAM 2.0) or me (the minimum-energy observer), on the\n"
-               "  same inputs, settings and calibration (docs/estimators.md); FastSLAM's M, seed and resampling\n"
-               "  threshold come from the settings file (fastslam.*), --particles, --seed and --resample-threshold\n"
-               "  override them; it carries the turn-per-metre state only with --turn-bias\n";
+               "  --estimator: ekf (default), fastslam2 (FastSLAM 2.0), rbpf (seed 004's FastSLAM 1.0) or me (the\n"
+               "  minimum-energy observer), on the same inputs, settings and calibration (docs/estimators.md); a\n"
+               "  particle filter's M, seed and resampling threshold come from the settings file (fastslam.* or\n"
+               "  rbpf.*), --particles, --seed and --resample-threshold override them; it carries the\n"
+               "  turn-per-metre state only with --turn-bias\n";
   return 2;
 }
 
@@ -50,7 +51,7 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
   std::vector<std::string> sets;
   bool json = false;
   EstimatorKind kind = EstimatorKind::kEkf;
-  // FastSLAM's flags override the settings file's fastslam section once it is read.
+  // A particle filter's flags override the settings file's fastslam (rbpf) section once it is read.
   std::optional<int> particles;
   std::optional<std::uint64_t> seed;
   std::optional<double> resample_threshold;
@@ -69,7 +70,7 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
       timing = a[++i];
     } else if (a[i] == "--estimator" && has_value) {
       if (!parse_estimator_kind(a[++i], kind)) {
-        std::cerr << prog << ": --estimator " << a[i] << ": expected ekf, fastslam2 or me\n";
+        std::cerr << prog << ": --estimator " << a[i] << ": expected ekf, fastslam2, rbpf or me\n";
         return 2;
       }
     } else if (a[i] == "--turn-bias") {
@@ -126,7 +127,7 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
       return 2;
     }
   }
-  FastSlamSettings& fastslam = o.settings.fastslam;
+  FastSlamSettings& fastslam = kind == EstimatorKind::kRbpf ? o.settings.rbpf : o.settings.fastslam;
   if (particles) fastslam.particles = *particles;
   if (seed) fastslam.seed = *seed;
   if (resample_threshold) fastslam.resample_threshold = *resample_threshold;
@@ -185,8 +186,8 @@ int slam_command(const char* prog, const std::vector<std::string>& a) {
     std::printf("  inputs dropped: can_rejected=%zu detections_malformed=%zu rejected_inputs=%zu\n",
                 r.rejected_frames + r.can_malformed, r.detections_malformed,
                 r.rejected_frames + r.can_malformed + r.detections_malformed);
-    if (kind == EstimatorKind::kFastSlam2) {
-      std::printf("  estimator fastslam2: M = %d particles, seed %llu\n", fastslam.particles,
+    if (kind == EstimatorKind::kFastSlam2 || kind == EstimatorKind::kRbpf) {
+      std::printf("  estimator %s: M = %d particles, seed %llu\n", estimator_name(kind), fastslam.particles,
                   static_cast<unsigned long long>(fastslam.seed));
     } else if (kind != EstimatorKind::kEkf) {
       std::printf("  estimator %s\n", estimator_name(kind));

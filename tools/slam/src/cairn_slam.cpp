@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
         break;
       }
       std::cerr << prog << ": --estimator " << (i + 1 < args.size() ? args[i + 1] : std::string("(none)"))
-                << ": a camera recording runs the EKF only (fastslam2 and me take range-bearing recordings: "
+                << ": a camera recording runs the EKF only (fastslam2, rbpf and me take range-bearing recordings: "
                    "docs/estimators.md)\n";
       return 2;
     }

@@ -20,7 +20,7 @@ namespace cairn::mrclam {
 // The p-quantile of χ²(dof) for dof 1..6, from its exact distribution function (bisection).
 [[nodiscard]] double chi2_quantile(int dof, double p);
 
-// The particle filter's own settings (`--estimator fastslam2`, docs/estimators.md): what the EKF has no
+// A particle filter's own settings (`--estimator fastslam2` and `rbpf`, docs/estimators.md): what the EKF has no
 // counterpart for. Its noise, gates, robust weighting and calibration are the EKF's, from the same file and recording.
 struct FastSlamSettings {
   int particles = 30;               // M (the runner refuses more than CAIRN_MAX_PARTICLES)
@@ -51,6 +51,7 @@ struct RangeBearingSettings {
   double planar_hold_sigma = 1e-5;       // per √s on z, q_x, q_y (the planar hold)
   bool estimate_turn_bias = true;        // differential drive: the turn-per-metre state k
   FastSlamSettings fastslam{};
+  FastSlamSettings rbpf{100};  // seed 004's RBPF: the same settings, its own section (M = 100 in the paper)
 
   [[nodiscard]] double gate_chi2(int dof) const { return chi2_quantile(dof, gate_probability); }
   [[nodiscard]] double new_landmark_chi2() const { return chi2_quantile(2, new_landmark_probability); }
