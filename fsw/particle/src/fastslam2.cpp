@@ -33,7 +33,9 @@ Status FastSlam2::init(const FastSlamConfig& config, const PoseVector& x0, const
                      pose_dim <= kMaxPoseDim && config.gate_chi2 > 0.0 && config.nz_min >= 0 &&
                      config.resample_threshold >= 0.0 && x0.allFinite() && p0.allFinite() && config.p_visible >= 0.0 &&
                      config.p_visible < 1.0 && config.descriptors.dim >= 0 &&
-                     config.descriptors.dim <= kMaxDescriptorDim && config.descriptors.variance_floor > 0.0;
+                     config.descriptors.dim <= kMaxDescriptorDim && config.descriptors.variance_floor > 0.0 &&
+                     config.detection.bins >= 0 && config.detection.bins <= kDetectionProfileBins &&
+                     (config.detection.bins == 0 || config.detection.bin_m > 0.0);
   if (!valid) return Status::kConfig;
   config_ = config;
   pose_dim_ = pose_dim;

@@ -85,7 +85,7 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
         l.mean = cand.mean;
         l.cov = cand.cov;
         l.key = 0;
-        l.visibility = cand.measurements;
+        l.visibility = static_cast<double>(cand.measurements);
         l.hits = static_cast<std::uint32_t>(cand.measurements);
         l.closest_range = cand.closest_range;
         l.type_one = cand.closest_range < cf.d_min;
@@ -140,18 +140,20 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
 template <int R>
 double visibility_and_deletion(const ScanContext& c, ParticleRef& p, std::span<const bool> seen) noexcept {
   const FastSlamConfig& cf = c.config;
-  const double log_miss = cf.p_visible > 0.0 && cf.p_visible < 1.0 ? std::log(1.0 - cf.p_visible) : 0.0;
+  const bool negative_information = cf.p_visible > 0.0 && cf.p_visible < 1.0;
   double log_w = 0.0;
   int kept = 0;
   for (int j = 0; j < p.particle.landmarks; ++j) {
     ParticleLandmark& l = p.landmarks[j];
     bool remove = false;
-    if (!seen[static_cast<std::size_t>(j)] && in_perceptual_range(cf, p.particle.pose, l.mean)) {
-      if (l.type_one) log_w += log_miss;
+    const double miss = seen[static_cast<std::size_t>(j)] ? 0.0 : miss_weight(cf, p.particle.pose, l.mean);
+    if (miss > 0.0) {
+      // Not seen where it would be detected with probability p_v · p_d: w_j = 1 − p_v · p_d (Alg. 4 line 21).
+      if (l.type_one && negative_information) log_w += std::log(1.0 - cf.p_visible * miss);
       // Keyed landmarks are identified by their key and stay; the others go when their counter is negative.
       if (l.key == 0) {
-        --l.visibility;
-        remove = cf.visibility_deletion && l.visibility < 0;
+        l.visibility -= miss;
+        remove = cf.visibility_deletion && l.visibility < 0.0;
       }
     }
     if (remove) {
@@ -204,7 +206,7 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
           if (descriptor_examples(model) > 0) descriptor_add(model, scan[i].descriptor);
         }
         ++l.hits;
-        ++l.visibility;
+        l.visibility += 1.0;
         l.closest_range = std::min(l.closest_range, scan[i].z.range);
         l.type_one = l.closest_range < cf.d_min;  // type II is promoted once measured from within D_min
         break;
@@ -215,7 +217,7 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
         ParticleLandmark l;
         if (!init_point<R>(cf.sensor, x, scan[i], l.mean, l.cov)) break;
         l.key = scan[i].key;
-        l.visibility = 1;
+        l.visibility = 1.0;
         l.hits = 1;
         l.closest_range = scan[i].z.range;
         l.type_one = l.closest_range < cf.d_min;

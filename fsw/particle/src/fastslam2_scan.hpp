@@ -374,10 +374,14 @@ bool init_point(const est::RangeBearingSensor& sensor, const PoseVector& x, cons
   return mean.allFinite() && cov.allFinite();
 }
 
-inline bool in_perceptual_range(const FastSlamConfig& cf, const PoseVector& x, const Eigen::Vector3d& l) noexcept {
+// How much a landmark not seen from x counts as missed: p_d(range) of the detection profile, or 1 inside the
+// window (visible_max_range) without one; 0 outside the half angle.
+inline double miss_weight(const FastSlamConfig& cf, const PoseVector& x, const Eigen::Vector3d& l) noexcept {
   Eigen::Vector3d z;
-  if (!observe_minimal(cf.sensor, x, l, z, nullptr, nullptr)) return false;
-  return z(0) <= cf.visible_max_range && std::abs(z(1)) <= cf.visible_half_angle;
+  if (!observe_minimal(cf.sensor, x, l, z, nullptr, nullptr)) return 0.0;
+  if (std::abs(z(1)) > cf.visible_half_angle) return 0.0;
+  if (cf.detection.bins > 0) return detection_probability(cf.detection, z(0));
+  return z(0) <= cf.visible_max_range ? 1.0 : 0.0;
 }
 
 // Step 5 for unkeyed leftovers: the candidate pool (digest §1.2.6). Returns the log weight of the leftovers.

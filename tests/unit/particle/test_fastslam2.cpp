@@ -1,6 +1,7 @@
 // FastSLAM 2.0 (fsw/particle, PF-02, PF-03, PF-05, PF-06): one step against a hand computation, the weights that
 // select the particles whose past draws were right, resampling by N_eff, and the association with the candidate
 // pool and its delayed initialisation.
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -253,7 +254,7 @@ TEST(FastSlam2, MaximumLikelihoodPicksTheRightLandmarkAndNearMissesStartNoCandid
   ASSERT_EQ(f.update(std::span<const Observation>(&near_b, 1)), Status::kOk);
   EXPECT_EQ(f.landmarks(0)[1].hits, 5u);
   EXPECT_EQ(f.landmarks(0)[0].hits, 4u);
-  EXPECT_EQ(f.landmarks(0)[0].visibility, 3);
+  EXPECT_EQ(f.landmarks(0)[0].visibility, 3.0);
   EXPECT_EQ(f.landmarks(0)[0].mean, a_before);
   // Between the gate and new_landmark_chi2 of a (d² ≈ 16 > 9.21, < 30): dropped, no candidate.
   // After four exact sightings Σ_l ≈ R/4 in Cartesian terms, so Q ≈ diag(0.0125, 0.0005) and a bearing
@@ -268,6 +269,43 @@ TEST(FastSlam2, MaximumLikelihoodPicksTheRightLandmarkAndNearMissesStartNoCandid
   ASSERT_EQ(f.update(std::span<const Observation>(&far, 1)), Status::kOk);
   EXPECT_EQ(f.candidates(0).size(), 1u);
   EXPECT_EQ(f.landmarks(0).size(), 2u);
+}
+
+TEST(DetectionProfile, ACountProportionalToRangeIsACertainDetectionAndFewerCountsAProbability) {
+  // Uniform landmarks: counts ∝ r where every landmark is detected (0-10 m), half that from 10 m to 16 m.
+  std::array<double, 20> counts{};
+  for (int k = 0; k < 16; ++k) counts[static_cast<std::size_t>(k)] = (k + 0.5) * (k < 10 ? 100.0 : 50.0);
+  DetectionProfile d;
+  ASSERT_TRUE(detection_profile_from_counts(counts, 1.0, d));
+  EXPECT_EQ(d.bins, 20);
+  EXPECT_NEAR(detection_probability(d, 0.2), 1.0, 1e-12);
+  EXPECT_NEAR(detection_probability(d, 9.9), 1.0, 1e-12);
+  EXPECT_NEAR(detection_probability(d, 12.0), 0.5, 1e-12);
+  EXPECT_EQ(detection_probability(d, 17.0), 0.0);
+  EXPECT_EQ(detection_probability(d, 25.0), 0.0);  // beyond the bins
+  const std::array<double, 3> none{};
+  EXPECT_FALSE(detection_profile_from_counts(none, 1.0, d));
+  EXPECT_EQ(d.bins, 0);
+}
+
+TEST(FastSlam2, AMissedLandmarkLosesItsDetectionProbabilityNotAWholeCount) {
+  for (const bool profile : {false, true}) {
+    FastSlamConfig c = config(1);
+    if (profile) {
+      std::array<double, 10> counts{};
+      for (int k = 0; k < 10; ++k) counts[static_cast<std::size_t>(k)] = (k + 0.5) * (k < 4 ? 4.0 : 1.0);
+      ASSERT_TRUE(detection_profile_from_counts(counts, 1.0, c.detection));  // p_d = 0.25 from 4 m
+    }
+    FastSlam2 f;
+    ASSERT_EQ(f.init(c, PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
+    const Observation a = obs(5.0, 0.0, 0);
+    for (int scan = 0; scan <= c.nz_min; ++scan) ASSERT_EQ(f.update(std::span<const Observation>(&a, 1)), Status::kOk);
+    ASSERT_EQ(f.landmarks(0).size(), 1u);
+    EXPECT_EQ(f.landmarks(0)[0].visibility, c.nz_min + 1.0);
+    const Observation elsewhere = obs(9.0, -1.2, 0);  // beyond the range pre-gate of the landmark: not near it
+    ASSERT_EQ(f.update(std::span<const Observation>(&elsewhere, 1)), Status::kOk);
+    EXPECT_DOUBLE_EQ(f.landmarks(0)[0].visibility, c.nz_min + 1.0 - (profile ? 0.25 : 1.0)) << profile;
+  }
 }
 
 TEST(FastSlam2, CandidatesDecayByTheirConsecutiveMissesAndVanish) {

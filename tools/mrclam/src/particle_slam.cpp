@@ -18,6 +18,27 @@ namespace {
 namespace est = cairn::estimation;
 namespace pf = cairn::particle;
 
+// The perceptual range of the visibility counter: p_d(r) from the histogram of the recording's own detection
+// ranges inside the calibrated window, in kDetectionProfileBins bins up to the farthest of them
+// (detection_profile.hpp); beyond it p_d = 0.
+pf::DetectionProfile detection_profile(const Slam2dRecording& rec, const RangeSensorCalibration& sensor) {
+  std::array<double, pf::kDetectionProfileBins> counts{};
+  double farthest = 0.0;
+  for (const Slam2dDetection& d : rec.dets) {
+    if (slam2d_in_range(sensor, d)) farthest = std::max(farthest, d.range);
+  }
+  const double bin_m = farthest / (pf::kDetectionProfileBins - 0.5);  // the farthest in the middle of the last bin
+  if (!(bin_m > 0.0)) return {};
+  for (const Slam2dDetection& d : rec.dets) {
+    if (!slam2d_in_range(sensor, d)) continue;
+    const auto k = static_cast<std::size_t>(std::min(d.range / bin_m, pf::kDetectionProfileBins - 1.0));
+    counts[k] += 1.0;
+  }
+  pf::DetectionProfile profile;
+  (void)pf::detection_profile_from_counts(counts, bin_m, profile);
+  return profile;
+}
+
 // The particle filter behind the replay's filter interface (slam2d_replay.hpp): FastSLAM 2.0, or with `rbpf`
 // seed 004's RBPF (rbpf.hpp: the motion-model proposal, tracking for more than 5 scans before integration). A
 // detection with a landmark id carries that id as its key (keys are > 0: associated by key); one without (id 0)
@@ -46,6 +67,7 @@ class FastSlamFilter {
     c.huber_chi2 = s.huber_k * s.huber_k;
     c.huber_reject_chi2 = s.reject_chi2();
     c.visible_max_range = range_sensor_.max_range_m;
+    c.detection = detection_profile(rec, range_sensor_);
     if (rbpf) c = pf::rbpf_config(c, 0);
     pf::PoseVector x0 = pf::PoseVector::Zero();
     x0 << rec.start.x(), rec.start.y(), rec.start.z(), bias ? odometry.turn_bias_mean : 0.0;

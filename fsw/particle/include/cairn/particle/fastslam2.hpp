@@ -18,9 +18,9 @@
 //      several landmarks give the joint marginal likelihood of the scan); type II does not weight (Alg. 4); a
 //      keyed detection outside the gate weights by its likelihood at the gate's edge, an unkeyed leftover or
 //      near-miss by p0 (below), so that no particle gains by failing to explain a detection;
-//   4. the landmark EKFs updated at the drawn pose (digest Alg. 4), visibility counters (+1 seen, −1 predicted
-//      in the perceptual range but not seen, deleted below 0; unkeyed landmarks only), and the optional
-//      negative information (1 − p_v);
+//   4. the landmark EKFs updated at the drawn pose (digest Alg. 4), visibility counters (+1 seen, −p_d(range)
+//      predicted in view but not seen, p_d from the detection profile or 1 inside the window; deleted below 0;
+//      unkeyed landmarks only), and the optional negative information (1 − p_v · p_d);
 //   5. keyed detections of unknown keys initialise a landmark at once; unkeyed leftovers (level 2) go to the
 //      particle's candidate pool (digest §1.2.6): matched within the gate to a candidate (its own EKF) or a new
 //      candidate (counter 1); a candidate without a measurement decays by its consecutive misses (1, 2, 3, …)
@@ -48,6 +48,7 @@
 #include "cairn/estimation/range_bearing_measurement.hpp"
 #include "cairn/estimation/state_layout.hpp"
 #include "cairn/particle/descriptor_model.hpp"
+#include "cairn/particle/detection_profile.hpp"
 #include "cairn/particle/particle_weights.hpp"
 #include "cairn/particle/planar_pose.hpp"
 
@@ -66,7 +67,7 @@ struct ParticleLandmark {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   Eigen::Matrix3d cov = Eigen::Matrix3d::Identity();
   std::int64_t key = 0;         // the detections' key (known association), 0 for a landmark found by ML
-  std::int32_t visibility = 0;  // digest i_j
+  double visibility = 0.0;      // digest i_j: +1 seen, −p_d missed (−1 with the window)
   std::uint32_t hits = 0;
   double closest_range = 0.0;   // the nearest range it was measured from
   bool type_one = true;         // digest §1.2.6: measured from within d_min
@@ -124,9 +125,11 @@ struct FastSlamConfig {
   double pregate_fraction = 0.2;
   int nz_min = 3;                                          // digest NZ_min: promotion at N_Z > nz_min
   double d_min = std::numeric_limits<double>::infinity();  // digest D_min [m] (type I within it)
-  // Perceptual range for the visibility counter and the negative information.
+  // Perceptual range for the visibility counter and the negative information: a landmark inside the half angle
+  // and not seen is missed by p_d(range) of `detection` when it has bins, else by 1 within visible_max_range.
   double visible_max_range = 30.0;
   double visible_half_angle = 0.5 * std::numbers::pi;
+  DetectionProfile detection{};
   bool visibility_deletion = true;  // delete unkeyed landmarks whose counter goes negative
   double p_visible = 0.0;           // digest Alg. 4 line 21: w_j = 1 − p_v for a landmark not seen (0: off)
   // Appearance (seed 004, descriptor_model.hpp): with dim > 0, an unkeyed detection that carries a descriptor
