@@ -20,6 +20,12 @@ bool finite_observation(const Observation& o, int rows, int descriptor_dim) noex
          o.r.topLeftCorner(rows, rows).allFinite() && o.key >= 0;
 }
 
+// Where the descriptor model of slot j of particle i starts, in a block of `capacity` slots per particle.
+std::size_t model_offset(int dim, int capacity, int i, int j) noexcept {
+  return (static_cast<std::size_t>(i) * static_cast<std::size_t>(capacity) + static_cast<std::size_t>(j)) *
+         static_cast<std::size_t>(descriptor_stride(dim));
+}
+
 void copy_models(const float* from, float* to, std::size_t count, std::size_t stride) noexcept {
   for (std::size_t k = 0; k < count * stride; ++k) to[k] = from[k];
 }
@@ -96,31 +102,24 @@ Candidate* FastSlam2::candidate_block(int i) noexcept {
 
 float* FastSlam2::landmark_descriptor_block(int i) noexcept {
   if (!landmark_descriptors_) return nullptr;
-  return landmark_descriptors_.get() + static_cast<std::size_t>(i) * static_cast<std::size_t>(config_.landmark_capacity) *
-                                           static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
+  return landmark_descriptors_.get() + model_offset(config_.descriptors.dim, config_.landmark_capacity, i, 0);
 }
 
 float* FastSlam2::candidate_descriptor_block(int i) noexcept {
   if (!candidate_descriptors_) return nullptr;
-  return candidate_descriptors_.get() + static_cast<std::size_t>(i) *
-                                            static_cast<std::size_t>(config_.candidate_capacity) *
-                                            static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
+  return candidate_descriptors_.get() + model_offset(config_.descriptors.dim, config_.candidate_capacity, i, 0);
 }
 
 std::span<const float> FastSlam2::landmark_descriptor(int i, int j) const noexcept {
   if (!landmark_descriptors_) return {};
-  const std::size_t stride = static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
-  const std::size_t slot = static_cast<std::size_t>(i) * static_cast<std::size_t>(config_.landmark_capacity) +
-                           static_cast<std::size_t>(j);
-  return {landmark_descriptors_.get() + slot * stride, stride};
+  return {landmark_descriptors_.get() + model_offset(config_.descriptors.dim, config_.landmark_capacity, i, j),
+          static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim))};
 }
 
 std::span<const float> FastSlam2::candidate_descriptor(int i, int k) const noexcept {
   if (!candidate_descriptors_) return {};
-  const std::size_t stride = static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim));
-  const std::size_t slot = static_cast<std::size_t>(i) * static_cast<std::size_t>(config_.candidate_capacity) +
-                           static_cast<std::size_t>(k);
-  return {candidate_descriptors_.get() + slot * stride, stride};
+  return {candidate_descriptors_.get() + model_offset(config_.descriptors.dim, config_.candidate_capacity, i, k),
+          static_cast<std::size_t>(descriptor_stride(config_.descriptors.dim))};
 }
 
 std::span<const ParticleLandmark> FastSlam2::landmarks(int i) const noexcept {

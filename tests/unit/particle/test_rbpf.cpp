@@ -61,6 +61,23 @@ int landmark_at_bearing(const FastSlam2& f, double bearing) {
   return -1;
 }
 
+
+// One particle that has tracked the two near landmarks into its map; a is the one at bearing 0.
+class RbpfNearLandmarks : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(f.init(config(1, kDim), PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
+    build_two_near_landmarks(f, views);
+    a = landmark_at_bearing(f, 0.0);
+    ASSERT_GE(a, 0);
+    hits_a = f.landmarks(0)[a].hits;
+  }
+  FastSlam2 f;
+  std::array<Descriptor, 2> views{};
+  int a = -1;
+  std::uint32_t hits_a = 0;
+};
+
 TEST(Rbpf, TheMotionModelProposalDrawsFirstAndWeightsByTheInnovationLikelihoodAtTheDraw) {
   FastSlam2 f;
   ASSERT_EQ(f.init(config(1, 0), PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
@@ -96,21 +113,16 @@ TEST(Rbpf, TheMotionModelProposalDrawsFirstAndWeightsByTheInnovationLikelihoodAt
   EXPECT_EQ(f.landmarks(0)[0].hits, 2u);
 }
 
-TEST(Rbpf, AssociationPicksTheLandmarkWhoseDescriptorMatchesAmongNearOnes) {
-  FastSlam2 f;
-  ASSERT_EQ(f.init(config(1, kDim), PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
-  std::array<Descriptor, 2> views{};
-  build_two_near_landmarks(f, views);
+TEST_F(RbpfNearLandmarks, AssociationPicksTheLandmarkWhoseDescriptorMatchesAmongNearOnes) {
   ASSERT_EQ(f.landmarks(0).size(), 2u);
-  const int a = landmark_at_bearing(f, 0.0), b = landmark_at_bearing(f, 0.06);
-  ASSERT_GE(a, 0);
+  const int b = landmark_at_bearing(f, 0.06);
   ASSERT_GE(b, 0);
   EXPECT_EQ(descriptor_examples(f.landmark_descriptor(0, a)), kRbpfTrackFrames + 1);
   // A detection at bearing 0.02, inside the gate of both and geometrically nearer a, that looks like b.
   Observation o = obs(5.0, 0.02);
   const Descriptor looks_like_b = view(3, 9);
   o.descriptor = looks_like_b;
-  const std::uint32_t hits_a = f.landmarks(0)[a].hits, hits_b = f.landmarks(0)[b].hits;
+  const std::uint32_t hits_b = f.landmarks(0)[b].hits;
   update(f, std::span<const Observation>(&o, 1));
   EXPECT_EQ(f.landmarks(0)[b].hits, hits_b + 1);
   EXPECT_EQ(f.landmarks(0)[a].hits, hits_a);
@@ -122,14 +134,7 @@ TEST(Rbpf, AssociationPicksTheLandmarkWhoseDescriptorMatchesAmongNearOnes) {
   EXPECT_EQ(f.landmarks(0)[b].hits, hits_b + 1);
 }
 
-TEST(Rbpf, ALookalikeOutsideTheGateIsRejectedAndStartsACandidate) {
-  FastSlam2 f;
-  ASSERT_EQ(f.init(config(1, kDim), PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
-  std::array<Descriptor, 2> views{};
-  build_two_near_landmarks(f, views);
-  const int a = landmark_at_bearing(f, 0.0);
-  ASSERT_GE(a, 0);
-  const std::uint32_t hits_a = f.landmarks(0)[a].hits;
+TEST_F(RbpfNearLandmarks, ALookalikeOutsideTheGateIsRejectedAndStartsACandidate) {
   // The same appearance as a, 0.5 rad away (d² ≈ 600): another feature that looks alike.
   Observation far = obs(5.0, -0.5);
   const Descriptor looks_like_a = view(0, 8);
@@ -146,13 +151,7 @@ TEST(Rbpf, ALookalikeOutsideTheGateIsRejectedAndStartsACandidate) {
   EXPECT_EQ(f.landmarks(0)[a].hits, hits_a + 1);
 }
 
-TEST(Rbpf, ADetectionInsideTheGateWithAnotherDescriptorIsAnotherFeature) {
-  FastSlam2 f;
-  ASSERT_EQ(f.init(config(1, kDim), PoseVector::Zero(), PoseMatrix::Zero(), 3), Status::kOk);
-  std::array<Descriptor, 2> views{};
-  build_two_near_landmarks(f, views);
-  const int a = landmark_at_bearing(f, 0.0);
-  const std::uint32_t hits_a = f.landmarks(0)[a].hits;
+TEST_F(RbpfNearLandmarks, ADetectionInsideTheGateWithAnotherDescriptorIsAnotherFeature) {
   Observation o = obs(5.0, 0.0);
   const Descriptor other = unit(6);  // far from both classes
   o.descriptor = other;
