@@ -55,6 +55,12 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
     int best_c = -1;
     for (int k = 0; k < existing; ++k) {
       if (measured_now[static_cast<std::size_t>(k)]) continue;  // one measurement per candidate and scan
+      // Tracking (seed 004 §4.2.4): a described candidate is the same feature only if its descriptor agrees.
+      if (described(cf, o)) {
+        bool accepted = false;
+        (void)descriptor_distance(cf.descriptors, model_of(cf, p.candidate_models, k), o.descriptor, accepted);
+        if (!accepted) continue;
+      }
       const double d2 = candidate_distance<R>(cf, x, p.candidates[k], o);
       if (d2 < best) {
         best = d2;
@@ -68,6 +74,7 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
         ++c.health.numerical_failures;
         continue;
       }
+      if (described(cf, o)) descriptor_add(model_of(cf, p.candidate_models, best_c), o.descriptor);
       ++cand.measurements;
       ++cand.counter;
       cand.misses = 0;
@@ -78,11 +85,12 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
         l.mean = cand.mean;
         l.cov = cand.cov;
         l.key = 0;
-        l.visibility = cand.measurements;
+        l.visibility = static_cast<double>(cand.measurements);
         l.hits = static_cast<std::uint32_t>(cand.measurements);
         l.closest_range = cand.closest_range;
         l.type_one = cand.closest_range < cf.d_min;
         if (append_landmark(c, p, l)) {
+          move_model(cf, p.candidate_models, best_c, p.landmark_models, p.particle.landmarks - 1);
           ++c.health.promoted;
           gone[static_cast<std::size_t>(best_c)] = true;
         }
@@ -95,6 +103,9 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
     }
     Candidate& fresh = p.candidates[p.particle.candidates];
     if (!init_point<R>(cf.sensor, x, o, fresh.mean, fresh.cov)) continue;
+    const std::span<float> model = model_of(cf, p.candidate_models, p.particle.candidates);
+    if (!model.empty()) model[0] = 0.0F;
+    if (described(cf, o)) descriptor_start(model, o.descriptor);
     fresh.measurements = 1;
     fresh.counter = 1;
     fresh.misses = 0;
@@ -116,7 +127,10 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
       }
     }
     if (gone[static_cast<std::size_t>(k)]) continue;
-    if (kept != k) p.candidates[kept] = cand;
+    if (kept != k) {
+      p.candidates[kept] = cand;
+      move_model(cf, p.candidate_models, k, p.candidate_models, kept);
+    }
     ++kept;
   }
   p.particle.candidates = kept;
@@ -126,25 +140,30 @@ double manage_candidates(const ScanContext& c, ParticleRef& p, std::span<const O
 template <int R>
 double visibility_and_deletion(const ScanContext& c, ParticleRef& p, std::span<const bool> seen) noexcept {
   const FastSlamConfig& cf = c.config;
-  const double log_miss = cf.p_visible > 0.0 && cf.p_visible < 1.0 ? std::log(1.0 - cf.p_visible) : 0.0;
+  const bool negative_information = cf.p_visible > 0.0 && cf.p_visible < 1.0;
   double log_w = 0.0;
   int kept = 0;
   for (int j = 0; j < p.particle.landmarks; ++j) {
     ParticleLandmark& l = p.landmarks[j];
     bool remove = false;
-    if (!seen[static_cast<std::size_t>(j)] && in_perceptual_range(cf, p.particle.pose, l.mean)) {
-      if (l.type_one) log_w += log_miss;
+    const double miss = seen[static_cast<std::size_t>(j)] ? 0.0 : miss_weight(cf, p.particle.pose, l.mean);
+    if (miss > 0.0) {
+      // Not seen where it would be detected with probability p_v · p_d: w_j = 1 − p_v · p_d (Alg. 4 line 21).
+      if (l.type_one && negative_information) log_w += std::log(1.0 - cf.p_visible * miss);
       // Keyed landmarks are identified by their key and stay; the others go when their counter is negative.
       if (l.key == 0) {
-        --l.visibility;
-        remove = cf.visibility_deletion && l.visibility < 0;
+        l.visibility -= miss;
+        remove = cf.visibility_deletion && l.visibility < 0.0;
       }
     }
     if (remove) {
       ++c.health.landmarks_deleted;
       continue;
     }
-    if (kept != j) p.landmarks[kept] = l;
+    if (kept != j) {
+      p.landmarks[kept] = l;
+      move_model(cf, p.landmark_models, j, p.landmark_models, kept);
+    }
     ++kept;
   }
   p.particle.landmarks = kept;
@@ -157,7 +176,10 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
   std::array<Match, kMaxScanObservations> match_store{};
   const std::span<Match> matches(match_store.data(), scan.size());
   bool any_unkeyed = false;
-  // Step 1, at the motion prediction.
+  // FastSLAM 1.0 (seed 004 §4.2.2): the pose is drawn from the motion model first; steps 1-3 then run at the
+  // drawn pose.
+  if (cf.proposal == Proposal::kMotionModel) draw_pose(c, p.particle.pose, p.particle.motion_cov, p.particle);
+  // Step 1, at the motion prediction (or at the draw).
   for (std::size_t i = 0; i < scan.size(); ++i) {
     matches[i] = scan[i].key > 0 ? associate_keyed<R>(c, p, scan[i]) : associate_unkeyed<R>(c, p, scan[i]);
     any_unkeyed = any_unkeyed || scan[i].key <= 0;
@@ -179,8 +201,12 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
           break;
         }
         ++c.health.associated;
+        if (described(cf, scan[i])) {
+          const std::span<float> model = model_of(cf, p.landmark_models, m.landmark);
+          if (descriptor_examples(model) > 0) descriptor_add(model, scan[i].descriptor);
+        }
         ++l.hits;
-        ++l.visibility;
+        l.visibility += 1.0;
         l.closest_range = std::min(l.closest_range, scan[i].z.range);
         l.type_one = l.closest_range < cf.d_min;  // type II is promoted once measured from within D_min
         break;
@@ -191,11 +217,14 @@ void update_particle(const ScanContext& c, ParticleRef p, std::span<const Observ
         ParticleLandmark l;
         if (!init_point<R>(cf.sensor, x, scan[i], l.mean, l.cov)) break;
         l.key = scan[i].key;
-        l.visibility = 1;
+        l.visibility = 1.0;
         l.hits = 1;
         l.closest_range = scan[i].z.range;
         l.type_one = l.closest_range < cf.d_min;
         if (append_landmark(c, p, l)) {
+          const std::span<float> model = model_of(cf, p.landmark_models, p.particle.landmarks - 1);
+          if (!model.empty()) model[0] = 0.0F;
+          if (described(cf, scan[i])) descriptor_start(model, scan[i].descriptor);
           seen[static_cast<std::size_t>(p.particle.landmarks - 1)] = true;
           ++c.health.landmarks_created;
         }

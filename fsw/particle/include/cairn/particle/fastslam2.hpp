@@ -18,9 +18,9 @@
 //      several landmarks give the joint marginal likelihood of the scan); type II does not weight (Alg. 4); a
 //      keyed detection outside the gate weights by its likelihood at the gate's edge, an unkeyed leftover or
 //      near-miss by p0 (below), so that no particle gains by failing to explain a detection;
-//   4. the landmark EKFs updated at the drawn pose (digest Alg. 4), visibility counters (+1 seen, −1 predicted
-//      in the perceptual range but not seen, deleted below 0; unkeyed landmarks only), and the optional
-//      negative information (1 − p_v);
+//   4. the landmark EKFs updated at the drawn pose (digest Alg. 4), visibility counters (+1 seen, −p_d(range)
+//      predicted in view but not seen, p_d from the detection profile or 1 inside the window; deleted below 0;
+//      unkeyed landmarks only), and the optional negative information (1 − p_v · p_d);
 //   5. keyed detections of unknown keys initialise a landmark at once; unkeyed leftovers (level 2) go to the
 //      particle's candidate pool (digest §1.2.6): matched within the gate to a candidate (its own EKF) or a new
 //      candidate (counter 1); a candidate without a measurement decays by its consecutive misses (1, 2, 3, …)
@@ -47,6 +47,8 @@
 #include "cairn/estimation/motion_model.hpp"
 #include "cairn/estimation/range_bearing_measurement.hpp"
 #include "cairn/estimation/state_layout.hpp"
+#include "cairn/particle/descriptor_model.hpp"
+#include "cairn/particle/detection_profile.hpp"
 #include "cairn/particle/particle_weights.hpp"
 #include "cairn/particle/planar_pose.hpp"
 
@@ -65,7 +67,7 @@ struct ParticleLandmark {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   Eigen::Matrix3d cov = Eigen::Matrix3d::Identity();
   std::int64_t key = 0;         // the detections' key (known association), 0 for a landmark found by ML
-  std::int32_t visibility = 0;  // digest i_j
+  double visibility = 0.0;      // digest i_j: +1 seen, −p_d missed (−1 with the window)
   std::uint32_t hits = 0;
   double closest_range = 0.0;   // the nearest range it was measured from
   bool type_one = true;         // digest §1.2.6: measured from within d_min
@@ -93,9 +95,17 @@ struct Observation {
   estimation::RangeBearing z{};
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();  // measurement noise; the leading rows × rows block is used
   std::int64_t key = 0;                             // > 0: known association
+  // The detection's appearance (config.descriptors.dim values; empty: none), caller-owned for the update call.
+  std::span<const float> descriptor{};
 };
 
+// How a particle's pose is drawn at a scan: FastSLAM 2.0's proposal with the scan fused in (step 2 above), or
+// FastSLAM 1.0's motion model x ~ N(x̂, Σ) drawn before the association (seed 004 §4.2.2), the detections then
+// only weighting the particle and updating its landmarks.
+enum class Proposal : std::uint8_t { kOptimal, kMotionModel };
+
 struct FastSlamConfig {
+  Proposal proposal = Proposal::kOptimal;
   int particles = 30;           // M, 1..kMaxParticles
   int landmark_capacity = 64;   // per particle, ≤ kMaxParticleLandmarks
   int candidate_capacity = 32;  // per particle, ≤ kMaxCandidates
@@ -115,11 +125,17 @@ struct FastSlamConfig {
   double pregate_fraction = 0.2;
   int nz_min = 3;                                          // digest NZ_min: promotion at N_Z > nz_min
   double d_min = std::numeric_limits<double>::infinity();  // digest D_min [m] (type I within it)
-  // Perceptual range for the visibility counter and the negative information.
+  // Perceptual range for the visibility counter and the negative information: a landmark inside the half angle
+  // and not seen is missed by p_d(range) of `detection` when it has bins, else by 1 within visible_max_range.
   double visible_max_range = 30.0;
   double visible_half_angle = 0.5 * std::numbers::pi;
+  DetectionProfile detection{};
   bool visibility_deletion = true;  // delete unkeyed landmarks whose counter goes negative
   double p_visible = 0.0;           // digest Alg. 4 line 21: w_j = 1 − p_v for a landmark not seen (0: off)
+  // Appearance (seed 004, descriptor_model.hpp): with dim > 0, an unkeyed detection that carries a descriptor
+  // is matched among the landmarks inside the geometric gate by the smallest descriptor distance that its
+  // landmark's model accepts (not by likelihood), and candidates match on geometry and descriptor alike.
+  DescriptorSettings descriptors{};
 };
 
 struct FastSlamHealth {
@@ -161,6 +177,10 @@ class FastSlam2 {
   [[nodiscard]] const Particle& particle(int i) const noexcept { return particles_[static_cast<std::size_t>(i)]; }
   [[nodiscard]] std::span<const ParticleLandmark> landmarks(int i) const noexcept;
   [[nodiscard]] std::span<const Candidate> candidates(int i) const noexcept;
+  // The descriptor model of landmark j (candidate k) of particle i (descriptor_model.hpp); empty when
+  // config.descriptors.dim is 0.
+  [[nodiscard]] std::span<const float> landmark_descriptor(int i, int j) const noexcept;
+  [[nodiscard]] std::span<const float> candidate_descriptor(int i, int k) const noexcept;
   [[nodiscard]] double effective_sample_size() const noexcept;
   [[nodiscard]] const FastSlamHealth& health() const noexcept { return health_; }
   [[nodiscard]] const FastSlamConfig& config() const noexcept { return config_; }
@@ -169,12 +189,17 @@ class FastSlam2 {
   void resample() noexcept;
   [[nodiscard]] ParticleLandmark* landmark_block(int i) noexcept;
   [[nodiscard]] Candidate* candidate_block(int i) noexcept;
+  [[nodiscard]] float* landmark_descriptor_block(int i) noexcept;
+  [[nodiscard]] float* candidate_descriptor_block(int i) noexcept;
 
   FastSlamConfig config_{};
   int pose_dim_ = kPlanarPoseDim;
   std::unique_ptr<Particle[]> particles_, spare_particles_;
   std::unique_ptr<ParticleLandmark[]> landmarks_, spare_landmarks_;
   std::unique_ptr<Candidate[]> candidates_, spare_candidates_;
+  // Descriptor models, descriptor_stride(dim) floats per landmark (candidate) slot; null when dim is 0.
+  std::unique_ptr<float[]> landmark_descriptors_, spare_landmark_descriptors_;
+  std::unique_ptr<float[]> candidate_descriptors_, spare_candidate_descriptors_;
   std::unique_ptr<double[]> log_weights_;
   std::unique_ptr<int[]> ancestors_;
   NormalSource normal_{};
