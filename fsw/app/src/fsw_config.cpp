@@ -1,6 +1,7 @@
 #include "cairn/app/fsw_config.hpp"
 
 #include <algorithm>
+#include <array>
 
 #include <cmath>
 #include <numbers>
@@ -8,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "cairn/app/config_reader.hpp"
+#include "cairn/vision/simd.hpp"
 
 namespace cairn::app {
 namespace {
@@ -153,8 +155,12 @@ void read_features(ConfigNode n, FswConfig& c) {
   f.cell_cap = static_cast<std::int32_t>(n.integer_or("cell_cap", f.cell_cap, 1, 1024));
   f.max_features = static_cast<std::int32_t>(n.integer_or("max_features", f.max_features, 1, vision::kMaxFeatures));
   f.subpixel = n.boolean_or("subpixel", f.subpixel);
-  // The kernels (fsw/vision simd.hpp): the same features either way; scalar keeps the reference loops.
-  f.simd = n.choice_or("simd", 0, {"auto", "scalar"}) == 1 ? vision::SimdMode::kScalar : vision::SimdMode::kAuto;
+  // The kernels (fsw/vision simd.hpp): the same features either way; scalar keeps the reference loops, sse2 (x86-64
+  // only) the 16-byte lanes of the rover's NEON, to measure the rover's front end on a host.
+  constexpr std::array<vision::SimdMode, 3> kSimdModes{vision::SimdMode::kAuto, vision::SimdMode::kScalar,
+                                                       vision::SimdMode::kSse2};
+  f.simd = kSimdModes[static_cast<std::size_t>(n.choice_or("simd", 0, {"auto", "scalar", "sse2"}))];
+  if (!vision::simd::has_table(f.simd)) n.error("simd", "sse2 is an x86-64 table; this build has auto or scalar");
   n.finish();
 }
 
@@ -172,6 +178,8 @@ void read_estimator(ConfigNode n, FswConfig& c) {
   e.max_landmarks = static_cast<int>(n.integer_or("max_landmarks", estimation::kMaxLandmarks, 1,
                                                   estimation::kMaxLandmarks));
   s.max_state_dim = static_cast<int>(n.integer_or("max_state_dim", s.max_state_dim, estimation::kRoverDim, e.capacity));
+  s.max_point_updates = static_cast<int>(n.integer_or("max_point_updates", s.max_point_updates, 0,
+                                                      estimation::kMaxMeasurementRows / 2));
   s.rigid_bodies = n.boolean_or("rigid_bodies", s.rigid_bodies);
   s.ransac = n.boolean_or("ransac", s.ransac);
   s.pixel_sigma = n.number_or("pixel_sigma", 1.0, 0.01, 100.0);

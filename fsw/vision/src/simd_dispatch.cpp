@@ -1,4 +1,5 @@
-// The choice of kernel table (simd.hpp): the scalar reference, or the widest this build has and this CPU runs.
+// The choice of kernel table (simd.hpp): the scalar reference, SSE2 by name, or the widest this build has and this
+// CPU runs.
 #include <array>
 
 #include "simd_tables.hpp"
@@ -54,8 +55,24 @@ const Available& available() noexcept {
 
 const Kernels& scalar_kernels() noexcept { return kScalarKernels; }
 
+bool has_table(SimdMode mode) noexcept {
+#if defined(__x86_64__)
+  constexpr bool kHasSse2 = true;
+#else
+  constexpr bool kHasSse2 = false;
+#endif
+  return mode != SimdMode::kSse2 || kHasSse2;
+}
+
 const Kernels& kernels(SimdMode mode) noexcept {
   if (mode == SimdMode::kScalar) return kScalarKernels;
+  if (mode == SimdMode::kSse2) {
+#if defined(__x86_64__)
+    return kSse2Kernels;
+#else
+    return kScalarKernels;
+#endif
+  }
   const Available& a = available();
   return *a.tables[a.count - 1];
 }

@@ -112,7 +112,7 @@ struct Sink {
 };
 
 struct Variant {
-  std::string name;       // "auto" or "scalar"
+  std::string name;       // "auto", "sse2" or "scalar": the features.simd value it runs with
   std::string prefix;     // of the JSON keys
   std::vector<tm::TaskCost> costs;
   double wall_s = 0.0;
@@ -218,6 +218,7 @@ int main(int argc, char** argv) {
   double seconds = 40.0;
   tm::TargetCpu cpu;
   bool scalar = true;
+  bool sse2 = true;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--recording") == 0 && has_value) {
@@ -234,10 +235,12 @@ int main(int argc, char** argv) {
       cpu.ipc = std::atof(argv[++i]);
     } else if (std::strcmp(argv[i], "--no-scalar") == 0) {
       scalar = false;
+    } else if (std::strcmp(argv[i], "--no-sse2") == 0) {
+      sse2 = false;
     } else {
       std::fprintf(stderr,
                    "usage: cairn-bench-target-model [--recording DIR] [--config FILE] [--bin DIR] [--seconds S] "
-                   "[--clock-ghz F] [--ipc F] [--no-scalar] [--json PATH]\n");
+                   "[--clock-ghz F] [--ipc F] [--no-sse2] [--no-scalar] [--json PATH]\n");
       return 2;
     }
   }
@@ -286,11 +289,13 @@ int main(int argc, char** argv) {
 
   std::vector<Variant> variants;
   variants.push_back(Variant{"auto", "", {}, 0.0, {}});
+  // SSE2's 16-byte lanes are the rover's NEON width: the closer proxy for camera_rx on the rover.
+  if (sse2) variants.push_back(Variant{"sse2", "sse2_", {}, 0.0, {}});
   if (scalar) variants.push_back(Variant{"scalar", "scalar_", {}, 0.0, {}});
   for (Variant& v : variants) {
     fs::path cfg = config;
-    if (v.name == "scalar") {
-      cfg = config_with_simd(config, "scalar", work / "config-scalar");
+    if (v.name != "auto") {
+      cfg = config_with_simd(config, v.name, work / ("config-" + v.name));
       if (cfg.empty()) {
         std::fprintf(stderr, "target-model: %s has no features.simd key to set\n", config.c_str());
         return 1;

@@ -95,6 +95,20 @@ TEST(FswConfig, TheFeaturesSimdKeyChoosesTheVectorOrTheScalarKernels) {
   const std::string e = error_of(edited(line, "  simd: avx512"));
   EXPECT_NE(e.find("simd"), std::string::npos) << e;
   EXPECT_NE(e.find("scalar"), std::string::npos) << e;
+  EXPECT_NE(e.find("sse2"), std::string::npos) << e;
+}
+
+TEST(FswConfig, TheFeaturesSimdKeyNamesTheSse2TableOnX86AndIsRefusedElsewhere) {
+  FswConfig c;
+  std::string error;
+  const std::string text = edited("  simd: auto", "  simd: sse2");
+#if defined(__x86_64__)
+  ASSERT_TRUE(parse_fsw_config(text, "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_EQ(c.features.simd, vision::SimdMode::kSse2);
+#else
+  const std::string e = error_of(text);
+  EXPECT_NE(e.find("sse2"), std::string::npos) << e;
+#endif
 }
 
 TEST(FswConfig, AnOutOfRangeValueNamesItsLineKeyAndRange) {

@@ -81,6 +81,30 @@ TEST(FeatureExtractorSimd, TheConfigChoosesTheScalarOrTheWidestTable) {
   EXPECT_EQ(&fx.kernels(), simd::available_kernels().back());
 }
 
+TEST(FeatureExtractorSimd, TheSse2ModeRunsTheSse2TableAndGivesTheScalarFeatureFrame) {
+  if (!simd::has_table(SimdMode::kSse2)) GTEST_SKIP() << "this build has no SSE2 table (x86-64 only)";
+  const test::Image image = test::render_mondrian(640, 480, 400, 11);
+  const hal::ImageView view{image.pixels.data(), image.width, image.height, image.width};
+  ExtractorConfig cfg;
+  cfg.max_width = image.width;
+  cfg.max_height = image.height;
+  cfg.simd = SimdMode::kScalar;
+  FeatureExtractor reference;
+  ASSERT_EQ(reference.init(cfg), Status::kOk);
+  auto expected = std::make_unique<FeatureFrame>();
+  ASSERT_EQ(reference.extract(view, *expected), Status::kOk);
+  cfg.simd = SimdMode::kSse2;
+  FeatureExtractor fx;
+  ASSERT_EQ(fx.init(cfg), Status::kOk);
+  EXPECT_EQ(fx.kernels().isa, SimdIsa::kSse2);
+  auto got = std::make_unique<FeatureFrame>();
+  ASSERT_EQ(fx.extract(view, *got), Status::kOk);
+  ASSERT_GT(expected->count, 100);
+  EXPECT_EQ(got->count, expected->count);
+  EXPECT_TRUE(test::frame_bytes(*got) == test::frame_bytes(*expected))
+      << "first difference at feature " << test::first_difference(*got, *expected);
+}
+
 TEST(FeatureExtractorSimd, EveryKernelTableTouchesNoHeapAfterInit) {
   ExtractorConfig cfg;
   cfg.max_width = 320;

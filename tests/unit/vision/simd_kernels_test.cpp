@@ -2,6 +2,7 @@
 // for bit: random, saturated and near-threshold images, widths that are and are not multiples of the vector
 // widths, the smallest images a kernel accepts, every position with the minimal border. Each image lives in a
 // buffer of exactly its size, so that a read past the border fails under AddressSanitizer.
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <random>
@@ -96,6 +97,20 @@ TEST(SimdKernels, TheScalarTableIsTheReferenceAndAutoIsTheWidestAvailable) {
   EXPECT_GE(all.size(), 2u) << "x86-64 has SSE2 and aarch64 NEON in every CPU";
 #endif
   for (const Kernels* k : all) std::printf("[ measure  ] kernel table: %s\n", simd_isa_name(k->isa));
+}
+
+TEST(SimdKernels, TheSse2ModeNamesTheSse2TableWhereTheBuildHasIt) {
+#if defined(__x86_64__)
+  ASSERT_TRUE(simd::has_table(SimdMode::kSse2));
+  EXPECT_EQ(simd::kernels(SimdMode::kSse2).isa, SimdIsa::kSse2);
+  const auto all = simd::available_kernels();
+  EXPECT_NE(std::find(all.begin(), all.end(), &simd::kernels(SimdMode::kSse2)), all.end());
+#else
+  EXPECT_FALSE(simd::has_table(SimdMode::kSse2));
+  EXPECT_EQ(&simd::kernels(SimdMode::kSse2), &simd::scalar_kernels());
+#endif
+  EXPECT_TRUE(simd::has_table(SimdMode::kAuto));
+  EXPECT_TRUE(simd::has_table(SimdMode::kScalar));
 }
 
 TEST(SimdKernels, BinomialRowMatchesTheScalarReferenceAtEveryWidth) {

@@ -4,13 +4,14 @@
 // aarch64. Every vectorised kernel gives the scalar kernel's result bit for bit (integer arithmetic only; tested
 // on random and edge-case images), so the choice changes time, never output. The table is chosen once, at
 // init: `SimdMode::kScalar` takes the scalar one, `kAuto` the widest this build has and this CPU runs (AVX2 after
-// a CPUID check). Kernels touch no heap, throw nothing and run fixed-length loops.
+// a CPUID check), `kSse2` the SSE2 table on x86-64 (16-byte lanes like the rover's NEON: the closer proxy for
+// measuring the rover's front end on a host). Kernels touch no heap, throw nothing and run fixed-length loops.
 #include <cstdint>
 #include <span>
 
 namespace cairn::vision {
 
-enum class SimdMode : std::uint8_t { kAuto, kScalar };
+enum class SimdMode : std::uint8_t { kAuto, kScalar, kSse2 };
 enum class SimdIsa : std::uint8_t { kScalar, kSse2, kAvx2, kNeon };
 
 [[nodiscard]] const char* simd_isa_name(SimdIsa isa) noexcept;
@@ -79,8 +80,12 @@ struct Kernels {
 // The scalar reference: plain loops, the definition of every kernel.
 [[nodiscard]] const Kernels& scalar_kernels() noexcept;
 
-// kScalar: the reference. kAuto: the widest table this build has and this CPU supports.
+// kScalar: the reference. kAuto: the widest table this build has and this CPU supports. kSse2: the SSE2 table
+// (x86-64 only; elsewhere the scalar reference, and the configuration refuses it: `has_table`).
 [[nodiscard]] const Kernels& kernels(SimdMode mode) noexcept;
+
+// Whether this build has the table `mode` names (kSse2: x86-64 builds only; the others always).
+[[nodiscard]] bool has_table(SimdMode mode) noexcept;
 
 // Every table this build has and this CPU supports, the scalar reference first (the tests compare each with it).
 [[nodiscard]] std::span<const Kernels* const> available_kernels() noexcept;
