@@ -274,6 +274,16 @@ void transform_rows_below(double* p, int ld, int off, int w_old, int w_new, int 
   if (w_old <= 0 || w_old > kMaxRobotDim || w_new <= 0 || w_new > w_old) return;
   const auto l = static_cast<std::size_t>(ld);
   double* base = p + static_cast<std::size_t>(off) * l;
+  // Only J's nonzero entries: a motion model's F is mostly zeros (the rover's 16×16 has about a third nonzero). On
+  // finite P a skipped term is ±0 added to a sum that starts at +0, which leaves every sum's bits as they were.
+  int nz[kMaxRobotDim][kMaxRobotDim];
+  int nz_count[kMaxRobotDim];
+  for (int i = 0; i < w_new; ++i) {
+    nz_count[i] = 0;
+    for (int k = 0; k < w_old; ++k) {
+      if (jt[i * w_old + k] != 0.0) nz[i][nz_count[i]++] = k;
+    }
+  }
   int r = r0;
   v4d v[kMaxRobotDim];
   for (; r + 4 <= n; r += 4) {
@@ -281,7 +291,7 @@ void transform_rows_below(double* p, int ld, int off, int w_old, int w_new, int 
     for (int i = 0; i < w_new; ++i) {
       v4d s = v4d{0, 0, 0, 0};
       const double* ji = jt + i * w_old;
-      for (int k = 0; k < w_old; ++k) s += bcast(ji[k]) * v[k];
+      for (int q = 0; q < nz_count[i]; ++q) s += bcast(ji[nz[i][q]]) * v[nz[i][q]];
       store_u(base + static_cast<std::size_t>(i) * l + static_cast<std::size_t>(r), s);
     }
   }
@@ -291,7 +301,7 @@ void transform_rows_below(double* p, int ld, int off, int w_old, int w_new, int 
     for (int i = 0; i < w_new; ++i) {
       double s = 0.0;
       const double* ji = jt + i * w_old;
-      for (int k = 0; k < w_old; ++k) s += ji[k] * vs[k];
+      for (int q = 0; q < nz_count[i]; ++q) s += ji[nz[i][q]] * vs[nz[i][q]];
       base[static_cast<std::size_t>(i) * l + static_cast<std::size_t>(r)] = s;
     }
   }

@@ -358,5 +358,54 @@ TEST(UpdateKernels, PredictionUpdateAndNormalisationAreBitIdenticalToTheScalarLo
   EXPECT_GT(rows_total, 150 * 20);  // blocks of 1–7 rows, many stacked updates wider than the 32-row chunks
 }
 
+// The prediction transform skips J's zero entries (update_kernels.cpp): against the dense loops on random P with
+// rover-sized J (16 wide) of random sparsity: whole zero rows, identity rows, negative and denormal entries, and
+// rows of every remainder of the 4-row vector loop, so every output still equals the dense sum bit for bit.
+TEST(UpdateKernels, ThePredictionTransformSkippingJsZerosIsBitIdenticalToTheDenseLoops) {
+  int transforms = 0, zeros = 0, entries = 0;
+  for (int scene = 0; scene < 8; ++scene) {
+    std::mt19937 rng(700 + static_cast<unsigned>(scene));
+    std::normal_distribution<double> nd;
+    const int w = scene < 4 ? 16 : 13;
+    const int n = w + 3 * (20 + 7 * scene) + scene % 4;  // every remainder of the 4-row loop
+    EkfState state;
+    ASSERT_EQ(state.init(n), Status::kOk);
+    Eigen::VectorXd x0(n);
+    for (int i = 0; i < n; ++i) x0[i] = nd(rng);
+    const Eigen::MatrixXd a = Eigen::MatrixXd::Random(n, n);
+    const Eigen::MatrixXd p0 = 1e-3 * a * a.transpose() + 1e-2 * Eigen::MatrixXd::Identity(n, n);
+    ASSERT_EQ(state.reset(x0.data(), view(p0)), Status::kOk);
+    Reference ref;
+    ref.load(state);
+    for (int step = 0; step < 10; ++step) {
+      Eigen::MatrixXd j = Eigen::MatrixXd::Zero(w, w);
+      const double density = 0.1 + 0.1 * (step % 9);
+      for (int i = 0; i < w; ++i) {
+        const int kind = static_cast<int>(rng() % 6);
+        for (int k = 0; k < w; ++k) {
+          if (kind == 0) continue;                               // a zero row
+          if (kind == 1) j(i, k) = i == k ? 1.0 : 0.0;          // an identity row
+          else if (std::uniform_real_distribution<double>(0, 1)(rng) < density) j(i, k) = nd(rng);
+          if (kind == 2 && k == 0) j(i, k) = -1e-310;            // a denormal term
+        }
+      }
+      for (int i = 0; i < w; ++i) {
+        for (int k = 0; k < w; ++k) zeros += j(i, k) == 0.0;
+      }
+      entries += w * w;
+      const Eigen::MatrixXd qm = 1e-4 * Eigen::MatrixXd::Identity(w, w);
+      const Eigen::VectorXd xn = Eigen::VectorXd::Random(w);
+      const ConstMatrixView q = view(qm);
+      ASSERT_EQ(state.transform_block(0, w, w, view(j), xn.data(), &q), Status::kOk);
+      ref.transform_block(0, w, j, xn.data(), &qm);
+      ASSERT_EQ(differing_entries(state, ref), 0) << "scene " << scene << " step " << step;
+      ++transforms;
+    }
+  }
+  EXPECT_EQ(transforms, 80);
+  EXPECT_GT(zeros, entries / 3);  // the skipping is exercised
+  EXPECT_LT(zeros, entries);
+}
+
 }  // namespace
 }  // namespace cairn::estimation
