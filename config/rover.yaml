@@ -81,8 +81,6 @@ estimator:
   vision_enabled: true          # false (or --dead-reckoning): odometry only, frames counted and dropped
   state_capacity: 1200          # states the covariance is sized for (16 robot + landmarks)
   max_state_dim: 500            # map budget: the least recently seen landmarks are evicted above it (cost ~ n^2)
-  max_point_updates: 30         # point measurements per frame (2 rows each): m of the update, cost ~ n^2 m; 50 does not fit
-                                # the estimate budget on the modelled A72 and 30 keeps the accuracy (docs/timing.md)
   max_landmarks: 200
   rigid_bodies: true            # fuse clusters of confirmed points into rigid-body landmarks
   ransac: true                  # 1-point RANSAC over the associations
