@@ -98,6 +98,19 @@ TEST(FswConfig, TheFeaturesSimdKeyChoosesTheVectorOrTheScalarKernels) {
   EXPECT_NE(e.find("sse2"), std::string::npos) << e;
 }
 
+TEST(FswConfig, MaxPointUpdatesCapsThePointMeasurementsPerFrameWithinTheUpdatesRows) {
+  FswConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_fsw_config(rover_yaml(), "/cfg/rover.yaml", c, error)) << error;
+  EXPECT_EQ(c.estimator.max_point_updates, slam::RoverSlamConfig{}.max_point_updates);  // absent: the built-in value
+  const std::string line = "  max_landmarks:";
+  ASSERT_TRUE(parse_fsw_config(edited(line, "  max_point_updates: 30\n  max_landmarks:"), "/cfg/rover.yaml", c, error))
+      << error;
+  EXPECT_EQ(c.estimator.max_point_updates, 30);
+  const std::string e = error_of(edited(line, "  max_point_updates: 129\n  max_landmarks:"));  // 2 rows each, 256
+  EXPECT_NE(e.find("max_point_updates"), std::string::npos) << e;
+}
+
 TEST(FswConfig, TheFeaturesSimdKeyNamesTheSse2TableOnX86AndIsRefusedElsewhere) {
   FswConfig c;
   std::string error;
